@@ -1,0 +1,1 @@
+"""The simulated world and the evolution: PyBullet snake, arena, LiDAR, gait, fitness, NEAT."""

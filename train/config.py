@@ -1,0 +1,188 @@
+"""The task configuration: every constant of the simulation, the gait and the fitness.
+
+One frozen dataclass per TOML table of ``train/presets/paper.toml``. A user's file is read
+on top of a preset, and any key that is not a field is an error, named, on one line.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from pathlib import Path
+from typing import Any
+
+PRESETS_DIR = Path(__file__).parent / "presets"
+
+
+class ConfigError(ValueError):
+    """A task configuration file or value is wrong; the message names what."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Physics:
+    physics_hz: int
+    solver_iterations: int
+    control_period_s: float
+    routing_step_s: float
+    gravity_m_s2: float
+
+    @property
+    def substeps(self) -> int:
+        return round(self.physics_hz * self.control_period_s)
+
+
+@dataclasses.dataclass(frozen=True)
+class Lidar:
+    max_range_m: float
+    mount_height_m: float
+    backend: str
+
+    @property
+    def max_range_mm(self) -> int:
+        return round(self.max_range_m * 1000)
+
+
+@dataclasses.dataclass(frozen=True)
+class Gait:
+    alpha_rad: float
+    delta_rad: float
+    offset_joints: str
+    offset_scale: float
+
+
+@dataclasses.dataclass(frozen=True)
+class Mapping:
+    a: float
+    b: float
+    tau: float
+
+
+@dataclasses.dataclass(frozen=True)
+class HeadAngle:
+    max_deg: float
+    override_phi0: float
+
+    @property
+    def max_rad(self) -> float:
+        return math.radians(self.max_deg)
+
+
+@dataclasses.dataclass(frozen=True)
+class Fitness:
+    beta_p: float
+    epsilon_m: float
+    beta_c: float
+    x_min_m: float
+    x_max_m: float
+    gamma: float
+    lambda_live: float
+    goal_bonus: float
+
+
+@dataclasses.dataclass(frozen=True)
+class Episode:
+    goal_radius_train_m: float
+    goal_radius_eval_m: float
+    max_collisions: int
+    max_steps: int
+    no_progress_window_steps: int
+    no_progress_min_m: float
+
+
+@dataclasses.dataclass(frozen=True)
+class Collision:
+    separation_s: float
+
+
+@dataclasses.dataclass(frozen=True)
+class TaskConfig:
+    physics: Physics
+    lidar: Lidar
+    gait: Gait
+    mapping: Mapping
+    head_angle: HeadAngle
+    fitness: Fitness
+    episode: Episode
+    collision: Collision
+
+    def replace(self, **sections: dict[str, Any]) -> "TaskConfig":
+        """A copy with some keys of some sections changed: ``cfg.replace(physics={"physics_hz": 240})``."""
+        return _build(self.to_dict(), sections, "override")
+
+    def to_dict(self) -> dict[str, dict[str, Any]]:
+        return dataclasses.asdict(self)
+
+
+_CLASSES = {"physics": Physics, "lidar": Lidar, "gait": Gait, "mapping": Mapping, "head_angle": HeadAngle,
+            "fitness": Fitness, "episode": Episode, "collision": Collision}
+
+
+def _build(base: dict, overrides: dict, source: str) -> TaskConfig:
+    merged = {name: dict(base.get(name, {})) for name in _CLASSES}
+    for section, values in overrides.items():
+        if section not in _CLASSES:
+            raise ConfigError(f"{source}: unknown section [{section}] (known: {', '.join(_CLASSES)})")
+        if not isinstance(values, dict):
+            raise ConfigError(f"{source}: [{section}] must be a table")
+        known = {f.name for f in dataclasses.fields(_CLASSES[section])}
+        for key, value in values.items():
+            if key not in known:
+                raise ConfigError(f"{source}: unknown key '{key}' in [{section}]")
+            merged[section][key] = value
+    sections = {}
+    for name, cls in _CLASSES.items():
+        fields = dataclasses.fields(cls)
+        missing = [f.name for f in fields if f.name not in merged[name]]
+        if missing:
+            raise ConfigError(f"{source}: [{name}] is missing {', '.join(missing)}")
+        kwargs = {}
+        for f in fields:
+            v = merged[name][f.name]
+            want = {"int": int, "float": float, "str": str}[f.type if isinstance(f.type, str) else f.type.__name__]
+            if want is float and isinstance(v, int) and not isinstance(v, bool):
+                v = float(v)
+            if not isinstance(v, want) or isinstance(v, bool):
+                raise ConfigError(f"{source}: [{name}] {f.name} must be {want.__name__}, not {v!r}")
+            kwargs[f.name] = v
+        sections[name] = cls(**kwargs)
+    cfg = TaskConfig(**sections)
+    _validate(cfg, source)
+    return cfg
+
+
+def _validate(cfg: TaskConfig, source: str) -> None:
+    checks = [
+        (cfg.physics.physics_hz > 0 and abs(cfg.physics.substeps - cfg.physics.physics_hz * cfg.physics.control_period_s) < 1e-6,
+         "physics_hz x control_period_s must be a whole number of substeps"),
+        (cfg.lidar.backend in ("analytic", "pybullet"), f"lidar backend must be 'analytic' or 'pybullet', not {cfg.lidar.backend!r}"),
+        (0 < cfg.lidar.max_range_m <= 65.534, "lidar max_range_m must be in (0, 65.534]"),
+        (cfg.gait.offset_joints in ("head", "all"), f"gait offset_joints must be 'head' or 'all', not {cfg.gait.offset_joints!r}"),
+        (cfg.mapping.tau > 0, "mapping tau must be positive"),
+        (0 < cfg.head_angle.max_deg <= 180, "head_angle max_deg must be in (0, 180]"),
+        (cfg.episode.max_steps > 0, "episode max_steps must be positive"),
+        (cfg.fitness.x_min_m < cfg.fitness.x_max_m, "fitness x_min_m must be below x_max_m"),
+    ]
+    for ok, message in checks:
+        if not ok:
+            raise ConfigError(f"{source}: {message}")
+
+
+def load_preset(name: str = "paper") -> TaskConfig:
+    path = PRESETS_DIR / f"{name}.toml"
+    if not path.is_file():
+        known = ", ".join(sorted(p.stem for p in PRESETS_DIR.glob("*.toml")))
+        raise ConfigError(f"unknown task preset '{name}' (known: {known})")
+    return load(path)
+
+
+def load(path: str | Path, base: TaskConfig | None = None) -> TaskConfig:
+    """Read a task TOML; keys it leaves out come from ``base`` (default: no base, all required)."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such file") from None
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"{path}: not valid TOML: {e}") from None
+    return _build(base.to_dict() if base else {}, data, str(path))

@@ -1,0 +1,82 @@
+"""Run one episode of a controller in a ``SnakeEnv`` and report the paper's metrics."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Protocol
+
+import numpy as np
+
+from snakeneat.train.env import SnakeEnv
+
+
+class Controller(Protocol):
+    name: str
+
+    def reset(self) -> None: ...
+
+    def act(self, scan_mm: np.ndarray, heading_counts: int) -> tuple[float, float]: ...
+
+
+@dataclasses.dataclass
+class Trace:
+    """Per-step record of an episode, for the figures."""
+
+    t_s: list[float] = dataclasses.field(default_factory=list)
+    head_xy: list[tuple[float, float]] = dataclasses.field(default_factory=list)
+    centroid_xy: list[tuple[float, float]] = dataclasses.field(default_factory=list)
+    head_yaw_rad: list[float] = dataclasses.field(default_factory=list)
+    omega: list[float] = dataclasses.field(default_factory=list)
+    phi0: list[float] = dataclasses.field(default_factory=list)
+    goal_distance_m: list[float] = dataclasses.field(default_factory=list)
+    torques_nm: list[list[float]] = dataclasses.field(default_factory=list)
+    link_xy: list[np.ndarray] = dataclasses.field(default_factory=list)
+
+
+def run_episode(env: SnakeEnv, controller: Controller, seed: int | None = None, record: bool = False):
+    """Returns (metrics dict, Trace or None)."""
+    obs, info = env.reset(seed=seed)
+    controller.reset()
+    trace = Trace() if record else None
+    path_m = 0.0
+    prev = env.state.centroid_xy
+    while True:
+        omega, phi0 = controller.act(obs["scan_mm"], int(obs["heading"][0]))
+        obs, _reward, terminated, truncated, info = env.step((omega, phi0))
+        c = env.state.centroid_xy
+        path_m += math.hypot(c[0] - prev[0], c[1] - prev[1])
+        prev = c
+        if record:
+            _record(trace, env, info)
+        if terminated or truncated:
+            break
+    hx, hy, yaw = info["head_pose"]
+    ph = env.task.physics
+    metrics = {
+        "controller": controller.name,
+        "arena": env.layout.name,
+        "reached_goal": bool(info["reached_goal"]),
+        "steps": env.steps,
+        "sim_time_s": env.steps * ph.control_period_s,
+        "routing_time_10ms_s": env.steps * ph.routing_step_s,
+        "collisions": info["collisions"],
+        "fitness": env.fitness,
+        "final_distance_m": env.goal_distance_m(),
+        "path_length_m": path_m,
+        "final_head_pose": [hx, hy, yaw],
+    }
+    return metrics, trace
+
+
+def _record(trace: Trace, env: SnakeEnv, info: dict) -> None:
+    s = env.state
+    trace.t_s.append(env.world.t_s)
+    trace.head_xy.append(s.head_xy)
+    trace.centroid_xy.append(s.centroid_xy)
+    trace.head_yaw_rad.append(s.head_yaw_rad)
+    trace.omega.append(info["omega"])
+    trace.phi0.append(info["phi0_applied"])
+    trace.goal_distance_m.append(env.goal_distance_m())
+    trace.torques_nm.append(env.world.joint_states()[1])
+    trace.link_xy.append(s.link_xy.copy())

@@ -1,0 +1,176 @@
+"""The PyBullet world: ground, perimeter walls, cylinders, beacon and the snake.
+
+One ``World`` owns one PyBullet client and is reused across episodes: ``reset()`` calls
+``resetSimulation`` and rebuilds, which (unlike ``restoreState``) leaves nothing of the
+previous episode's contacts or motor state behind, so any evaluation order gives the
+same results bit for bit.
+
+All obstacles live in one static multibody, one link each, so a single
+``getContactPoints(snake, obstacles)`` per physics step names every obstacle touched.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pybullet as p
+import pybullet_data
+
+from snakeneat import contract
+from snakeneat.train import robot as robot_mod
+from snakeneat.train.arena import Layout
+from snakeneat.train.config import TaskConfig
+
+
+@dataclasses.dataclass(frozen=True)
+class BodyState:
+    """Where the snake is after a control step."""
+
+    head_xy: tuple[float, float]
+    head_yaw_rad: float
+    centroid_xy: tuple[float, float]
+    heading_rad: float  # body heading about the goal axis (+y), anticlockwise positive
+    link_xy: np.ndarray  # (num_links, 2), head first
+    touched: frozenset  # obstacle keys in contact during the step
+
+
+def body_heading(link_xy: np.ndarray) -> float:
+    """Heading of the whole body about +y from the mean link direction (tail to head).
+
+    The head's own yaw sways about +-50 degrees with the gait; the mean of the unit vectors
+    from each link to the one in front of it does not.
+    """
+    d = link_xy[:-1] - link_xy[1:]
+    d = d / np.linalg.norm(d, axis=1, keepdims=True)
+    mx, my = d.mean(axis=0)
+    return math.atan2(-mx, my)
+
+
+class World:
+    def __init__(self, layout: Layout, task: TaskConfig, robot: robot_mod.RobotSpec | None = None,
+                 wall_geometry: str = "boxes"):
+        """``wall_geometry``: "boxes" (one box per side, the default) or "cubes" (the paper's
+        0.5 m cubes, one collision object each: what the paper-style benchmark path uses)."""
+        if wall_geometry not in ("boxes", "cubes"):
+            raise ValueError(f"wall_geometry must be 'boxes' or 'cubes', not {wall_geometry!r}")
+        self.wall_geometry = wall_geometry
+        self.layout = layout
+        self.task = task
+        self.robot = robot or robot_mod.RobotSpec()
+        self.client = p.connect(p.DIRECT)
+        self.obstacle_keys: list[tuple[str, int]] = []
+        self.snake = -1
+        self.obstacles = -1
+        self.joints = list(range(self.robot.num_joints))
+        self.reset()
+
+    def close(self) -> None:
+        if self.client >= 0:
+            p.disconnect(physicsClientId=self.client)
+            self.client = -1
+
+    def __del__(self) -> None:  # a World dropped without close() must not leak its client
+        try:
+            self.close()
+        except Exception:
+            pass
+
+    # -- building -------------------------------------------------------------------------
+    def reset(self, start_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> BodyState:
+        """Rebuild the world with the snake at the layout's start (plus dx, dy, dyaw_rad)."""
+        c = self.client
+        ph = self.task.physics
+        p.resetSimulation(physicsClientId=c)
+        p.setGravity(0, 0, -ph.gravity_m_s2, physicsClientId=c)
+        p.setTimeStep(1.0 / ph.physics_hz, physicsClientId=c)
+        p.setPhysicsEngineParameter(numSolverIterations=ph.solver_iterations, physicsClientId=c)
+        p.loadURDF(pybullet_data.getDataPath() + "/plane.urdf", physicsClientId=c)
+        self._build_obstacles()
+        x, y = self.layout.start
+        yaw = math.radians(self.layout.start_yaw_deg) + start_offset[2]
+        self.snake = p.loadURDF(
+            robot_mod.urdf_path(self.robot),
+            [x + start_offset[0], y + start_offset[1], robot_mod.spawn_height_m(self.robot) + 1e-3],
+            p.getQuaternionFromEuler([0, 0, yaw]),
+            physicsClientId=c,
+        )
+        if self.robot.wheel_model == "friction":
+            r = self.robot.rolling_friction_ratio
+            for link in [-1] + self.joints:
+                p.changeDynamics(self.snake, link, lateralFriction=self.robot.lateral_friction,
+                                 anisotropicFriction=[r, 1.0, r], physicsClientId=c)
+        else:
+            for j in range(self.robot.num_joints, p.getNumJoints(self.snake, physicsClientId=c)):
+                p.setJointMotorControl2(self.snake, j, p.VELOCITY_CONTROL, force=0, physicsClientId=c)
+        self.t_s = 0.0
+        return self._state(frozenset())
+
+    def _build_obstacles(self) -> None:
+        c = self.client
+        L = self.layout
+        shapes, positions, keys = [], [], []
+        cyl = p.createCollisionShape(p.GEOM_CYLINDER, radius=L.cylinder_radius_m, height=L.cylinder_height_m, physicsClientId=c)
+        for k, (x, y) in enumerate(L.cylinders):
+            shapes.append(cyl)
+            positions.append((x, y, L.cylinder_height_m / 2))
+            keys.append(("cylinder", k))
+        beacon = p.createCollisionShape(p.GEOM_CYLINDER, radius=L.goal_radius_m, height=L.goal_height_m, physicsClientId=c)
+        shapes.append(beacon)
+        positions.append((L.goal[0], L.goal[1], L.goal_height_m / 2))
+        keys.append(("beacon", 0))
+        # Each wall side is one box: the same inner surface as its row of cubes, without
+        # seams for contacts to catch on and without cube-cube pairs in the broadphase.
+        h = L.wall_cube_m / 2
+        if self.wall_geometry == "cubes":
+            cube = p.createCollisionShape(p.GEOM_BOX, halfExtents=[h, h, h], physicsClientId=c)
+            for x, y, side in L.wall_cubes():
+                shapes.append(cube)
+                positions.append((x, y, h))
+                keys.append(("wall", side))
+        for side, (x0, y0, x1, y1) in enumerate(L.wall_rects() if self.wall_geometry == "boxes" else []):
+            shapes.append(p.createCollisionShape(p.GEOM_BOX, halfExtents=[(x1 - x0) / 2, (y1 - y0) / 2, h], physicsClientId=c))
+            positions.append(((x0 + x1) / 2, (y0 + y1) / 2, h))
+            keys.append(("wall", side))
+        n = len(shapes)
+        self.obstacles = p.createMultiBody(
+            baseMass=0, baseCollisionShapeIndex=-1, basePosition=[0, 0, 0],
+            linkMasses=[0] * n, linkCollisionShapeIndices=shapes, linkVisualShapeIndices=[-1] * n,
+            linkPositions=positions, linkOrientations=[[0, 0, 0, 1]] * n,
+            linkInertialFramePositions=[[0, 0, 0]] * n, linkInertialFrameOrientations=[[0, 0, 0, 1]] * n,
+            linkParentIndices=[0] * n, linkJointTypes=[p.JOINT_FIXED] * n, linkJointAxis=[[0, 0, 1]] * n,
+            physicsClientId=c,
+        )
+        self.obstacle_keys = keys
+
+    # -- stepping -------------------------------------------------------------------------
+    def apply_servo_counts(self, counts: list[int]) -> BodyState:
+        """Command the joints (int16 counts of the contract) and simulate one control period."""
+        c = self.client
+        targets = [k * contract.SERVO_LSB_RAD for k in counts]
+        for j, target in zip(self.joints, targets):
+            p.setJointMotorControl2(self.snake, j, p.POSITION_CONTROL, targetPosition=target,
+                                    force=self.robot.joint_torque_limit_nm,
+                                    maxVelocity=self.robot.joint_speed_limit_rad_s, physicsClientId=c)
+        touched = set()
+        for _ in range(self.task.physics.substeps):
+            p.stepSimulation(physicsClientId=c)
+            for cp in p.getContactPoints(bodyA=self.snake, bodyB=self.obstacles, physicsClientId=c):
+                touched.add(self.obstacle_keys[cp[4]])
+        self.t_s += self.task.physics.control_period_s
+        return self._state(frozenset(touched))
+
+    def _state(self, touched: frozenset) -> BodyState:
+        c = self.client
+        pos, orn = p.getBasePositionAndOrientation(self.snake, physicsClientId=c)
+        links = p.getLinkStates(self.snake, self.joints, physicsClientId=c)
+        link_xy = np.array([pos[:2]] + [s[0][:2] for s in links])
+        yaw = p.getEulerFromQuaternion(orn)[2]
+        cx, cy = link_xy.mean(axis=0)
+        return BodyState((pos[0], pos[1]), yaw, (float(cx), float(cy)), body_heading(link_xy), link_xy, touched)
+
+    def joint_states(self) -> tuple[list[float], list[float]]:
+        """Joint angles (rad) and applied motor torques (N m)."""
+        js = p.getJointStates(self.snake, self.joints, physicsClientId=self.client)
+        return [s[0] for s in js], [s[3] for s in js]
