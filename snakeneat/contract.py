@@ -69,3 +69,18 @@ def servo_counts(angles_rad) -> list[int]:
 def heading_counts(heading_rad: float) -> int:
     """Body heading in radians to the int16 BODY_HEADING value."""
     return angle_to_counts(heading_rad, HEADING_LSB_RAD, HEADING_LIMIT_COUNTS)
+
+
+def input_scale(max_range_mm: int) -> np.float32:
+    """The float32 factor that maps millimetres to [0, 1]: the one constant the C bakes in."""
+    return np.float32(1.0 / max_range_mm)
+
+
+def scan_to_inputs(scan_mm: np.ndarray, max_range_mm: int) -> np.ndarray:
+    """Network inputs from used rays: proximity ``1 - min(mm, max) * scale`` in float32.
+
+    0 means nothing within range (or no return), 1 an obstacle at the sensor. Two float32
+    operations per ray, in this order, in the simulator, the C and the twin alike.
+    """
+    clamped = np.minimum(np.asarray(scan_mm, dtype=np.uint32), max_range_mm).astype(np.float32)
+    return np.float32(1.0) - clamped * input_scale(max_range_mm)

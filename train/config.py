@@ -169,11 +169,12 @@ def _validate(cfg: TaskConfig, source: str) -> None:
 
 
 def load_preset(name: str = "paper") -> TaskConfig:
+    """``paper`` is complete; every other preset is read on top of it."""
     path = PRESETS_DIR / f"{name}.toml"
     if not path.is_file():
         known = ", ".join(sorted(p.stem for p in PRESETS_DIR.glob("*.toml")))
         raise ConfigError(f"unknown task preset '{name}' (known: {known})")
-    return load(path)
+    return load(path, base=None if name == "paper" else load_preset("paper"))
 
 
 def load(path: str | Path, base: TaskConfig | None = None) -> TaskConfig:
@@ -186,3 +187,18 @@ def load(path: str | Path, base: TaskConfig | None = None) -> TaskConfig:
     except tomllib.TOMLDecodeError as e:
         raise ConfigError(f"{path}: not valid TOML: {e}") from None
     return _build(base.to_dict() if base else {}, data, str(path))
+
+
+def load_task(spec: str) -> TaskConfig:
+    """A preset name, or a TOML file read on top of the ``paper`` preset."""
+    if (PRESETS_DIR / f"{spec}.toml").is_file():
+        return load_preset(spec)
+    if Path(spec).suffix == ".toml" or Path(spec).exists():
+        return load(spec, base=load_preset("paper"))
+    known = ", ".join(sorted(p.stem for p in PRESETS_DIR.glob("*.toml")))
+    raise ConfigError(f"unknown task '{spec}' (presets: {known}; or a .toml file)")
+
+
+def from_dict(data: dict, source: str) -> TaskConfig:
+    """A complete task config from its ``to_dict()`` form (as stored in best.pkl)."""
+    return _build({}, data, source)

@@ -33,38 +33,56 @@ class AnalyticLidar:
         rects = np.array(layout.wall_rects(), dtype=np.float64)
         self._rmin = rects[:, :2]
         self._rmax = rects[:, 2:]
+        self._corridor = (*layout.corridor_x, *layout.corridor_y)
+        self._dirs: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+
+    def _unit(self, rays: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """cos and sin of the rays' angles relative to the head, cached per ray set."""
+        key = rays.tobytes()
+        if key not in self._dirs:
+            a = rays * contract.LIDAR_STEP_RAD
+            self._dirs[key] = (np.cos(a), np.sin(a))
+        return self._dirs[key]
+
+    def _walls(self, x: float, y: float, dx: np.ndarray, dy: np.ndarray) -> np.ndarray:
+        """Distance to the perimeter. From inside the corridor a ray leaves it through the
+        inner face it meets first; from anywhere else, the slab test against each wall."""
+        x0, x1, y0, y1 = self._corridor
+        with np.errstate(divide="ignore", invalid="ignore"):
+            if x0 < x < x1 and y0 < y < y1:
+                tx = np.where(dx > 0, (x1 - x) / dx, np.where(dx < 0, (x0 - x) / dx, np.inf))
+                ty = np.where(dy > 0, (y1 - y) / dy, np.where(dy < 0, (y0 - y) / dy, np.inf))
+                return np.minimum(tx, ty)
+            inv_x = 1.0 / dx
+            inv_y = 1.0 / dy
+            tx0 = np.outer(inv_x, self._rmin[:, 0] - x)
+            tx1 = np.outer(inv_x, self._rmax[:, 0] - x)
+            ty0 = np.outer(inv_y, self._rmin[:, 1] - y)
+            ty1 = np.outer(inv_y, self._rmax[:, 1] - y)
+        tnear = np.maximum(np.minimum(tx0, tx1), np.minimum(ty0, ty1))
+        tfar = np.minimum(np.maximum(tx0, tx1), np.maximum(ty0, ty1))
+        tnear[(tnear > tfar) | (tnear < 0)] = np.inf
+        return tnear.min(axis=1)
 
     def scan(self, x: float, y: float, yaw_rad: float, rays: np.ndarray = ALL_RAYS) -> np.ndarray:
-        ang = ray_angles(yaw_rad, rays)
-        dx, dy = np.cos(ang), np.sin(ang)
-        best = np.full(ang.shape, np.inf)
+        ca, sa = self._unit(rays)
+        cy, sy = np.cos(yaw_rad), np.sin(yaw_rad)
+        dx = ca * cy - sa * sy  # rotate the head-relative directions by the head's yaw
+        dy = sa * cy + ca * sy
+        best = np.full(dx.shape, np.inf)
         # circles within reach only: |centre - origin| - r < max range
         c = self._circles
         ox, oy = c[:, 0] - x, c[:, 1] - y
         near = np.hypot(ox, oy) - c[:, 2] < self.max_range_m
         if near.any():
             ox, oy, rr = ox[near], oy[near], c[near, 2]
-            # ray o + t d hits circle |p - c| = r: t^2 - 2 t (d.w) + |w|^2 - r^2 = 0, w = c - o
-            b = dx[:, None] * ox[None, :] + dy[:, None] * oy[None, :]
-            cc = (ox * ox + oy * oy - rr * rr)[None, :]
-            disc = b * b - cc
-            with np.errstate(invalid="ignore"):
-                sq = np.sqrt(disc)
-            t = b - sq
-            t = np.where((disc >= 0) & (t >= 0), t, np.inf)
-            best = np.minimum(best, t.min(axis=1))
-        # axis-aligned wall rectangles: slab method, entry distance
-        with np.errstate(divide="ignore", invalid="ignore"):
-            inv_x = 1.0 / dx
-            inv_y = 1.0 / dy
-            tx0 = (self._rmin[None, :, 0] - x) * inv_x[:, None]
-            tx1 = (self._rmax[None, :, 0] - x) * inv_x[:, None]
-            ty0 = (self._rmin[None, :, 1] - y) * inv_y[:, None]
-            ty1 = (self._rmax[None, :, 1] - y) * inv_y[:, None]
-        tnear = np.maximum(np.minimum(tx0, tx1), np.minimum(ty0, ty1))
-        tfar = np.minimum(np.maximum(tx0, tx1), np.maximum(ty0, ty1))
-        hit = (tnear <= tfar) & (tnear >= 0)
-        best = np.minimum(best, np.where(hit, tnear, np.inf).min(axis=1))
+            # ray o + t d hits circle |p - c| = r where t^2 - 2 t (d.w) + |w|^2 - r^2 = 0, w = c - o
+            b = np.outer(dx, ox) + np.outer(dy, oy)
+            disc = b * b - (ox * ox + oy * oy - rr * rr)
+            t = b - np.sqrt(np.maximum(disc, 0.0))
+            t[(disc < 0) | (t < 0)] = np.inf
+            best = t.min(axis=1)
+        best = np.minimum(best, self._walls(x, y, dx, dy))
         best[best > self.max_range_m] = np.inf
         return best
 

@@ -44,6 +44,11 @@ class RobotSpec:
     joint_torque_limit_nm: float = 1.5
     # no-load speed of the same class of servo (59 rpm)
     joint_speed_limit_rad_s: float = 6.0
+    # The servo closes 1/time_constant of its position error per second. PyBullet's position
+    # motor takes a per-physics-step gain (kp = dt / time_constant); fixing the time constant
+    # instead of kp keeps the servo, and so the gait, the same at any physics rate.
+    # 41.7 ms is PyBullet's default kp 0.1 at 240 Hz.
+    servo_time_constant_s: float = 240.0 ** -1 / 0.1
     wheel_model: str = "friction"
     # friction coefficient across the link (the wheel's grip) and the along/across ratio
     lateral_friction: float = 1.0

@@ -5,8 +5,9 @@ One ``World`` owns one PyBullet client and is reused across episodes: ``reset()`
 previous episode's contacts or motor state behind, so any evaluation order gives the
 same results bit for bit.
 
-All obstacles live in one static multibody, one link each, so a single
-``getContactPoints(snake, obstacles)`` per physics step names every obstacle touched.
+Every obstacle is a static body of its own; ``obstacle_keys`` maps body ids to what they
+are (a cylinder, the beacon, or one side of the wall), so one ``getContactPoints(snake)``
+per physics step names every obstacle touched.
 """
 
 from __future__ import annotations
@@ -36,15 +37,19 @@ class BodyState:
     touched: frozenset  # obstacle keys in contact during the step
 
 
-def body_heading(link_xy: np.ndarray) -> float:
+def body_heading(link_xy) -> float:
     """Heading of the whole body about +y from the mean link direction (tail to head).
 
     The head's own yaw sways about +-50 degrees with the gait; the mean of the unit vectors
-    from each link to the one in front of it does not.
+    from each link to the one in front of it does not. Plain floats: for 9 points this is
+    several times faster than numpy.
     """
-    d = link_xy[:-1] - link_xy[1:]
-    d = d / np.linalg.norm(d, axis=1, keepdims=True)
-    mx, my = d.mean(axis=0)
+    mx = my = 0.0
+    for (xa, ya), (xb, yb) in zip(link_xy[:-1], link_xy[1:]):
+        dx, dy = xa - xb, ya - yb
+        n = math.hypot(dx, dy)
+        mx += dx / n
+        my += dy / n
     return math.atan2(-mx, my)
 
 
@@ -60,9 +65,8 @@ class World:
         self.task = task
         self.robot = robot or robot_mod.RobotSpec()
         self.client = p.connect(p.DIRECT)
-        self.obstacle_keys: list[tuple[str, int]] = []
+        self.obstacle_keys: dict[int, tuple[str, int]] = {}
         self.snake = -1
-        self.obstacles = -1
         self.joints = list(range(self.robot.num_joints))
         self.reset()
 
@@ -85,7 +89,10 @@ class World:
         p.resetSimulation(physicsClientId=c)
         p.setGravity(0, 0, -ph.gravity_m_s2, physicsClientId=c)
         p.setTimeStep(1.0 / ph.physics_hz, physicsClientId=c)
-        p.setPhysicsEngineParameter(numSolverIterations=ph.solver_iterations, physicsClientId=c)
+        # deterministicOverlappingPairs sorts the broadphase pairs: without it the contact
+        # order, and so the trajectory, can depend on how the pair cache was filled
+        p.setPhysicsEngineParameter(numSolverIterations=ph.solver_iterations, deterministicOverlappingPairs=1,
+                                    physicsClientId=c)
         p.loadURDF(pybullet_data.getDataPath() + "/plane.urdf", physicsClientId=c)
         self._build_obstacles()
         x, y = self.layout.start
@@ -133,31 +140,30 @@ class World:
             shapes.append(p.createCollisionShape(p.GEOM_BOX, halfExtents=[(x1 - x0) / 2, (y1 - y0) / 2, h], physicsClientId=c))
             positions.append(((x0 + x1) / 2, (y0 + y1) / 2, h))
             keys.append(("wall", side))
-        n = len(shapes)
-        self.obstacles = p.createMultiBody(
-            baseMass=0, baseCollisionShapeIndex=-1, basePosition=[0, 0, 0],
-            linkMasses=[0] * n, linkCollisionShapeIndices=shapes, linkVisualShapeIndices=[-1] * n,
-            linkPositions=positions, linkOrientations=[[0, 0, 0, 1]] * n,
-            linkInertialFramePositions=[[0, 0, 0]] * n, linkInertialFrameOrientations=[[0, 0, 0, 1]] * n,
-            linkParentIndices=[0] * n, linkJointTypes=[p.JOINT_FIXED] * n, linkJointAxis=[[0, 0, 1]] * n,
-            physicsClientId=c,
-        )
-        self.obstacle_keys = keys
+        # one static rigid body per obstacle: static bodies cost the solver nothing, where
+        # the links of one obstacle multibody were integrated every step (+50% per step)
+        self.obstacle_keys = {}
+        for shape, pos, key in zip(shapes, positions, keys):
+            body = p.createMultiBody(baseMass=0, baseCollisionShapeIndex=shape, basePosition=pos, physicsClientId=c)
+            self.obstacle_keys[body] = key
 
     # -- stepping -------------------------------------------------------------------------
     def apply_servo_counts(self, counts: list[int]) -> BodyState:
         """Command the joints (int16 counts of the contract) and simulate one control period."""
         c = self.client
         targets = [k * contract.SERVO_LSB_RAD for k in counts]
+        kp = 1.0 / (self.task.physics.physics_hz * self.robot.servo_time_constant_s)
         for j, target in zip(self.joints, targets):
-            p.setJointMotorControl2(self.snake, j, p.POSITION_CONTROL, targetPosition=target,
+            p.setJointMotorControl2(self.snake, j, p.POSITION_CONTROL, targetPosition=target, positionGain=kp,
                                     force=self.robot.joint_torque_limit_nm,
                                     maxVelocity=self.robot.joint_speed_limit_rad_s, physicsClientId=c)
         touched = set()
         for _ in range(self.task.physics.substeps):
             p.stepSimulation(physicsClientId=c)
-            for cp in p.getContactPoints(bodyA=self.snake, bodyB=self.obstacles, physicsClientId=c):
-                touched.add(self.obstacle_keys[cp[4]])
+            for cp in p.getContactPoints(bodyA=self.snake, physicsClientId=c):
+                key = self.obstacle_keys.get(cp[2])
+                if key is not None:
+                    touched.add(key)
         self.t_s += self.task.physics.control_period_s
         return self._state(frozenset(touched))
 
@@ -165,10 +171,11 @@ class World:
         c = self.client
         pos, orn = p.getBasePositionAndOrientation(self.snake, physicsClientId=c)
         links = p.getLinkStates(self.snake, self.joints, physicsClientId=c)
-        link_xy = np.array([pos[:2]] + [s[0][:2] for s in links])
+        pts = [(pos[0], pos[1])] + [(s[0][0], s[0][1]) for s in links]
+        n = len(pts)
+        centroid = (sum(q[0] for q in pts) / n, sum(q[1] for q in pts) / n)
         yaw = p.getEulerFromQuaternion(orn)[2]
-        cx, cy = link_xy.mean(axis=0)
-        return BodyState((pos[0], pos[1]), yaw, (float(cx), float(cy)), body_heading(link_xy), link_xy, touched)
+        return BodyState((pos[0], pos[1]), yaw, centroid, body_heading(pts), np.array(pts), touched)
 
     def joint_states(self) -> tuple[list[float], list[float]]:
         """Joint angles (rad) and applied motor torques (N m)."""

@@ -1,0 +1,38 @@
+"""snake-bench: benchmarks measured side by side in one run, reported as ratios (JSON with --json)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="snake-bench", description=__doc__)
+    sub = ap.add_subparsers(dest="what", required=True)
+    sim = sub.add_parser("sim", help="paper-style simulation path against the training path; gait speed per physics rate")
+    sim.add_argument("--steps", type=int, default=200, help="control steps per path (default: 200)")
+    sim.add_argument("--seed", type=int, default=1, help="seed of the paper-config genome that drives both paths")
+    sim.add_argument("--repeats", type=int, default=3, help="interleaved repeats of each path; the best counts (default: 3)")
+    for p in (sim,):
+        p.add_argument("--json", action="store_true", help="one JSON object on stdout, progress on stderr")
+    args = ap.parse_args(argv)
+    log = (lambda s: print(s, file=sys.stderr, flush=True))
+    if args.what == "sim":
+        if args.steps < 1 or args.repeats < 1:
+            print("snake-bench: error: --steps and --repeats must be at least 1", file=sys.stderr)
+            return 2
+        from snakeneat.bench import sim as bench_sim
+        result = bench_sim.run(steps=args.steps, seed=args.seed, repeats=args.repeats, log=log)
+    result["machine"] = {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version()}
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(json.dumps(result, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

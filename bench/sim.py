@@ -1,0 +1,143 @@
+"""``snake-bench sim``: the paper-style simulation path against the training path, side by side.
+
+(a) paper-style: PyBullet's defaults (240 Hz, 50 solver iterations), the paper's walls of 0.5 m cubes, PyBullet ``rayTestBatch``
+    over all 360 rays, neat-python's ``FeedForwardNetwork.activate`` (float64);
+(b) training: the shipped task preset (60 Hz, 25 solver iterations, analytic 2-D caster over the 120 used
+    rays, the float32 ``FastNet``).
+Both drive the same 120-40-2 full_direct genome of the paper config through the same
+episode prefix. Then the gait on open ground at each physics rate: speed at omega 0.5, 1.5,
+2.5 and turning rate for each offset placement.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import neat
+import numpy as np
+
+from snakeneat import contract
+from snakeneat.train import arena as arena_mod
+from snakeneat.train import config as task_mod
+from snakeneat.train.gait import Serpenoid, map_outputs
+from snakeneat.train.lidar import ALL_RAYS, USED_RAYS, AnalyticLidar, PyBulletLidar
+from snakeneat.train.fastnet import FastNet
+from snakeneat.train.neat_setup import PAPER_CONFIG, load_neat_config
+from snakeneat.train.world import World
+
+OMEGAS = (0.5, 1.5, 2.5)
+
+
+def _paper_genome(seed: int):
+    cfg = load_neat_config(PAPER_CONFIG)
+    pop = neat.Population(cfg, seed=seed)
+    return pop.population[min(pop.population)], cfg
+
+
+def control_loop_rate(task, path: str, genome, neat_config, steps: int) -> dict:
+    """Control steps per second of one path over ``steps`` steps of the paper arena."""
+    layout = arena_mod.load_layout("paper")
+    world = World(layout, task, wall_geometry="cubes" if path == "paper" else "boxes")
+    gait = Serpenoid(task.gait, world.robot.num_joints, task.physics.control_period_s)
+    max_mm = task.lidar.max_range_mm
+    if path == "paper":
+        lidar = PyBulletLidar(world.client, task.lidar.max_range_m, task.lidar.mount_height_m, world.snake)
+        net = neat.nn.FeedForwardNetwork.create(genome, neat_config)
+    else:
+        lidar = AnalyticLidar(layout, task.lidar.max_range_m)
+        net = FastNet(genome, neat_config)
+    state = world._state(frozenset())
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        if path == "paper":
+            scan = contract.ranges_to_mm(lidar.scan(*state.head_xy, state.head_yaw_rad, ALL_RAYS), task.lidar.max_range_m)
+            x = contract.scan_to_inputs(contract.used_rays(scan), max_mm)
+            o1, o2 = net.activate(x.astype(np.float64).tolist())
+        else:
+            scan = contract.ranges_to_mm(lidar.scan(*state.head_xy, state.head_yaw_rad, USED_RAYS), task.lidar.max_range_m)
+            o1, o2 = net.activate(contract.scan_to_inputs(scan, max_mm))
+        omega, phi0 = map_outputs(float(o1), float(o2), task.mapping)
+        state = world.apply_servo_counts(contract.servo_counts(gait.step(omega, phi0)))
+    dt = time.perf_counter() - t0
+    world.close()
+    return {"steps": steps, "seconds": dt, "steps_per_s": steps / dt, "ms_per_step": 1e3 * dt / steps}
+
+
+
+
+def _open_layout() -> arena_mod.Layout:
+    base = arena_mod.load_layout("paper")
+    return dataclasses.replace(base, name="open", cylinders=(), corridor_x=(-40.0, 40.0), corridor_y=(-40.0, 40.0),
+                               start=(0.0, 0.0), goal=(0.0, 39.0))
+
+
+def gait_measure(task, omega: float, phi0: float, periods: int = 3) -> tuple[float, float]:
+    """Speed (m/s) of the centroid and turning rate (deg/s, anticlockwise +) on open ground,
+    measured over whole gait periods after one period of settling."""
+    world = World(_open_layout(), task)
+    gait = Serpenoid(task.gait, world.robot.num_joints, task.physics.control_period_s)
+    dt = task.physics.control_period_s
+    n = max(1, round(2 * math.pi / omega / dt))
+    for _ in range(n):
+        state = world.apply_servo_counts(contract.servo_counts(gait.step(omega, phi0)))
+    c0 = np.array(state.centroid_xy)
+    headings = [state.heading_rad]
+    for _ in range(periods * n):
+        state = world.apply_servo_counts(contract.servo_counts(gait.step(omega, phi0)))
+        headings.append(state.heading_rad)
+    world.close()
+    t = periods * n * dt
+    turned = np.unwrap(headings)
+    return float(np.linalg.norm(np.array(state.centroid_xy) - c0) / t), float(math.degrees(turned[-1] - turned[0]) / t)
+
+
+def run(steps: int = 200, seed: int = 1, repeats: int = 3, log=print) -> dict:
+    training = task_mod.load_preset("paper")
+    # the paper's simulation: PyBullet's defaults (240 Hz, 50 solver iterations)
+    paper_physics = {"physics_hz": 240, "solver_iterations": 50}
+    paper_style = training.replace(physics=paper_physics, lidar={"backend": "pybullet"})
+    genome, neat_config = _paper_genome(seed)
+    log(f"control loop: {steps} steps of the paper arena, each path in turn, best of {repeats}")
+    # interleaved repeats, best of each: load from other processes on a shared machine only
+    # ever slows a repeat down, so the fastest is the least disturbed
+    runs_a, runs_b = [], []
+    for _ in range(repeats):
+        runs_a.append(control_loop_rate(paper_style, "paper", genome, neat_config, steps))
+        runs_b.append(control_loop_rate(training, "training", genome, neat_config, steps))
+    a = dict(min(runs_a, key=lambda r: r["seconds"]), repeats=repeats)
+    b = dict(min(runs_b, key=lambda r: r["seconds"]), repeats=repeats)
+    out = {
+        "benchmark": "sim",
+        "paper_style": dict(a, physics_hz=240, solver_iterations=50, lidar="pybullet rayTestBatch, 360 rays", network="neat-python activate (float64)",
+                            walls="0.5 m cubes"),
+        "training": dict(b, physics_hz=training.physics.physics_hz, solver_iterations=training.physics.solver_iterations, lidar="analytic 2-D caster, 120 rays", network="FastNet float32",
+                         walls="one box per side"),
+        "ratio": b["steps_per_s"] / a["steps_per_s"],
+        "gait": {},
+    }
+    log(f"  paper-style {a['steps_per_s']:.0f} steps/s, training {b['steps_per_s']:.0f} steps/s, ratio {out['ratio']:.1f}x")
+    log("gait on open ground, the paper-style physics (240 Hz, 50 iterations) against the training physics")
+    ref240 = training.replace(physics=paper_physics)
+    speeds = []
+    for omega in OMEGAS:
+        s240, _ = gait_measure(ref240, omega, 0.0)
+        s, _ = gait_measure(training, omega, 0.0)
+        dev = (s - s240) / s240
+        speeds.append({"omega": omega, "speed_240hz_m_s": s240, "speed_training_m_s": s, "deviation": dev})
+        log(f"  omega {omega}: {s240:.3f} m/s at 240 Hz, {s:.3f} m/s at {training.physics.physics_hz} Hz ({100 * dev:+.1f}%)")
+    out["gait"]["speed"] = speeds
+    out["gait"]["speed_within_10pct"] = all(abs(r["deviation"]) <= 0.10 for r in speeds)
+    turning = []
+    for placement, scale, phi0s in (("head", 1.0, (-1.0, 1.0)), ("all", 1.0, (-0.3, 0.3))):
+        for phi0 in phi0s:
+            row = {"offset_joints": placement, "phi0": phi0}
+            for label, t in (("240hz", ref240), ("training", training)):
+                t = t.replace(gait={"offset_joints": placement, "offset_scale": scale})
+                row[f"turn_{label}_deg_s"] = gait_measure(t, 2.0, phi0)[1]
+            turning.append(row)
+            log(f"  phi0 {phi0:+.1f} on {placement}: {row['turn_240hz_deg_s']:+.1f} deg/s at 240 Hz, "
+                f"{row['turn_training_deg_s']:+.1f} deg/s at {training.physics.physics_hz} Hz (omega 2.0)")
+    out["gait"]["turning"] = turning
+    return out

@@ -1,0 +1,115 @@
+"""snake-eval: run a controller in the simulated arena and report the paper's metrics."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+from pathlib import Path
+
+from snakeneat.train import arena as arena_mod
+from snakeneat.train import config as task_mod
+from snakeneat.train import genome_io, plots
+from snakeneat.train.baselines import BASELINES
+from snakeneat.train.env import SnakeEnv
+from snakeneat.train.episode import run_episode
+from snakeneat.train.neat_controller import NeatController
+
+SUMMARY_KEYS = ("steps", "routing_time_10ms_s", "collisions", "fitness", "final_distance_m", "path_length_m")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="snake-eval", description=__doc__)
+    ap.add_argument("genome", nargs="?", help="a trained controller: best.pkl or best.json (or a bare genome pickle with --config)")
+    ap.add_argument("--controller", choices=sorted(BASELINES), help="a baseline instead of a genome")
+    ap.add_argument("--config", help="NEAT config for a bare pickled genome")
+    ap.add_argument("--arena", default="paper", help="paper, random:SEED or a layout file (default: paper)")
+    ap.add_argument("--task", default=None, help="task preset or TOML (default: the genome's own, else paper)")
+    ap.add_argument("--runs", type=int, default=1, help="episodes; with more than one, the start pose is jittered (default: 1)")
+    ap.add_argument("--jitter", default="0.02,2", help="start jitter for --runs > 1: metres,degrees, uniform (default: 0.02,2)")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the first run's jitter; run k uses seed + k (default: 0)")
+    ap.add_argument("--plot", type=Path, default=None, help="trajectory PNG (default: out/trajectory-CONTROLLER-ARENA.png)")
+    ap.add_argument("--json", action="store_true", help="one JSON object on stdout, human output on stderr")
+    return ap
+
+
+def _fail(msg: str) -> int:
+    print(f"snake-eval: error: {msg}", file=sys.stderr)
+    return 2
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    if (args.genome is None) == (args.controller is None):
+        return _fail("give either a genome file or --controller straight|reactive")
+    if args.runs < 1:
+        return _fail("--runs must be at least 1")
+    try:
+        jitter = tuple(float(v) for v in args.jitter.split(","))
+        if len(jitter) != 2:
+            raise ValueError
+    except ValueError:
+        return _fail(f"--jitter must be METRES,DEGREES, not {args.jitter!r}")
+    try:
+        layout = arena_mod.load_layout(args.arena)
+        size = None
+        if args.controller:
+            task = task_mod.load_task(args.task or "paper")
+            controller = BASELINES[args.controller]()
+            name = args.controller
+        else:
+            genome, neat_config, _text, task_dict, _arena = genome_io.load_controller(args.genome, args.config)
+            if args.task:
+                task = task_mod.load_task(args.task)
+            elif task_dict:
+                task = task_mod.from_dict(task_dict, f"{args.genome} (task)")
+            else:
+                task = task_mod.load_preset("paper")
+            gc = neat_config.genome_config
+            if gc.num_inputs != 120 or gc.num_outputs != 2:
+                raise genome_io.GenomeFileError(f"{args.genome}: config has {gc.num_inputs} inputs and {gc.num_outputs} outputs; the controller needs 120 and 2")
+            controller = NeatController(genome, neat_config, task)
+            size = genome_io.controller_size(genome, neat_config)
+            name = "neat"
+    except (ValueError, OSError) as e:
+        return _fail(str(e))
+
+    env = SnakeEnv(layout, task, goal_radius="eval", start_jitter=jitter if args.runs > 1 else (0.0, 0.0))
+    runs, traces = [], []
+    for k in range(args.runs):
+        m, trace = run_episode(env, controller, seed=args.seed + k, record=True)
+        m["controller"] = name
+        runs.append(m)
+        traces.append(trace)
+        print(f"run {k + 1}/{args.runs}: {'GOAL' if m['reached_goal'] else 'no goal'}, {m['steps']} steps, "
+              f"{m['collisions']} collisions, fitness {m['fitness']:.1f}, {m['final_distance_m']:.2f} m to go", file=sys.stderr)
+    env.close()
+    result = dict(runs[0]) if args.runs == 1 else _summary(name, layout.name, runs)
+    if size:
+        result.update(size)
+    plot = args.plot or Path("out") / f"trajectory-{name}-{layout.name.replace(':', '')}.png"
+    plots.trajectory(layout, {f"{name} run {k + 1}": t.head_xy for k, t in enumerate(traces)}, plot,
+                     title=f"{name} in {layout.name}")
+    result["trajectory_png"] = str(plot)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        for k, v in result.items():
+            if k != "runs":
+                print(f"{k:22s} {v}")
+    return 0
+
+
+def _summary(name: str, arena: str, runs: list[dict]) -> dict:
+    out = {"controller": name, "arena": arena, "runs": runs, "reached_goal": all(r["reached_goal"] for r in runs),
+           "success_rate": sum(r["reached_goal"] for r in runs) / len(runs)}
+    for key in SUMMARY_KEYS:
+        vals = [float(r[key]) for r in runs]
+        out[f"{key}_mean"] = statistics.fmean(vals)
+        out[f"{key}_std"] = statistics.pstdev(vals)
+    return out
+
+
+if __name__ == "__main__":
+    sys.exit(main())

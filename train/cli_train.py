@@ -1,0 +1,75 @@
+"""snake-train: evolve a controller with neat-python in the PyBullet world."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+from snakeneat.train import arena as arena_mod
+from snakeneat.train import config as task_mod
+from snakeneat.train import neat_setup
+from snakeneat.train.executors import PoolExecutor, RayExecutor, SerialExecutor
+from snakeneat.train.trainer import Interrupted, train
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="snake-train", description=__doc__)
+    ap.add_argument("--config", default=str(neat_setup.PAPER_CONFIG), help="NEAT config (default: the paper's, train/configs/paper.ini)")
+    ap.add_argument("--task", default="paper", help="task preset name (paper, steer) or a task TOML file (default: paper)")
+    ap.add_argument("--arena", default="paper", help="layout(s): paper, random:SEED, a file, or a comma list like paper,random:101-104")
+    ap.add_argument("--generations", type=int, default=100, help="generations to run at most (default: 100)")
+    ap.add_argument("--seed", type=int, default=1, help="random seed of the evolution (default: 1)")
+    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="worker processes (default: all cores); 1 = in this process")
+    ap.add_argument("--executor", choices=["local", "ray"], default="local", help="local processes or a Ray cluster")
+    ap.add_argument("--address", default=None, help="Ray cluster address (with --executor ray; default: start a local Ray)")
+    ap.add_argument("--out", required=True, type=Path, help="output folder: best.pkl, best.json, statistics.csv, fitness.png, run.json, checkpoint")
+    ap.add_argument("--resume", action="store_true", help="continue from the checkpoint in --out")
+    ap.add_argument("--keep-going", action="store_true",
+                    help="run all --generations even after the config's fitness_threshold is reached (the best genome is kept)")
+    ap.add_argument("--checkpoint-every", type=int, default=5, help="generations between checkpoints (default: 5)")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        if args.generations < 1 or args.workers < 1 or args.checkpoint_every < 1:
+            raise ValueError("--generations, --workers and --checkpoint-every must be at least 1")
+        neat_config = neat_setup.load_neat_config(args.config)
+        neat_text = Path(args.config).read_text()
+        if args.keep_going:
+            neat_config.no_fitness_termination = True
+        task = task_mod.load_task(args.task)
+        arenas = arena_mod.parse_arena_list(args.arena)
+    except (ValueError, OSError) as e:
+        print(f"snake-train: error: {e}", file=sys.stderr)
+        return 2
+    if args.executor == "ray":
+        try:
+            executor = RayExecutor(arenas, task, neat_config, args.workers, args.address)
+        except RuntimeError as e:
+            print(f"snake-train: error: {e}", file=sys.stderr)
+            return 2
+    elif args.workers == 1:
+        executor = SerialExecutor(arenas, task, neat_config)
+    else:
+        executor = PoolExecutor(arenas, task, neat_config, args.workers)
+    command = ["snake-train"] + (argv if argv is not None else sys.argv[1:])
+    try:
+        state = train(neat_config=neat_config, neat_config_text=neat_text, task=task, arena_spec=args.arena,
+                      executor=executor, generations=args.generations, seed=args.seed, out_dir=args.out,
+                      resume=args.resume, checkpoint_every=args.checkpoint_every, command=command)
+    except Interrupted:
+        return 130
+    finally:
+        executor.close()
+    best = state.population.best_genome
+    print(f"snake-train: done, {len(state.stats)} generations, best fitness {best.fitness:.1f}; "
+          f"first goal at generation {state.first_goal_generation}; wrote {args.out}/best.pkl", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,70 @@
+"""Where genomes are evaluated: in this process, a pool of worker processes, or a Ray cluster.
+
+Every executor returns results in the order of the genomes it was given, so the run is the
+same bit for bit whichever one evaluates it.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+
+from snakeneat.train import evaluate as ev
+
+
+class SerialExecutor:
+    def __init__(self, arenas, task, neat_config):
+        ev.init_worker(arenas, task, neat_config)
+
+    def map(self, genomes):
+        for g in genomes:
+            yield ev.evaluate(g)
+
+    def close(self):
+        for env in ev._WORKER.get("envs", []):
+            env.close()
+
+
+class PoolExecutor:
+    """``workers`` spawned processes, each with its own PyBullet worlds built once."""
+
+    def __init__(self, arenas, task, neat_config, workers: int):
+        ctx = mp.get_context("spawn")
+        self.pool = ctx.Pool(workers, initializer=ev.init_worker, initargs=(arenas, task, neat_config))
+
+    def map(self, genomes):
+        return self.pool.imap(ev.evaluate, genomes, chunksize=1)
+
+    def close(self):
+        self.pool.terminate()
+        self.pool.join()
+
+
+class RayExecutor:
+    """One Ray actor per worker, each holding its worlds; genomes go out round-robin."""
+
+    def __init__(self, arenas, task, neat_config, workers: int, address: str | None):
+        try:
+            import ray
+        except ImportError:
+            raise RuntimeError("--executor ray needs Ray: pip install 'snake-neat[ray]'") from None
+        self.ray = ray
+        ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
+
+        @ray.remote
+        class Worker:
+            def __init__(self):
+                ev.init_worker(arenas, task, neat_config)
+
+            def evaluate(self, genome):
+                return ev.evaluate(genome)
+
+        self.actors = [Worker.remote() for _ in range(workers)]
+
+    def map(self, genomes):
+        refs = [self.actors[i % len(self.actors)].evaluate.remote(g) for i, g in enumerate(genomes)]
+        for ref in refs:
+            yield self.ray.get(ref)
+
+    def close(self):
+        for a in self.actors:
+            self.ray.kill(a)

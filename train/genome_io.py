@@ -1,0 +1,171 @@
+"""The trained-controller files: best.pkl (genome + configs) and best.json (the same, plain).
+
+best.pkl holds a dict of builtins and one ``neat.DefaultGenome``: the NEAT config as ini text,
+the task config as a dict, the arena spec. Loading uses a restricted unpickler that admits
+only neat-python's genome and gene classes and plain builtins, so a crafted pickle cannot
+run code.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import os
+import pickle
+import tempfile
+from pathlib import Path
+
+import neat
+
+FORMAT = "snake-neat-controller/1"
+
+
+class GenomeFileError(ValueError):
+    """A controller file is missing, unreadable, unsafe or not what it should be."""
+
+
+_ALLOWED = {
+    ("neat.genome", "DefaultGenome"),
+    ("neat.genes", "DefaultNodeGene"),
+    ("neat.genes", "DefaultConnectionGene"),
+    ("builtins", "set"),
+    ("builtins", "frozenset"),
+    ("collections", "OrderedDict"),
+}
+
+
+class _SafeUnpickler(pickle.Unpickler):
+    def find_class(self, module: str, name: str):
+        if (module, name) in _ALLOWED:
+            return super().find_class(module, name)
+        raise GenomeFileError(f"refusing to unpickle {module}.{name}: only neat-python genomes and builtins are allowed")
+
+
+def safe_load_pickle(path: str | Path):
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except OSError as e:
+        raise GenomeFileError(f"{path}: {e.strerror}") from None
+    try:
+        return _SafeUnpickler(io.BytesIO(data)).load()
+    except GenomeFileError as e:
+        raise GenomeFileError(f"{path}: {e}") from None
+    except Exception as e:
+        raise GenomeFileError(f"{path}: not a readable pickle ({type(e).__name__}: {e})") from None
+
+
+def write_atomic(path: str | Path, data: bytes | str) -> None:
+    """Write to a temp file beside ``path`` and rename it over, so a failure leaves no half file."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data.encode() if isinstance(data, str) else data)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def genome_to_dict(genome) -> dict:
+    nodes = {str(k): {"bias": n.bias, "response": n.response, "activation": n.activation, "aggregation": n.aggregation,
+                      "time_constant": getattr(n, "time_constant", 1.0)}
+             for k, n in sorted(genome.nodes.items())}
+    conns = [{"in": k[0], "out": k[1], "weight": c.weight, "enabled": bool(c.enabled),
+              "innovation": getattr(c, "innovation", None)} for k, c in genome.connections.items()]
+    return {"key": genome.key, "fitness": genome.fitness, "nodes": nodes, "connections": conns}
+
+
+def genome_from_dict(d: dict, genome_config) -> neat.DefaultGenome:
+    """Rebuild a genome; connection order is kept (neat-python evaluates links in it)."""
+    g = neat.DefaultGenome(d["key"])
+    g.fitness = d.get("fitness")
+    for k, n in d["nodes"].items():
+        node = neat.genes.DefaultNodeGene(int(k))
+        node.bias, node.response = float(n["bias"]), float(n["response"])
+        node.activation, node.aggregation = n["activation"], n["aggregation"]
+        node.time_constant = float(n.get("time_constant", 1.0))
+        g.nodes[int(k)] = node
+    for c in d["connections"]:
+        key = (int(c["in"]), int(c["out"]))
+        cg = neat.genes.DefaultConnectionGene(key, innovation=c.get("innovation"))
+        cg.weight, cg.enabled = float(c["weight"]), bool(c["enabled"])
+        g.connections[key] = cg
+    return g
+
+
+def controller_record(genome, neat_config_text: str, task: dict, arena: str) -> dict:
+    return {"format": FORMAT, "genome": genome, "neat_config": neat_config_text, "task": task, "arena": arena}
+
+
+def save_controller(out_dir: Path, genome, neat_config_text: str, task: dict, arena: str) -> None:
+    rec = controller_record(genome, neat_config_text, task, arena)
+    write_atomic(out_dir / "best.pkl", pickle.dumps(rec, protocol=4))
+    plain = dict(rec, genome=genome_to_dict(genome))
+    write_atomic(out_dir / "best.json", json.dumps(plain, indent=1) + "\n")
+
+
+def sha256_text(text: str) -> str:
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def load_controller(path: str | Path, neat_config_path: str | Path | None = None):
+    """Read best.pkl, best.json, or a bare pickled genome plus ``neat_config_path``.
+
+    Returns (genome, neat.Config, neat config text, task dict or None, arena or None).
+    """
+    from snakeneat.train.neat_setup import load_neat_config
+
+    path = Path(path)
+    if not path.is_file():
+        raise GenomeFileError(f"{path}: no such file")
+    if path.suffix == ".json":
+        try:
+            rec = json.loads(path.read_text())
+        except (json.JSONDecodeError, UnicodeDecodeError) as e:
+            raise GenomeFileError(f"{path}: not valid JSON ({e})") from None
+        if not isinstance(rec, dict) or rec.get("format") != FORMAT:
+            raise GenomeFileError(f"{path}: not a snake-neat controller file (format {FORMAT})")
+    else:
+        rec = safe_load_pickle(path)
+        if isinstance(rec, neat.DefaultGenome):
+            if neat_config_path is None:
+                raise GenomeFileError(f"{path}: a bare genome needs its NEAT config: pass --config FILE")
+            rec = {"format": FORMAT, "genome": rec, "neat_config": Path(neat_config_path).read_text(), "task": None, "arena": None}
+        if not isinstance(rec, dict) or rec.get("format") != FORMAT or not isinstance(rec.get("genome"), neat.DefaultGenome):
+            raise GenomeFileError(f"{path}: not a snake-neat controller file nor a neat-python genome")
+    text = rec["neat_config"] if neat_config_path is None else Path(neat_config_path).read_text()
+    fd, tmp = tempfile.mkstemp(suffix=".ini")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        config = load_neat_config(tmp, controller_shape=False)
+    finally:
+        os.unlink(tmp)
+    genome = rec["genome"]
+    if isinstance(genome, dict):
+        try:
+            genome = genome_from_dict(genome, config.genome_config)
+        except (KeyError, TypeError, ValueError) as e:
+            raise GenomeFileError(f"{path}: malformed genome ({type(e).__name__}: {e})") from None
+    gc = config.genome_config
+    wanted = set(gc.output_keys)
+    if not wanted <= set(genome.nodes):
+        raise GenomeFileError(f"{path}: genome lacks output nodes {sorted(wanted - set(genome.nodes))} of its config")
+    bad_inputs = {k[0] for k in genome.connections if k[0] < 0} - set(gc.input_keys)
+    if bad_inputs:
+        raise GenomeFileError(f"{path}: genome uses inputs {sorted(bad_inputs)} its config ({gc.num_inputs} inputs) does not have")
+    return genome, config, text, rec.get("task"), rec.get("arena")
+
+
+def controller_size(genome, config) -> dict:
+    """Parameters as the paper counts them: enabled weights, biases and responses in use."""
+    net = neat.nn.FeedForwardNetwork.create(genome, config)
+    weights = sum(len(links) for *_, links in net.node_evals)
+    nodes = len(net.node_evals)
+    params = weights + 2 * nodes
+    return {"parameters": params, "weights": weights, "nodes": nodes, "size_kb": round(params * 4 / 1024, 2)}

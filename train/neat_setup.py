@@ -1,0 +1,78 @@
+"""Loading and checking a neat-python config, and the crossover speed fix.
+
+neat-python 2.0 silently ignores misspelled keys in [DefaultGenome]; a run with a typo
+would train something other than what the file says. ``load_neat_config`` refuses any key
+neat-python does not read, and a shape that does not match the sensor contract.
+"""
+
+from __future__ import annotations
+
+import configparser
+import contextlib
+from pathlib import Path
+
+import neat
+
+from snakeneat import contract
+
+CONFIGS_DIR = Path(__file__).parent / "configs"
+PAPER_CONFIG = CONFIGS_DIR / "paper.ini"
+
+
+class NeatConfigError(ValueError):
+    """A NEAT config file is wrong; the message names the file and the problem."""
+
+
+def load_neat_config(path: str | Path, controller_shape: bool = True) -> neat.Config:
+    """Read and validate ``path``. ``controller_shape``: insist on 120 inputs and 2 outputs."""
+    path = Path(path)
+    if not path.is_file():
+        raise NeatConfigError(f"{path}: no such NEAT config file")
+    parser = configparser.ConfigParser()
+    try:
+        parser.read(path)
+    except configparser.Error as e:
+        raise NeatConfigError(f"{path}: not a valid ini file: {e.message.splitlines()[0]}") from None
+    try:
+        config = neat.Config(neat.DefaultGenome, neat.DefaultReproduction, neat.DefaultSpeciesSet,
+                             neat.DefaultStagnation, str(path))
+    except Exception as e:  # neat raises RuntimeError, ValueError, KeyError ... with multi-line text
+        raise NeatConfigError(f"{path}: {str(e).splitlines()[0] if str(e) else type(e).__name__}") from None
+    if parser.has_section("DefaultGenome"):
+        known = {p.name for p in config.genome_config._params}
+        for key in parser["DefaultGenome"]:
+            if key not in known:
+                raise NeatConfigError(f"{path}: unknown key '{key}' in [DefaultGenome]")
+    g = config.genome_config
+    if not g.feed_forward:
+        raise NeatConfigError(f"{path}: feed_forward must be True (the exported controller is feed-forward)")
+    if controller_shape and (g.num_inputs != contract.LIDAR_USED_RAYS or g.num_outputs != 2):
+        raise NeatConfigError(
+            f"{path}: num_inputs = {g.num_inputs}, num_outputs = {g.num_outputs}; the sensor contract needs "
+            f"{contract.LIDAR_USED_RAYS} inputs (every {contract.LIDAR_USED_STRIDE}rd LiDAR ray) and 2 outputs (omega, phi0)")
+    return config
+
+
+@contextlib.contextmanager
+def fast_crossover(config: neat.Config):
+    """Skip the cycle check inside crossover while breeding; results are unchanged.
+
+    neat-python 2.0.0's ``configure_crossover`` calls ``creates_cycle`` for every inherited
+    connection, O(C^2) per child. A child's connections are a subset of the fitter parent's
+    acyclic graph (matching genes share their key), so the check never fires there; mutation
+    keeps its own check because ``feed_forward`` is restored before mutation runs.
+    """
+    original = neat.DefaultGenome.configure_crossover
+
+    def configure_crossover(self, genome1, genome2, genome_config):
+        genome_config.feed_forward = False
+        try:
+            original(self, genome1, genome2, genome_config)
+        finally:
+            genome_config.feed_forward = True
+
+    neat.DefaultGenome.configure_crossover = configure_crossover
+    try:
+        yield
+    finally:
+        neat.DefaultGenome.configure_crossover = original

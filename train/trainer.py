@@ -1,0 +1,207 @@
+"""The evolution loop: generations, statistics, checkpoints, resume, and the run's outputs.
+
+A checkpoint is the whole ``neat.Population`` (reporters detached) with the ``random``
+state, taken between generations, so a resumed run is the uninterrupted run, bit for bit.
+One is written every ``checkpoint_every`` generations and when the run is interrupted
+(Ctrl-C or SIGTERM): the state at the start of the generation that was cut short.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import gzip
+import io
+import json
+import math
+import pickle
+import platform
+import random
+import signal
+import sys
+import time
+from pathlib import Path
+
+import neat
+
+from snakeneat import __version__
+from snakeneat.train import genome_io
+from snakeneat.train.evaluate import GenomeResult
+from snakeneat.train.neat_setup import fast_crossover
+
+CHECKPOINT = "checkpoint.pkl.gz"
+STATS_FIELDS = ["generation", "best_fitness", "mean_fitness", "stdev_fitness", "species", "best_steps",
+                "best_collisions", "best_reached", "genomes_reached", "generation_s"]
+
+
+class Interrupted(Exception):
+    pass
+
+
+@dataclasses.dataclass
+class RunState:
+    """What a checkpoint holds besides the population."""
+
+    population: neat.Population
+    random_state: object
+    stats: list[dict]
+    first_goal_generation: int | None
+    wall_s: float
+    best_result: dict | None
+
+
+def _snapshot(state: RunState) -> bytes:
+    reporters = state.population.reporters
+    state.population.reporters = neat.reporting.ReporterSet()
+    state.population.species.reporters = state.population.reporters
+    try:
+        return pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)
+    finally:
+        state.population.reporters = reporters
+        state.population.species.reporters = reporters
+
+
+def save_checkpoint(out_dir: Path, snapshot: bytes) -> None:
+    buf = io.BytesIO()
+    with gzip.GzipFile(fileobj=buf, mode="wb", compresslevel=3, mtime=0) as fh:
+        fh.write(snapshot)
+    genome_io.write_atomic(out_dir / CHECKPOINT, buf.getvalue())
+
+
+def load_checkpoint(out_dir: Path) -> RunState:
+    with gzip.open(out_dir / CHECKPOINT, "rb") as fh:
+        state = pickle.load(fh)  # our own file, written by save_checkpoint
+    return state
+
+
+class _Signals:
+    """Turn SIGTERM into KeyboardInterrupt for the duration of a run."""
+
+    def __enter__(self):
+        self._old = signal.signal(signal.SIGTERM, self._raise)
+        return self
+
+    @staticmethod
+    def _raise(signum, frame):
+        raise KeyboardInterrupt
+
+    def __exit__(self, *exc):
+        signal.signal(signal.SIGTERM, self._old)
+
+
+def _fmt_eta(s: float) -> str:
+    if not math.isfinite(s):
+        return "?"
+    h, rem = divmod(int(s), 3600)
+    return f"{h}h{rem // 60:02d}m" if h else f"{rem // 60}m{rem % 60:02d}s"
+
+
+def train(*, neat_config: neat.Config, neat_config_text: str, task, arena_spec: str, executor, generations: int,
+          seed: int, out_dir: Path, resume: bool, checkpoint_every: int, command: list[str],
+          log=lambda s: print(s, file=sys.stderr, flush=True)) -> RunState:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    if resume and (out_dir / CHECKPOINT).is_file():
+        state = load_checkpoint(out_dir)
+        random.setstate(state.random_state)
+        # the resumed run must use the same config object as the population holds
+        neat_config = state.population.config
+        log(f"resumed from {out_dir / CHECKPOINT} at generation {state.population.generation}")
+    else:
+        if resume:
+            log(f"no checkpoint in {out_dir}: starting a new run")
+        state = RunState(neat.Population(neat_config, seed=seed), None, [], None, 0.0, None)
+    pop = state.population
+    results: dict[int, GenomeResult] = {}
+
+    def fitness_fn(genomes, _config):
+        results.clear()
+        t0 = time.perf_counter()
+        for k, ((gid, g), r) in enumerate(zip(genomes, executor.map([g for _, g in genomes]))):
+            g.fitness = r.fitness
+            results[gid] = r
+            if sys.stderr.isatty():
+                print(f"\r  gen {pop.generation}: {k + 1}/{len(genomes)} genomes, {time.perf_counter() - t0:.0f} s",
+                      end="", file=sys.stderr, flush=True)
+        if sys.stderr.isatty():
+            print("\r", end="", file=sys.stderr)
+
+    snapshot = None
+    try:
+        with _Signals(), fast_crossover(neat_config):
+            while pop.generation < generations:
+                state.random_state = random.getstate()
+                snapshot = _snapshot(state)
+                if pop.generation % checkpoint_every == 0:
+                    save_checkpoint(out_dir, snapshot)
+                gen = pop.generation
+                t0 = time.perf_counter()
+                pop.run(fitness_fn, 1)
+                dt = time.perf_counter() - t0
+                state.wall_s += dt
+                fits = [results[gid].fitness for gid in results]
+                best_id = max(results, key=lambda gid: results[gid].fitness)
+                best = results[best_id]
+                reached = sum(1 for r in results.values() if r.reached)
+                if reached and state.first_goal_generation is None:
+                    state.first_goal_generation = gen
+                mean = sum(fits) / len(fits)
+                row = {"generation": gen, "best_fitness": best.fitness, "mean_fitness": mean,
+                       "stdev_fitness": math.sqrt(sum((f - mean) ** 2 for f in fits) / len(fits)),
+                       "species": len(pop.species.species), "best_steps": best.steps,
+                       "best_collisions": best.collisions, "best_reached": best.reached,
+                       "genomes_reached": reached, "generation_s": dt}
+                state.stats.append(row)
+                if state.best_result is None or best.fitness > state.best_result["fitness"]:
+                    state.best_result = dataclasses.asdict(best)
+                eta = (generations - gen - 1) * state.wall_s / len(state.stats)
+                log(f"gen {gen:4d}  best {best.fitness:9.1f}  mean {mean:8.1f}  species {row['species']:2d}  "
+                    f"best: {best.steps} steps {best.collisions} coll {'GOAL' if best.reached else ''}  "
+                    f"{dt:5.1f} s/gen  ETA {_fmt_eta(eta)}")
+                _write_outputs(state, neat_config_text, task, arena_spec, seed, command, out_dir, generations)
+                if gen == pop.generation:  # neat stopped: fitness_threshold reached
+                    log(f"fitness threshold {neat_config.fitness_threshold} reached at generation {gen}")
+                    break
+            state.random_state = random.getstate()
+            save_checkpoint(out_dir, _snapshot(state))
+    except KeyboardInterrupt:
+        if snapshot is not None:
+            save_checkpoint(out_dir, snapshot)
+        log(f"interrupted: checkpoint of generation {pop.generation} saved; continue with --resume")
+        raise Interrupted from None
+    return state
+
+
+def _write_outputs(state: RunState, neat_config_text, task, arena_spec, seed, command, out_dir: Path, generations):
+    pop = state.population
+    if pop.best_genome is not None:
+        genome_io.save_controller(out_dir, pop.best_genome, neat_config_text, task.to_dict(), arena_spec)
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=STATS_FIELDS, lineterminator="\n")
+    w.writeheader()
+    for row in state.stats:
+        w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
+    genome_io.write_atomic(out_dir / "statistics.csv", buf.getvalue())
+    import numpy, pybullet  # noqa: F401  (versions for run.json)
+    run = {
+        "command": command,
+        "seed": seed,
+        "arena": arena_spec,
+        "generations_requested": generations,
+        "generations_run": len(state.stats),
+        "first_goal_generation": state.first_goal_generation,
+        "wall_s": round(state.wall_s, 1),
+        "wall_s_to_first_goal": round(sum(r["generation_s"] for r in state.stats[: state.first_goal_generation + 1]), 1)
+        if state.first_goal_generation is not None else None,
+        "best": state.best_result,
+        "versions": {"snake-neat": __version__, "python": platform.python_version(), "neat-python": _version("neat-python"),
+                     "pybullet": _version("pybullet"), "numpy": numpy.__version__},
+        "machine": {"cpus": __import__("os").cpu_count(), "platform": platform.platform()},
+    }
+    genome_io.write_atomic(out_dir / "run.json", json.dumps(run, indent=1) + "\n")
+    from snakeneat.train.plots import fitness_curve
+    fitness_curve(state.stats, out_dir / "fitness.png")
+
+
+def _version(dist: str) -> str:
+    from importlib.metadata import version
+    return version(dist)
