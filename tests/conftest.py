@@ -1,0 +1,37 @@
+import dataclasses
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from snakeneat.train import arena, config
+
+ROOT = Path(__file__).resolve().parents[1]
+BIN = Path(sys.executable).parent
+
+
+@pytest.fixture(scope="session")
+def task():
+    return config.load_preset("paper")
+
+
+@pytest.fixture(scope="session")
+def paper():
+    return arena.load_layout("paper")
+
+
+@pytest.fixture(scope="session")
+def open_ground(paper):
+    """A 80 m square with no cylinders: gait measurements without obstacles."""
+    return dataclasses.replace(paper, name="open", cylinders=(), corridor_x=(-40.0, 40.0),
+                               corridor_y=(-40.0, 40.0), start=(0.0, 0.0), goal=(0.0, 39.0))
+
+
+def run_cli(name: str, *args: str, timeout: float = 600, cwd: Path | None = None) -> subprocess.CompletedProcess:
+    """Run an installed console script of this project."""
+    exe = BIN / name
+    assert exe.exists() or shutil.which(name), f"{name} is not installed in {BIN}"
+    return subprocess.run([str(exe if exe.exists() else name), *args], capture_output=True, text=True,
+                          timeout=timeout, cwd=cwd or ROOT)

@@ -1,0 +1,44 @@
+"""snake-eval and snake-bench from the command line, as a user runs them."""
+
+import json
+
+import pytest
+
+from conftest import run_cli
+
+KEYS = {"controller", "arena", "reached_goal", "steps", "sim_time_s", "routing_time_10ms_s", "collisions",
+        "fitness", "final_distance_m", "path_length_m", "final_head_pose"}
+
+
+@pytest.mark.parametrize("controller", ["straight", "reactive"])
+def test_baseline_json_is_complete_and_reproducible(tmp_path, controller):
+    args = ["--controller", controller, "--arena", "paper", "--json", "--plot", str(tmp_path / "t.png")]
+    first = run_cli("snake-eval", *args)
+    second = run_cli("snake-eval", *args)
+    assert first.returncode == 0, first.stderr
+    assert first.stdout == second.stdout  # bit for bit
+    m = json.loads(first.stdout)
+    assert KEYS <= set(m)
+    assert m["controller"] == controller and m["steps"] > 0
+    assert m["routing_time_10ms_s"] == pytest.approx(m["steps"] * 0.01)
+    assert (tmp_path / "t.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--controller", "straight", "--arena", "nowhere"], "no such layout"),
+    (["--controller", "straight", "--runs", "0"], "--runs"),
+    (["missing.pkl"], "no such file"),
+    ([], "either a genome"),
+    (["--controller", "straight", "--task", "nosuch"], "unknown task"),
+])
+def test_bad_input_one_line_error(args, message):
+    r = run_cli("snake-eval", *args)
+    assert r.returncode == 2
+    err = [line for line in r.stderr.splitlines() if line.startswith("snake-eval")]
+    assert len(err) == 1 and message in err[0]
+
+
+def test_help():
+    for name in ("snake-eval", "snake-bench", "snake-train"):
+        r = run_cli(name, "--help")
+        assert r.returncode == 0 and "usage" in r.stdout
