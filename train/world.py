@@ -67,7 +67,7 @@ class World:
         self.client = p.connect(p.DIRECT)
         self.obstacle_keys: dict[int, tuple[str, int]] = {}
         self.snake = -1
-        self.joints = list(range(self.robot.num_joints))
+        self.joints: list[int] = []  # PyBullet indices of the body joints, head first
         self.reset()
 
     def close(self) -> None:
@@ -103,13 +103,16 @@ class World:
             p.getQuaternionFromEuler([0, 0, yaw]),
             physicsClientId=c,
         )
+        names = {p.getJointInfo(self.snake, j, physicsClientId=c)[1].decode(): j
+                 for j in range(p.getNumJoints(self.snake, physicsClientId=c))}
+        self.joints = [names[f"joint{i}"] for i in range(self.robot.num_joints)]
         if self.robot.wheel_model == "friction":
             r = self.robot.rolling_friction_ratio
             for link in [-1] + self.joints:
                 p.changeDynamics(self.snake, link, lateralFriction=self.robot.lateral_friction,
                                  anisotropicFriction=[r, 1.0, r], physicsClientId=c)
         else:
-            for j in range(self.robot.num_joints, p.getNumJoints(self.snake, physicsClientId=c)):
+            for j in (j for name, j in names.items() if name.startswith("wheel")):
                 p.setJointMotorControl2(self.snake, j, p.VELOCITY_CONTROL, force=0, physicsClientId=c)
         self.t_s = 0.0
         return self._state(frozenset())
