@@ -19,6 +19,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--config", default=str(neat_setup.PAPER_CONFIG), help="NEAT config (default: the paper's, train/configs/paper.ini)")
     ap.add_argument("--task", default="paper", help="task preset name (paper, steer) or a task TOML file (default: paper)")
     ap.add_argument("--arena", default="paper", help="layout(s): paper, random:SEED, a file, or a comma list like paper,random:101-104")
+    ap.add_argument("--starts", type=int, default=1,
+                    help="episodes per layout: the layout's start plus fixed offsets within +-2 cm, +-2 deg (default: 1)")
     ap.add_argument("--generations", type=int, default=100, help="generations to run at most (default: 100)")
     ap.add_argument("--seed", type=int, default=1, help="random seed of the evolution (default: 1)")
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="worker processes (default: all cores); 1 = in this process")
@@ -35,8 +37,8 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        if args.generations < 1 or args.workers < 1 or args.checkpoint_every < 1:
-            raise ValueError("--generations, --workers and --checkpoint-every must be at least 1")
+        if min(args.generations, args.workers, args.checkpoint_every, args.starts) < 1:
+            raise ValueError("--generations, --workers, --starts and --checkpoint-every must be at least 1")
         neat_config = neat_setup.load_neat_config(args.config)
         neat_text = Path(args.config).read_text()
         if args.keep_going:
@@ -48,14 +50,14 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if args.executor == "ray":
         try:
-            executor = RayExecutor(arenas, task, neat_config, args.workers, args.address)
+            executor = RayExecutor(arenas, task, neat_config, args.workers, args.address, args.starts)
         except RuntimeError as e:
             print(f"snake-train: error: {e}", file=sys.stderr)
             return 2
     elif args.workers == 1:
-        executor = SerialExecutor(arenas, task, neat_config)
+        executor = SerialExecutor(arenas, task, neat_config, args.starts)
     else:
-        executor = PoolExecutor(arenas, task, neat_config, args.workers)
+        executor = PoolExecutor(arenas, task, neat_config, args.workers, args.starts)
     command = ["snake-train"] + (argv if argv is not None else sys.argv[1:])
     try:
         state = train(neat_config=neat_config, neat_config_text=neat_text, task=task, arena_spec=args.arena,

@@ -43,7 +43,8 @@ class SnakeEnv(gym.Env):
 
     ## Starting State
     Head at the layout's start, body straight behind it; ``start_jitter=(metres, degrees)``
-    draws a uniform offset of the start position and yaw from ``np_random`` at each reset.
+    draws a uniform offset of the start position and yaw from ``np_random`` at each reset;
+    ``reset(options={"start_offset": (dx_m, dy_m, dyaw_deg)})`` sets one instead.
 
     ## Episode End
     Terminated: the head within the goal radius (``goal_radius="train"``: 1.5 m, ``"eval"``:
@@ -86,7 +87,10 @@ class SnakeEnv(gym.Env):
         super().reset(seed=seed)
         jp, jy = self.start_jitter
         offset = (0.0, 0.0, 0.0)
-        if jp or jy:
+        if options and "start_offset" in options:
+            dx, dy, dyaw_deg = (float(v) for v in options["start_offset"])
+            offset = (dx, dy, math.radians(dyaw_deg))
+        elif jp or jy:
             offset = (float(self.np_random.uniform(-jp, jp)), float(self.np_random.uniform(-jp, jp)),
                       math.radians(float(self.np_random.uniform(-jy, jy))))
         self.state = self.world.reset(offset)

@@ -34,9 +34,10 @@ class Trace:
     link_xy: list[np.ndarray] = dataclasses.field(default_factory=list)
 
 
-def run_episode(env: SnakeEnv, controller: Controller, seed: int | None = None, record: bool = False):
-    """Returns (metrics dict, Trace or None)."""
-    obs, info = env.reset(seed=seed)
+def run_episode(env: SnakeEnv, controller: Controller, seed: int | None = None, record: bool = False,
+                start_offset: tuple[float, float, float] | None = None):
+    """Returns (metrics dict, Trace or None). ``start_offset``: (dx m, dy m, dyaw deg)."""
+    obs, info = env.reset(seed=seed, options=None if start_offset is None else {"start_offset": start_offset})
     controller.reset()
     trace = Trace() if record else None
     path_m = 0.0

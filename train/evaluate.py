@@ -1,4 +1,8 @@
-"""Fitness of one genome: its episodes on each training layout, averaged.
+"""Fitness of one genome: its episodes on each training layout and start, averaged.
+
+Start 0 is the layout's own start; starts 1.. are fixed offsets of up to the evaluation's
+jitter (+-2 cm, +-2 degrees), drawn once from ``STARTS_SEED``, the same for every genome
+and generation, so a controller is selected for not depending on one exact start.
 
 Each worker process builds its environments once (``init_worker``) and reuses them for
 every genome it is handed; ``evaluate`` is a module-level function so that
@@ -10,6 +14,7 @@ from __future__ import annotations
 import dataclasses
 
 import neat
+import numpy as np
 
 from snakeneat.train.config import TaskConfig
 from snakeneat.train.env import SnakeEnv
@@ -20,16 +25,27 @@ from snakeneat.train.neat_controller import NeatController
 @dataclasses.dataclass(frozen=True)
 class GenomeResult:
     fitness: float
-    steps: int  # summed over layouts
+    steps: int  # summed over episodes (layouts x starts)
     collisions: int
-    reached: int  # layouts whose goal was reached
+    reached: int  # episodes that reached the goal
 
+
+STARTS_SEED = 20261214
+START_JITTER = (0.02, 2.0)  # metres, degrees: the same bounds snake-eval jitters with
 
 _WORKER: dict = {}
 
 
-def init_worker(arenas: list, task: TaskConfig, neat_config: neat.Config) -> None:
+def start_offsets(count: int) -> list[tuple[float, float, float]]:
+    rng = np.random.default_rng(STARTS_SEED)
+    m, deg = START_JITTER
+    return [(0.0, 0.0, 0.0)] + [(float(rng.uniform(-m, m)), float(rng.uniform(-m, m)), float(rng.uniform(-deg, deg)))
+                                for _ in range(count - 1)]
+
+
+def init_worker(arenas: list, task: TaskConfig, neat_config: neat.Config, starts: int = 1) -> None:
     _WORKER["envs"] = [SnakeEnv(a, task, goal_radius="train") for a in arenas]
+    _WORKER["starts"] = start_offsets(starts)
     _WORKER["task"] = task
     _WORKER["neat_config"] = neat_config
 
@@ -38,10 +54,12 @@ def evaluate(genome) -> GenomeResult:
     envs, task, cfg = _WORKER["envs"], _WORKER["task"], _WORKER["neat_config"]
     controller = NeatController(genome, cfg, task)
     total, steps, collisions, reached = 0.0, 0, 0, 0
+    starts = _WORKER["starts"]
     for env in envs:
-        m, _ = run_episode(env, controller)
-        total += m["fitness"]
-        steps += m["steps"]
-        collisions += m["collisions"]
-        reached += int(m["reached_goal"])
-    return GenomeResult(total / len(envs), steps, collisions, reached)
+        for offset in starts:
+            m, _ = run_episode(env, controller, start_offset=offset)
+            total += m["fitness"]
+            steps += m["steps"]
+            collisions += m["collisions"]
+            reached += int(m["reached_goal"])
+    return GenomeResult(total / (len(envs) * len(starts)), steps, collisions, reached)

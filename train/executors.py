@@ -12,8 +12,8 @@ from snakeneat.train import evaluate as ev
 
 
 class SerialExecutor:
-    def __init__(self, arenas, task, neat_config):
-        ev.init_worker(arenas, task, neat_config)
+    def __init__(self, arenas, task, neat_config, starts: int = 1):
+        ev.init_worker(arenas, task, neat_config, starts)
 
     def map(self, genomes):
         for g in genomes:
@@ -27,9 +27,9 @@ class SerialExecutor:
 class PoolExecutor:
     """``workers`` spawned processes, each with its own PyBullet worlds built once."""
 
-    def __init__(self, arenas, task, neat_config, workers: int):
+    def __init__(self, arenas, task, neat_config, workers: int, starts: int = 1):
         ctx = mp.get_context("spawn")
-        self.pool = ctx.Pool(workers, initializer=ev.init_worker, initargs=(arenas, task, neat_config))
+        self.pool = ctx.Pool(workers, initializer=ev.init_worker, initargs=(arenas, task, neat_config, starts))
 
     def map(self, genomes):
         return self.pool.imap(ev.evaluate, genomes, chunksize=1)
@@ -42,7 +42,7 @@ class PoolExecutor:
 class RayExecutor:
     """One Ray actor per worker, each holding its worlds; genomes go out round-robin."""
 
-    def __init__(self, arenas, task, neat_config, workers: int, address: str | None):
+    def __init__(self, arenas, task, neat_config, workers: int, address: str | None, starts: int = 1):
         try:
             import ray
         except ImportError:
@@ -53,7 +53,7 @@ class RayExecutor:
         @ray.remote
         class Worker:
             def __init__(self):
-                ev.init_worker(arenas, task, neat_config)
+                ev.init_worker(arenas, task, neat_config, starts)
 
             def evaluate(self, genome):
                 return ev.evaluate(genome)

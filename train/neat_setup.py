@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import configparser
 import contextlib
+import functools
 from pathlib import Path
 
 import neat
@@ -33,16 +34,12 @@ def load_neat_config(path: str | Path, controller_shape: bool = True) -> neat.Co
         parser.read(path)
     except configparser.Error as e:
         raise NeatConfigError(f"{path}: not a valid ini file: {e.message.splitlines()[0]}") from None
-    try:
-        config = neat.Config(neat.DefaultGenome, neat.DefaultReproduction, neat.DefaultSpeciesSet,
-                             neat.DefaultStagnation, str(path))
-    except Exception as e:  # neat raises RuntimeError, ValueError, KeyError ... with multi-line text
-        raise NeatConfigError(f"{path}: {str(e).splitlines()[0] if str(e) else type(e).__name__}") from None
     if parser.has_section("DefaultGenome"):
-        known = {p.name for p in config.genome_config._params}
+        known = _genome_keys()
         for key in parser["DefaultGenome"]:
             if key not in known:
                 raise NeatConfigError(f"{path}: unknown key '{key}' in [DefaultGenome]")
+    config = _neat_config(path)
     g = config.genome_config
     if not g.feed_forward:
         raise NeatConfigError(f"{path}: feed_forward must be True (the exported controller is feed-forward)")
@@ -51,6 +48,20 @@ def load_neat_config(path: str | Path, controller_shape: bool = True) -> neat.Co
             f"{path}: num_inputs = {g.num_inputs}, num_outputs = {g.num_outputs}; the sensor contract needs "
             f"{contract.LIDAR_USED_RAYS} inputs (every {contract.LIDAR_USED_STRIDE}rd LiDAR ray) and 2 outputs (omega, phi0)")
     return config
+
+
+def _neat_config(path: Path) -> neat.Config:
+    try:
+        return neat.Config(neat.DefaultGenome, neat.DefaultReproduction, neat.DefaultSpeciesSet,
+                           neat.DefaultStagnation, str(path))
+    except Exception as e:  # neat raises RuntimeError, ValueError, KeyError ... with multi-line text
+        raise NeatConfigError(f"{path}: {str(e).splitlines()[0] if str(e) else type(e).__name__}") from None
+
+
+@functools.cache
+def _genome_keys() -> frozenset[str]:
+    """Every key neat-python reads in [DefaultGenome] (taken from the shipped config)."""
+    return frozenset(p.name for p in _neat_config(PAPER_CONFIG).genome_config._params)
 
 
 @contextlib.contextmanager

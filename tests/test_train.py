@@ -1,0 +1,115 @@
+"""snake-train: deterministic serial or parallel, resumable, and the crossover fix changes nothing."""
+
+import json
+import signal
+import subprocess
+import time
+
+import neat
+import pytest
+
+from conftest import BIN, ROOT, run_cli
+from snakeneat.train.neat_setup import PAPER_CONFIG, fast_crossover, load_neat_config
+
+SMALL_TASK = """
+[episode]
+max_steps = 36
+"""
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    d = tmp_path_factory.mktemp("small")
+    ini = PAPER_CONFIG.read_text().replace("pop_size              = 100", "pop_size              = 12")
+    (d / "neat.ini").write_text(ini)
+    (d / "task.toml").write_text(SMALL_TASK)
+    return d
+
+
+def train(small, out, *extra, generations=4):
+    return run_cli("snake-train", "--config", str(small / "neat.ini"), "--task", str(small / "task.toml"),
+                   "--generations", str(generations), "--seed", "7", "--out", str(out), "--checkpoint-every", "1",
+                   "--keep-going", *extra)
+
+
+def outcome(out):
+    stats = [line.split(",")[:9] for line in (out / "statistics.csv").read_text().splitlines()]  # without timings
+    best = json.loads((out / "best.json").read_text())["genome"]
+    return stats, best
+
+
+def test_same_seed_same_run_serial_or_parallel(small, tmp_path):
+    a = train(small, tmp_path / "serial", "--workers", "1")
+    b = train(small, tmp_path / "parallel", "--workers", "2")
+    assert a.returncode == 0, a.stderr
+    assert b.returncode == 0, b.stderr
+    assert outcome(tmp_path / "serial") == outcome(tmp_path / "parallel")
+    run = json.loads((tmp_path / "serial" / "run.json").read_text())
+    assert run["seed"] == 7 and run["generations_run"] == 4 and "neat-python" in run["versions"]
+    assert (tmp_path / "serial" / "fitness.png").stat().st_size > 1000
+    assert "gen    3" in a.stderr and "ETA" in a.stderr
+
+
+def test_killed_and_resumed_equals_uninterrupted(small, tmp_path):
+    full = tmp_path / "full"
+    assert train(small, full, "--workers", "1", generations=5).returncode == 0
+    cut = tmp_path / "cut"
+    cmd = [str(BIN / "snake-train"), "--config", str(small / "neat.ini"), "--task", str(small / "task.toml"),
+           "--generations", "5", "--seed", "7", "--out", str(cut), "--checkpoint-every", "1", "--keep-going",
+           "--workers", "1"]
+    proc = subprocess.Popen(cmd, cwd=ROOT, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 300
+    while time.time() < deadline:  # wait until two generations are done, then stop it
+        if (cut / "statistics.csv").exists() and len((cut / "statistics.csv").read_text().splitlines()) >= 3:
+            break
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    err = proc.communicate(timeout=120)[1]
+    assert proc.returncode == 130, err
+    assert "interrupted" in err
+    r = subprocess.run(cmd + ["--resume"], cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    assert "resumed" in r.stderr
+    assert outcome(cut) == outcome(full)
+
+
+def test_crossover_fix_breeds_the_same_genomes():
+    def run(fixed):
+        config = load_neat_config(PAPER_CONFIG)
+        config.pop_size = 20
+        pop = neat.Population(config, seed=11)
+
+        def fitness(genomes, _cfg):
+            for gid, g in genomes:
+                g.fitness = sum(c.weight for c in g.connections.values() if c.enabled) + gid % 7
+
+        if fixed:
+            with fast_crossover(config):
+                for _ in range(3):
+                    pop.run(fitness, 1)
+        else:
+            for _ in range(3):
+                pop.run(fitness, 1)
+        return {gid: (sorted((k, c.weight, c.enabled) for k, c in g.connections.items()),
+                      sorted((k, n.bias) for k, n in g.nodes.items())) for gid, g in pop.population.items()}
+
+    assert run(True) == run(False)
+    assert neat.DefaultGenome.configure_crossover.__qualname__ == "DefaultGenome.configure_crossover"
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--generations", "0"], "at least 1"),
+    (["--arena", "nowhere"], "no such layout"),
+    (["--config", "nowhere.ini"], "no such NEAT config"),
+])
+def test_bad_arguments(tmp_path, args, message):
+    r = run_cli("snake-train", "--out", str(tmp_path / "o"), *args)
+    assert r.returncode == 2 and message in r.stderr
+
+
+def test_ray_executor(small, tmp_path):
+    pytest.importorskip("ray", reason="Ray is an optional extra: pip install 'snake-neat[ray]'")
+    r = train(small, tmp_path / "ray", "--executor", "ray", "--workers", "2", generations=2)
+    assert r.returncode == 0, r.stderr
+    local = train(small, tmp_path / "local", "--workers", "1", generations=2)
+    assert outcome(tmp_path / "ray") == outcome(tmp_path / "local")
