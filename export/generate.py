@@ -1,0 +1,148 @@
+"""Render the C source, its header and the Python twin from a plan: pure, byte-reproducible.
+
+``generate(...)`` returns ``{filename: text}``; only the command line writes files.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+from pathlib import Path
+
+import jinja2
+
+from snakeneat import __version__, contract
+from snakeneat.export import ops
+from snakeneat.export.plan import ACTIVATIONS, AGGREGATIONS, AffinePlan, NetPlan, fold_affine
+
+
+def f32(x: float) -> float:
+    return struct.unpack("<f", struct.pack("<f", x))[0]
+
+
+def c_float(x: float) -> str:
+    """A C float literal that round-trips float32: 9 significant digits and an f."""
+    s = "%.9g" % f32(x)
+    if not any(ch in s for ch in ".en"):
+        s += ".0"
+    return s + "f"
+
+
+def py_float(x: float) -> str:
+    s = "%.9g" % f32(x)
+    return s if any(ch in s for ch in ".en") else s + ".0"
+
+
+def _split(x: float, bits: int) -> float:
+    """x rounded to ``bits`` significant bits: products with small integers stay exact."""
+    e = math.frexp(x)[1]
+    q = 2.0 ** (e - bits)
+    return round(x / q) * q
+
+
+_PIO2_1 = _split(math.pi / 2, 12)
+_PIO2_2 = _split(math.pi / 2 - _PIO2_1, 12)
+
+# The float32 constants of the math functions, one definition for the C and the twin.
+MATH_CONSTANTS = {
+    "LOG2E": 1 / math.log(2), "LN2_HI": 0.693145752, "LN2_LO": 1.42860677e-06,
+    "E7": 1 / 5040, "E6": 1 / 720, "E5": 1 / 120, "E4": 1 / 24, "E3": 1 / 6,
+    "T9": 62 / 2835, "T7": -17 / 315, "T5": 2 / 15, "T3": -1 / 3,
+    "TWO_OVER_PI": 2 / math.pi, "PIO2_1": _PIO2_1, "PIO2_2": _PIO2_2, "PIO2_3": math.pi / 2 - _PIO2_1 - _PIO2_2,
+    "S9": 1 / 362880, "S7": -1 / 5040, "S5": 1 / 120, "S3": -1 / 6,
+    "C8": 1 / 40320, "C6": -1 / 720, "C4": 1 / 24,
+    "FLT_MAX": 3.4028234663852886e38, "SQRT2": math.sqrt(2),
+    "L9": 1 / 9, "L7": 1 / 7, "L5": 1 / 5, "L3": 1 / 3,
+    # constants of the activations (ops.py)
+    "3_4": 3.4, "0_005": 0.005, "SELU_L": 1.0507009873554805, "SELU_LA": 1.0507009873554805 * 1.6732632423543772,
+    "0_2": 0.2, "1E_7": 1e-07,
+}
+
+_ENV = jinja2.Environment(
+    loader=jinja2.FileSystemLoader(Path(__file__).parent / "templates"),
+    undefined=jinja2.StrictUndefined, keep_trailing_newline=True, trim_blocks=False, lstrip_blocks=False,
+)
+
+
+def _rows(items: list[str], per_line: int) -> list[str]:
+    return [", ".join(items[i:i + per_line]) + "," for i in range(0, len(items), per_line)]
+
+
+def _math_needed(plan: NetPlan, net_only: bool) -> set[str]:
+    need: set[str] = set()
+    for n in plan.nodes:
+        need |= ops.MATH.get(n.activation, set())
+    if not net_only:
+        need |= {"exp", "tanh", "sin"}
+    return need
+
+
+def generate(plan: NetPlan, *, c_name: str, header_name: str, twin_name: str, provenance: list[str],
+             task: dict | None, net_only: bool, folded: bool) -> dict[str, str]:
+    """The three files for ``plan``. ``task`` (the training config) is required unless net_only."""
+    acts = [a for a in ACTIVATIONS if any(n.activation == a for n in plan.nodes)] or ["identity"]
+    aggs = [a for a in AGGREGATIONS if any(n.aggregation == a for n in plan.nodes)] or ["sum"]
+    math_needed = _math_needed(plan, net_only) if not folded else ({"exp", "tanh", "sin"} if not net_only else set())
+    first = 0
+    nodes = []
+    for n in plan.nodes:
+        nodes.append({
+            "key": n.key, "activation": n.activation, "aggregation": n.aggregation,
+            "act_index": acts.index(n.activation), "agg_index": aggs.index(n.aggregation),
+            "bias": c_float(n.bias), "response": c_float(n.response),
+            "bias_py": py_float(n.bias), "response_py": py_float(n.response),
+            "first": first, "count": len(n.sources),
+        })
+        first += len(n.sources)
+    sources = [str(s) + "u" for n in plan.nodes for s in n.sources]
+    weights = [w for n in plan.nodes for w in n.weights]
+    guard = "SNAKE_" + "".join(ch if ch.isalnum() else "_" for ch in header_name.upper())
+    ctx = {
+        "version": __version__, "c_name": c_name, "header_name": header_name, "twin_name": twin_name,
+        "provenance": "\n".join(" * " + line for line in provenance),
+        "provenance_py": "\n".join(provenance),
+        "plan": plan, "nodes": nodes, "connections": plan.connections, "net_only": net_only, "folded": folded,
+        "activations": acts, "aggregations": aggs, "math": math_needed,
+        "act_code": ops.ACT_C, "agg_code": ops.AGG_C, "act_py": ops.ACT_PY, "agg_py": ops.AGG_PY,
+        "sources": _rows(sources, 12), "weights": _rows([c_float(w) for w in weights], 6),
+        "sources_py": _rows([str(s) for n in plan.nodes for s in n.sources], 16),
+        "weights_py": _rows([py_float(w) for w in weights], 8),
+        "output_index": ", ".join(str(i) for i in plan.outputs),
+        "agg_needs_x": any(a in aggs for a in ("max", "min", "maxabs", "median")),
+        "median_max": max([len(n.sources) for n in plan.nodes if n.aggregation == "median"] or [1]),
+        "c": {k: c_float(v) for k, v in MATH_CONSTANTS.items()},
+        "guard": guard, "joints": contract.NUM_JOINTS, "servo_limit": contract.SERVO_LIMIT_COUNTS,
+        "stride": contract.LIDAR_USED_STRIDE, "rays": contract.LIDAR_RAYS,
+    }
+    constants = dict(MATH_CONSTANTS)
+    if folded:
+        fp: AffinePlan = fold_affine(plan)
+        ctx["fold_rows"] = [_rows([c_float(a) for a in row], 6) for row in fp.A]
+        ctx["fold_c"] = ", ".join(c_float(c) for c in fp.c)
+        ctx["fold_rows_py"] = [", ".join(py_float(a) for a in row) for row in fp.A]
+        ctx["fold_c_py"] = ", ".join(py_float(c) for c in fp.c)
+    if not net_only:
+        if task is None:
+            raise ValueError("a controller export needs the training task config")
+        g, m, h, ph, li = task["gait"], task["mapping"], task["head_angle"], task["physics"], task["lidar"]
+        max_mm = round(li["max_range_m"] * 1000)
+        ctrl = {
+            "INPUT_SCALE": float(contract.input_scale(max_mm)), "MAP_A": m["a"], "MAP_B": m["b"], "MAP_TAU": m["tau"],
+            "HEADING_LSB": contract.HEADING_LSB_RAD, "HEAD_MAX": math.radians(h["max_deg"]),
+            "HEAD_OVERRIDE": h["override_phi0"], "ALPHA": g["alpha_rad"], "DT": ph["control_period_s"],
+            "TWO_PI": 2 * math.pi, "OFFSET_SCALE": g["offset_scale"], "SERVO_PER_RAD": 1 / contract.SERVO_LSB_RAD,
+        }
+        constants.update(ctrl)
+        phases = [i * g["delta_rad"] for i in range(contract.NUM_JOINTS)]
+        ctx.update({
+            "task_name": f"alpha {g['alpha_rad']}, delta {g['delta_rad']:.6g}, phi0 on {g['offset_joints']}",
+            "max_range_mm": max_mm, "head_max_deg": h["max_deg"], "offset_all": g["offset_joints"] == "all",
+            "dt_ms": "%.1f" % (1000 * ph["control_period_s"]),
+            "joint_phase": ", ".join(c_float(x) for x in phases), "joint_phase_py": ", ".join(py_float(x) for x in phases) + ",",
+            **{k.lower(): ("(" + c_float(v) + ")" if f32(v) < 0 else c_float(v)) for k, v in ctrl.items()},
+        })
+    ctx["constants"] = [("_F_" + k, py_float(v)) for k, v in constants.items()]
+    header = _ENV.get_template("controller.h.j2").render(ctx)
+    source = _ENV.get_template("controller.c.j2").render(ctx)
+    twin = _ENV.get_template("controller_twin.py.j2").render(ctx)
+    return {c_name: source, header_name: header, twin_name: twin}

@@ -1,0 +1,134 @@
+"""From a neat-python genome to the evaluation plan the C and the twin both follow.
+
+The plan is exactly what neat-python's ``FeedForwardNetwork`` evaluates: the nodes it keeps,
+in its order, each with its links in genome order. Anything the exporter cannot reproduce
+bit for bit is refused here, before any file is written, with a one-line ``ExportError``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import neat
+from neat.graphs import creates_cycle
+
+ACTIVATIONS = ("identity", "sigmoid", "tanh", "sin", "gauss", "relu", "elu", "lelu", "selu", "softplus",
+               "clamped", "inv", "log", "exp", "abs", "hat", "square", "cube")
+AGGREGATIONS = ("sum", "product", "max", "min", "maxabs", "median", "mean")
+
+
+class ExportError(ValueError):
+    """The genome or config cannot be exported; the message says why."""
+
+
+@dataclasses.dataclass(frozen=True)
+class NodePlan:
+    key: int
+    activation: str
+    aggregation: str
+    bias: float
+    response: float
+    sources: tuple[int, ...]  # indices into the value array: inputs first, then nodes in order
+    weights: tuple[float, ...]
+
+
+@dataclasses.dataclass(frozen=True)
+class NetPlan:
+    num_inputs: int
+    num_outputs: int
+    nodes: tuple[NodePlan, ...]
+    outputs: tuple[int, ...]  # value-array index of each output, or -1: never computed (0)
+
+    @property
+    def connections(self) -> int:
+        return sum(len(n.sources) for n in self.nodes)
+
+    @property
+    def parameters(self) -> int:
+        """As the paper counts: weights, biases and responses of the nodes in use."""
+        return self.connections + 2 * len(self.nodes)
+
+    @property
+    def affine(self) -> bool:
+        return all(n.activation == "identity" and n.aggregation == "sum" for n in self.nodes)
+
+
+@dataclasses.dataclass(frozen=True)
+class AffinePlan:
+    """``y = A x + c``: the folded form of an all-identity, all-sum network."""
+
+    num_inputs: int
+    num_outputs: int
+    A: tuple[tuple[float, ...], ...]  # num_outputs rows of num_inputs
+    c: tuple[float, ...]
+
+    @property
+    def parameters(self) -> int:
+        return self.num_inputs * self.num_outputs + self.num_outputs
+
+
+def _finite(value: float, what: str) -> float:
+    if not math.isfinite(value):
+        raise ExportError(f"{what} is {value}: only finite values can be exported")
+    return float(value)
+
+
+def build_plan(genome, config: neat.Config) -> NetPlan:
+    gc = config.genome_config
+    if not gc.feed_forward:
+        raise ExportError("config has feed_forward = False: only feed-forward networks can be exported")
+    inputs, outputs = list(gc.input_keys), list(gc.output_keys)
+    missing = [k for k in outputs if k not in genome.nodes]
+    if missing:
+        raise ExportError(f"genome has no output node(s) {missing} of its config's {len(outputs)} outputs")
+    enabled = [k for k, c in genome.connections.items() if c.enabled]
+    for k in enabled:
+        if k[0] < 0 and k[0] not in inputs:
+            raise ExportError(f"connection {k} reads input {k[0]}, but the config has {len(inputs)} inputs")
+        if k[0] >= 0 and k[0] not in genome.nodes or k[1] not in genome.nodes:
+            raise ExportError(f"connection {k} names a node the genome does not have")
+    seen: list[tuple[int, int]] = []
+    for k in enabled:  # the same check neat-python's mutation makes, over the whole graph
+        if creates_cycle(seen, k):
+            raise ExportError(f"connection {k} closes a cycle: the genome is recurrent")
+        seen.append(k)
+    for node, gene in sorted(genome.nodes.items()):
+        if gene.activation not in ACTIVATIONS:
+            raise ExportError(f"node {node}: activation '{gene.activation}' is not one the exporter knows")
+        if gene.aggregation not in AGGREGATIONS:
+            raise ExportError(f"node {node}: aggregation '{gene.aggregation}' is not one the exporter knows")
+    net = neat.nn.FeedForwardNetwork.create(genome, config)
+    index = {k: i for i, k in enumerate(inputs)}
+    nodes = []
+    for node, _act, _agg, bias, response, links in net.node_evals:
+        gene = genome.nodes[node]
+        nodes.append(NodePlan(
+            key=node, activation=gene.activation, aggregation=gene.aggregation,
+            bias=_finite(bias, f"node {node} bias"), response=_finite(response, f"node {node} response"),
+            sources=tuple(index[src] for src, _w in links),
+            weights=tuple(_finite(w, f"weight of connection ({src}, {node})") for src, w in links),
+        ))
+        index[node] = len(inputs) + len(nodes) - 1
+    return NetPlan(len(inputs), len(outputs), tuple(nodes), tuple(index.get(k, -1) for k in outputs))
+
+
+def fold_affine(plan: NetPlan) -> AffinePlan:
+    """Compose an affine network into ``A x + c`` (in float64; rounded once to float32 when emitted)."""
+    if not plan.affine:
+        bad = next(n for n in plan.nodes if not (n.activation == "identity" and n.aggregation == "sum"))
+        raise ExportError(f"--fold-affine needs identity activation and sum aggregation on every node; "
+                          f"node {bad.key} is {bad.activation}/{bad.aggregation}")
+    n_in = plan.num_inputs
+    rows = [([1.0 if j == i else 0.0 for j in range(n_in)], 0.0) for i in range(n_in)]
+    for node in plan.nodes:
+        w = [0.0] * n_in
+        b = 0.0
+        for src, weight in zip(node.sources, node.weights):
+            sw, sb = rows[src]
+            w = [a + weight * x for a, x in zip(w, sw)]
+            b += weight * sb
+        rows.append(([node.response * a for a in w], node.bias + node.response * b))
+    zero = ([0.0] * n_in, 0.0)
+    out = [rows[i] if i >= 0 else zero for i in plan.outputs]
+    return AffinePlan(n_in, plan.num_outputs, tuple(tuple(r[0]) for r in out), tuple(r[1] for r in out))

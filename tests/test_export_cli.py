@@ -1,0 +1,141 @@
+"""snake-export: inputs it takes, what it refuses (writing nothing), reproducible bytes, --report."""
+
+import json
+import math
+import os
+import pickle
+import subprocess
+
+import pytest
+
+from conftest import run_cli
+from exporting import CFLAGS, config_file, export, genomes, save
+from snakeneat.train import genome_io
+from snakeneat.train.neat_setup import load_neat_config
+
+
+@pytest.fixture()
+def paper_genome(tmp_path):
+    ini = config_file(tmp_path)
+    cfg = load_neat_config(ini)
+    return genomes(cfg, seed=3, count=1)[0], cfg, ini
+
+
+def test_same_input_same_bytes_and_it_compiles(tmp_path, paper_genome):
+    g, cfg, ini = paper_genome
+    f = save(tmp_path, g, ini)
+    outs = []
+    for _ in range(2):
+        code, c = export(tmp_path, f, out_dir="same")
+        assert code == 0
+        outs.append({p.name: p.read_bytes() for p in c.parent.iterdir()})
+    assert outs[0] == outs[1]
+    src = outs[0]["controller.c"].decode()
+    assert "genome sha256" in src and "NEAT config sha256" in src and "snake-export 0." in src
+    assert "static const float snake_weight" in src and "#include <math.h>" not in src
+    for opt in ("-O0", "-O2", "-Os"):
+        subprocess.run(["gcc", *CFLAGS, opt, "-c", str(c), "-o", str(tmp_path / f"c{opt}.o")], check=True)
+
+
+def test_bare_genome_with_config_and_json_give_the_same_c(tmp_path, paper_genome):
+    g, cfg, ini = paper_genome
+    code, c1 = export(tmp_path, save(tmp_path, g, ini, task=None), out_dir="a")
+    bare = tmp_path / "bare.pkl"
+    bare.write_bytes(pickle.dumps(g))
+    code2, c2 = export(tmp_path, bare, "--config", str(ini), out_dir="b")
+    genome_io.save_controller(tmp_path / "j", g, ini.read_text(), None, "paper")
+    code3, c3 = export(tmp_path, tmp_path / "j" / "best.json", out_dir="c")
+    assert code == code2 == code3 == 0
+
+    def body(p):  # without the command line, which names the input
+        return [line for line in p.read_text().splitlines() if "command snake-export" not in line]
+    assert body(c1) == body(c2) == body(c3)
+
+
+def test_malicious_pickle_is_refused_before_it_runs(tmp_path):
+    marker = tmp_path / "pwned"
+
+    class Evil:
+        def __reduce__(self):
+            return (os.system, (f"touch {marker}",))
+
+    bad = tmp_path / "evil.pkl"
+    bad.write_bytes(pickle.dumps({"format": genome_io.FORMAT, "genome": Evil()}))
+    r = run_cli("snake-export", str(bad), "-o", str(tmp_path / "out" / "controller.c"))
+    assert r.returncode == 2 and "refusing to unpickle posix.system" in r.stderr
+    assert not marker.exists() and not (tmp_path / "out").exists()
+
+
+def _refused(tmp_path, genome_file, *extra, message):
+    out = tmp_path / "refused"
+    out.mkdir(exist_ok=True)
+    (out / "controller.c").write_text("/* the previous export */\n")
+    code, c = export(tmp_path, genome_file, *extra, out_dir="refused")
+    assert code == 2
+    assert sorted(p.name for p in out.iterdir()) == ["controller.c"]  # nothing written, no temp left
+    assert (out / "controller.c").read_text() == "/* the previous export */\n"
+
+
+@pytest.mark.parametrize("damage,message", [
+    ("nan_weight", "weight of connection"),
+    ("inf_bias", "bias is inf"),
+    ("nan_response", "response is nan"),
+    ("activation", "activation 'swish'"),
+    ("aggregation", "aggregation 'sumsq'"),
+    ("cycle", "closes a cycle"),
+    ("foreign_input", "genome uses inputs [-500]"),
+    ("no_output", "lacks output nodes"),
+])
+def test_refusals(tmp_path, paper_genome, capsys, damage, message):
+    g, cfg, ini = paper_genome
+    hidden = max(g.nodes)
+    if damage == "nan_weight":
+        next(iter(g.connections.values())).weight = math.nan
+    elif damage == "inf_bias":
+        g.nodes[0].bias = math.inf
+    elif damage == "nan_response":
+        g.nodes[1].response = math.nan
+    elif damage == "activation":
+        g.nodes[0].activation = "swish"
+    elif damage == "aggregation":
+        g.nodes[0].aggregation = "sumsq"
+    elif damage == "cycle":
+        a, b = next(k for k in g.connections if k[0] >= 0 and k[1] >= 0 and k[0] != k[1]) if any(
+            k[0] >= 0 for k in g.connections) else (hidden, 0)
+        g.add_connection(cfg.genome_config, 0, hidden, 1.0, True)
+        g.add_connection(cfg.genome_config, hidden, 0, 1.0, True)
+    elif damage == "foreign_input":
+        g.add_connection(cfg.genome_config, -500, 0, 1.0, True)
+    elif damage == "no_output":
+        del g.nodes[1]
+    _refused(tmp_path, save(tmp_path, g, ini), message=message)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0], err
+
+
+def test_recurrent_config_and_wrong_shape_refused(tmp_path, capsys):
+    ini = config_file(tmp_path, inputs=10, outputs=2)
+    cfg = load_neat_config(ini, controller_shape=False)
+    g = genomes(cfg, seed=1, count=1)[0]
+    f = save(tmp_path, g, ini)
+    _refused(tmp_path, f, message="120 inputs")
+    assert "use --net-only" in capsys.readouterr().err
+    code, _ = export(tmp_path, f, "--net-only", out_dir="netonly")
+    assert code == 0
+    rec = tmp_path / "rec.ini"
+    rec.write_text(ini.read_text().replace("feed_forward            = True", "feed_forward            = False"))
+    _refused(tmp_path, save(tmp_path, g, rec, "r.pkl"), "--net-only", message="feed_forward")
+    assert "feed_forward" in capsys.readouterr().err
+
+
+def test_report_json(tmp_path, paper_genome):
+    g, cfg, ini = paper_genome
+    f = save(tmp_path, g, ini)
+    r = run_cli("snake-export", str(f), "--report", "--json")
+    assert r.returncode == 0, r.stderr
+    rep = json.loads(r.stdout)
+    assert rep["inputs"] == 120 and rep["outputs"] == 2 and rep["mode"] == "table"
+    assert rep["parameters"] == rep["enabled_connections"] + 2 * rep["nodes"]
+    folded = json.loads(run_cli("snake-export", str(f), "--report", "--json", "--fold-affine").stdout)
+    assert folded["folded_parameters"] == 242 and folded["table_bytes_total"] == 968
+    assert not (tmp_path / "firmware").exists()
