@@ -8,9 +8,10 @@ import statistics
 import sys
 from pathlib import Path
 
+from snakeneat.export.twin_loader import TwinController
 from snakeneat.train import arena as arena_mod
 from snakeneat.train import config as task_mod
-from snakeneat.train import genome_io, plots
+from snakeneat.train import genome_io, plots, results
 from snakeneat.train.baselines import BASELINES
 from snakeneat.train.env import SnakeEnv
 from snakeneat.train.episode import run_episode
@@ -22,7 +23,7 @@ SUMMARY_KEYS = ("steps", "routing_time_10ms_s", "collisions", "fitness", "final_
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="snake-eval", description=__doc__)
     ap.add_argument("genome", nargs="?", help="a trained controller: best.pkl or best.json (or a bare genome pickle with --config)")
-    ap.add_argument("--controller", choices=sorted(BASELINES), help="a baseline instead of a genome")
+    ap.add_argument("--controller", help="a baseline (straight, reactive) or twin:PATH, an exported controller_twin.py")
     ap.add_argument("--config", help="NEAT config for a bare pickled genome")
     ap.add_argument("--arena", default="paper", help="paper, random:SEED or a layout file (default: paper)")
     ap.add_argument("--task", default=None, help="task preset or TOML (default: the genome's own, else paper)")
@@ -30,6 +31,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--jitter", default="0.02,2", help="start jitter for --runs > 1: metres,degrees, uniform (default: 0.02,2)")
     ap.add_argument("--seed", type=int, default=0, help="seed of the first run's jitter; run k uses seed + k (default: 0)")
     ap.add_argument("--plot", type=Path, default=None, help="trajectory PNG (default: out/trajectory-CONTROLLER-ARENA.png)")
+    ap.add_argument("--figures", type=Path, default=None,
+                    help="folder for the paper's figures (path, dynamics, torques, snapshots) and results.md, "
+                         "which adds the straight and reactive baselines measured on the same starts")
     ap.add_argument("--json", action="store_true", help="one JSON object on stdout, human output on stderr")
     return ap
 
@@ -54,7 +58,13 @@ def main(argv: list[str] | None = None) -> int:
     try:
         layout = arena_mod.load_layout(args.arena)
         size = None
-        if args.controller:
+        if args.controller and args.controller.startswith("twin:"):
+            task = task_mod.load_task(args.task or "paper")  # the twin carries its own gait and mapping
+            controller = TwinController(args.controller[5:])
+            name = "twin"
+        elif args.controller:
+            if args.controller not in BASELINES:
+                raise ValueError(f"--controller must be one of {', '.join(sorted(BASELINES))} or twin:PATH, not {args.controller!r}")
             task = task_mod.load_task(args.task or "paper")
             controller = BASELINES[args.controller]()
             name = args.controller
@@ -75,16 +85,9 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, OSError) as e:
         return _fail(str(e))
 
-    env = SnakeEnv(layout, task, goal_radius="eval", start_jitter=jitter if args.runs > 1 else (0.0, 0.0))
-    runs, traces = [], []
-    for k in range(args.runs):
-        m, trace = run_episode(env, controller, seed=args.seed + k, record=True)
-        m["controller"] = name
-        runs.append(m)
-        traces.append(trace)
-        print(f"run {k + 1}/{args.runs}: {'GOAL' if m['reached_goal'] else 'no goal'}, {m['steps']} steps, "
-              f"{m['collisions']} collisions, fitness {m['fitness']:.1f}, {m['final_distance_m']:.2f} m to go", file=sys.stderr)
-    env.close()
+    env = SnakeEnv(layout, task, goal_radius="eval", start_jitter=jitter if args.runs > 1 else (0.0, 0.0),
+                   visuals=args.figures is not None)
+    runs, traces = _runs(env, controller, name, args, render_first=args.figures is not None)
     result = dict(runs[0]) if args.runs == 1 else _summary(name, layout.name, runs)
     if size:
         result.update(size)
@@ -92,6 +95,14 @@ def main(argv: list[str] | None = None) -> int:
     plots.trajectory(layout, {f"{name} run {k + 1}": t.head_xy for k, t in enumerate(traces)}, plot,
                      title=f"{name} in {layout.name}")
     result["trajectory_png"] = str(plot)
+    if args.figures:
+        baselines = {}
+        for b in ("straight", "reactive"):
+            print(f"baseline {b}:", file=sys.stderr)
+            baselines[b] = _runs(env, BASELINES[b](), b, args, render_first=False)
+        _figures(args, layout, name, runs, traces, size, baselines)
+        result["figures"] = str(args.figures)
+    env.close()
     if args.json:
         print(json.dumps(result))
     else:
@@ -99,6 +110,33 @@ def main(argv: list[str] | None = None) -> int:
             if k != "runs":
                 print(f"{k:22s} {v}")
     return 0
+
+
+def _runs(env, controller, name, args, render_first: bool):
+    runs, traces = [], []
+    for k in range(args.runs):
+        m, trace = run_episode(env, controller, seed=args.seed + k, record=True,
+                               render_every=25 if render_first and k == 0 else 0)
+        m["controller"] = name
+        runs.append(m)
+        traces.append(trace)
+        print(f"run {k + 1}/{args.runs}: {'GOAL' if m['reached_goal'] else 'no goal'}, {m['steps']} steps, "
+              f"{m['collisions']} collisions, fitness {m['fitness']:.1f}, {m['final_distance_m']:.2f} m to go", file=sys.stderr)
+    return runs, traces
+
+
+def _figures(args, layout, name, runs, traces, size, baselines) -> None:
+    d = args.figures
+    paths = {f"{name} run {k + 1}": t.head_xy for k, t in enumerate(traces)}
+    paths.update({b: ts[0].head_xy for b, (_rs, ts) in baselines.items()})
+    plots.trajectory(layout, paths, d / "path.png", title=f"paths in {layout.name}")
+    plots.dynamics({name: traces[0], **{b: ts[0] for b, (_rs, ts) in baselines.items()}}, d / "dynamics.png")
+    plots.torques(traces[0], d / "torques.png")
+    plots.snapshots(traces[0].frames, d / "snapshots.png")
+    command = "snake-eval " + " ".join(sys.argv[1:])
+    rows = [(name.upper() if name == "neat" else name, runs, size)]
+    rows += [(b, rs, None) for b, (rs, _ts) in baselines.items()]
+    genome_io.write_atomic(d / "results.md", results.table(rows, layout.name, args.runs, command))
 
 
 def _summary(name: str, arena: str, runs: list[dict]) -> dict:

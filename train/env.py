@@ -59,7 +59,8 @@ class SnakeEnv(gym.Env):
     metadata = {"render_modes": [], "render_fps": 12}
 
     def __init__(self, arena: str | arena_mod.Layout = "paper", task: str | config_mod.TaskConfig = "paper",
-                 goal_radius: str | float = "train", start_jitter: tuple[float, float] = (0.0, 0.0)):
+                 goal_radius: str | float = "train", start_jitter: tuple[float, float] = (0.0, 0.0),
+                 visuals: bool = False):
         self.layout = arena if isinstance(arena, arena_mod.Layout) else arena_mod.load_layout(arena)
         self.task = task if isinstance(task, config_mod.TaskConfig) else config_mod.load_preset(task)
         ep = self.task.episode
@@ -67,7 +68,7 @@ class SnakeEnv(gym.Env):
         if not isinstance(self.goal_radius_m, (int, float)):
             raise ValueError(f"goal_radius must be 'train', 'eval' or metres, not {goal_radius!r}")
         self.start_jitter = start_jitter
-        self.world = World(self.layout, self.task)
+        self.world = World(self.layout, self.task, visuals=visuals)
         self.gait = Serpenoid(self.task.gait, self.world.robot.num_joints, self.task.physics.control_period_s)
         self.collisions = CollisionCounter(self.task.collision.separation_s)
         if self.task.lidar.backend == "analytic":

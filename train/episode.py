@@ -19,6 +19,9 @@ class Controller(Protocol):
     def act(self, scan_mm: np.ndarray, heading_counts: int) -> tuple[float, float]: ...
 
 
+# An exported controller has instead ``step_counts(scan_mm, heading_counts) -> servo counts``
+# and ``telemetry -> (omega, phi0)``: run_episode then bypasses the simulator's own gait.
+
 @dataclasses.dataclass
 class Trace:
     """Per-step record of an episode, for the figures."""
@@ -32,24 +35,33 @@ class Trace:
     goal_distance_m: list[float] = dataclasses.field(default_factory=list)
     torques_nm: list[list[float]] = dataclasses.field(default_factory=list)
     link_xy: list[np.ndarray] = dataclasses.field(default_factory=list)
+    frames: list[tuple[float, np.ndarray]] = dataclasses.field(default_factory=list)
 
 
 def run_episode(env: SnakeEnv, controller: Controller, seed: int | None = None, record: bool = False,
-                start_offset: tuple[float, float, float] | None = None):
-    """Returns (metrics dict, Trace or None). ``start_offset``: (dx m, dy m, dyaw deg)."""
+                start_offset: tuple[float, float, float] | None = None, render_every: int = 0):
+    """Returns (metrics dict, Trace or None). ``start_offset``: (dx m, dy m, dyaw deg);
+    ``render_every``: with ``record``, an off-screen frame every that many steps."""
     obs, info = env.reset(seed=seed, options=None if start_offset is None else {"start_offset": start_offset})
     controller.reset()
     trace = Trace() if record else None
     path_m = 0.0
     prev = env.state.centroid_xy
+    counts_out = hasattr(controller, "step_counts")  # an exported controller: servo counts out
     while True:
-        omega, phi0 = controller.act(obs["scan_mm"], int(obs["heading"][0]))
-        obs, _reward, terminated, truncated, info = env.step((omega, phi0))
+        if counts_out:
+            counts = controller.step_counts(obs["scan_mm"], int(obs["heading"][0]))
+            obs, _reward, terminated, truncated, info = env.step_servo_counts(counts, *controller.telemetry)
+        else:
+            omega, phi0 = controller.act(obs["scan_mm"], int(obs["heading"][0]))
+            obs, _reward, terminated, truncated, info = env.step((omega, phi0))
         c = env.state.centroid_xy
         path_m += math.hypot(c[0] - prev[0], c[1] - prev[1])
         prev = c
         if record:
             _record(trace, env, info)
+            if render_every and env.steps % render_every == 0:
+                trace.frames.append((env.world.t_s, env.world.render()))
         if terminated or truncated:
             break
     hx, hy, yaw = info["head_pose"]

@@ -62,3 +62,57 @@ def fitness_curve(stats: list[dict], path: Path) -> None:
     ax.grid(alpha=0.3)
     ax.legend()
     _save(fig, path)
+
+
+def dynamics(traces: dict, path: Path) -> None:
+    """fig:dynamics: x(t), y(t), head angle(t) / omega(t), phi0(t), distance to goal(t)."""
+    import math
+    fig, axes = plt.subplots(2, 3, figsize=(12, 6))
+    panels = [("x (m)", lambda t: [p[0] for p in t.head_xy]), ("y (m)", lambda t: [p[1] for p in t.head_xy]),
+              ("head angle (deg)", lambda t: [math.degrees(a) for a in t.head_yaw_rad]),
+              ("omega (rad/s)", lambda t: t.omega), ("phi0 (rad)", lambda t: t.phi0),
+              ("distance to goal (m)", lambda t: t.goal_distance_m)]
+    for ax, (label, get) in zip(axes.flat, panels):
+        for name, tr in traces.items():
+            ax.plot(tr.t_s, get(tr), lw=0.9, label=name)
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes.flat[0].legend(fontsize=7)
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def torques(trace, path: Path) -> None:
+    """fig:torques: the applied torque of each of the 8 joints."""
+    import numpy as np
+    tq = np.array(trace.torques_nm)
+    fig, axes = plt.subplots(3, 3, figsize=(12, 7), sharex=True)
+    for j, ax in enumerate(axes.flat):
+        if j >= tq.shape[1]:
+            ax.axis("off")
+            continue
+        ax.plot(trace.t_s, tq[:, j], lw=0.6)
+        ax.set_title(f"joint {j + 1}", fontsize=9)
+        ax.set_ylabel("torque (N m)")
+        ax.grid(alpha=0.3)
+    for ax in axes[-1]:
+        ax.set_xlabel("t (s)")
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def snapshots(frames: list, path: Path, count: int = 4) -> None:
+    """fig:snaps: ``count`` off-screen frames evenly spread over the episode."""
+    if not frames:
+        return
+    picks = [frames[round(k * (len(frames) - 1) / (count - 1))] for k in range(count)] if len(frames) >= count else frames
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7.5))
+    for ax, (t, img) in zip(axes.flat, picks):
+        ax.imshow(img)
+        ax.set_title(f"t = {t:.2f} s", fontsize=9)
+        ax.axis("off")
+    for ax in list(axes.flat)[len(picks):]:
+        ax.axis("off")
+    fig.tight_layout()
+    _save(fig, path)

@@ -55,9 +55,11 @@ def body_heading(link_xy) -> float:
 
 class World:
     def __init__(self, layout: Layout, task: TaskConfig, robot: robot_mod.RobotSpec | None = None,
-                 wall_geometry: str = "boxes"):
+                 wall_geometry: str = "boxes", visuals: bool = False):
         """``wall_geometry``: "boxes" (one box per side, the default) or "cubes" (the paper's
-        0.5 m cubes, one collision object each: what the paper-style benchmark path uses)."""
+        0.5 m cubes, one collision object each: what the paper-style benchmark path uses).
+        ``visuals``: give the obstacles visual shapes, for ``render`` (training needs none)."""
+        self.visuals = visuals
         if wall_geometry not in ("boxes", "cubes"):
             raise ValueError(f"wall_geometry must be 'boxes' or 'cubes', not {wall_geometry!r}")
         self.wall_geometry = wall_geometry
@@ -147,8 +149,24 @@ class World:
         # the links of one obstacle multibody were integrated every step (+50% per step)
         self.obstacle_keys = {}
         for shape, pos, key in zip(shapes, positions, keys):
-            body = p.createMultiBody(baseMass=0, baseCollisionShapeIndex=shape, basePosition=pos, physicsClientId=c)
+            visual = self._visual(key) if self.visuals else -1
+            body = p.createMultiBody(baseMass=0, baseCollisionShapeIndex=shape, baseVisualShapeIndex=visual,
+                                     basePosition=pos, physicsClientId=c)
             self.obstacle_keys[body] = key
+
+    def _visual(self, key: tuple[str, int]) -> int:
+        """The paper's Fig. 2 colours: blue cylinders, white walls, a green beacon."""
+        c, L = self.client, self.layout
+        kind, index = key
+        if kind == "cylinder":
+            return p.createVisualShape(p.GEOM_CYLINDER, radius=L.cylinder_radius_m, length=L.cylinder_height_m,
+                                       rgbaColor=[0.2, 0.35, 0.85, 1], physicsClientId=c)
+        if kind == "beacon":
+            return p.createVisualShape(p.GEOM_CYLINDER, radius=L.goal_radius_m, length=L.goal_height_m,
+                                       rgbaColor=[0.1, 0.75, 0.2, 1], physicsClientId=c)
+        x0, y0, x1, y1 = L.wall_rects()[index]
+        return p.createVisualShape(p.GEOM_BOX, halfExtents=[(x1 - x0) / 2, (y1 - y0) / 2, L.wall_cube_m / 2],
+                                   rgbaColor=[0.95, 0.95, 0.95, 1], physicsClientId=c)
 
     # -- stepping -------------------------------------------------------------------------
     def apply_servo_counts(self, counts: list[int]) -> BodyState:
@@ -179,6 +197,16 @@ class World:
         centroid = (sum(q[0] for q in pts) / n, sum(q[1] for q in pts) / n)
         yaw = p.getEulerFromQuaternion(orn)[2]
         return BodyState((pos[0], pos[1]), yaw, centroid, body_heading(pts), np.array(pts), touched)
+
+    def render(self, width: int = 480, height: int = 360) -> "np.ndarray":
+        """An off-screen RGB image (TinyRenderer) from above and behind the snake's head."""
+        c = self.client
+        hx, hy = p.getBasePositionAndOrientation(self.snake, physicsClientId=c)[0][:2]
+        view = p.computeViewMatrix(cameraEyePosition=[hx + 0.6, hy - 2.4, 2.6], cameraTargetPosition=[hx, hy + 0.8, 0.0],
+                                   cameraUpVector=[0, 0, 1], physicsClientId=c)
+        proj = p.computeProjectionMatrixFOV(fov=55, aspect=width / height, nearVal=0.05, farVal=30, physicsClientId=c)
+        img = p.getCameraImage(width, height, view, proj, renderer=p.ER_TINY_RENDERER, physicsClientId=c)[2]
+        return np.reshape(np.asarray(img, dtype=np.uint8), (height, width, 4))[:, :, :3]
 
     def joint_states(self) -> tuple[list[float], list[float]]:
         """Joint angles (rad) and applied motor torques (N m)."""
