@@ -1,0 +1,64 @@
+# make -C firmware          host binary for software-in-the-loop (build/host/snake_ctrl)
+# make -C firmware asan     the same with AddressSanitizer and UBSan (build/asan/snake_ctrl)
+# make -C firmware mcu      Cortex-M4F image for QEMU mps2-an386 (build/mcu/snake_mcu.elf)
+# make -C firmware mcu-test the parity vectors on the target, under qemu-system-arm
+# make -C firmware generate re-export generated/ from the shipped model and the DBC
+CC ?= gcc
+PYTHON ?= ../.venv/bin/python
+MODEL ?= ../models/paper/best.pkl
+WARN := -std=c99 -Wall -Wextra -Werror -pedantic -Wdouble-promotion -Wconversion -Wshadow -ffp-contract=off
+INC := -Icore -Igenerated
+CORE := core/snake_app.c generated/controller.c generated/snake_bus.c
+HOST_CFLAGS := $(WARN) -O2 $(INC)
+
+ARM_CC ?= arm-none-eabi-gcc
+ARM_SIZE ?= arm-none-eabi-size
+QEMU ?= qemu-system-arm
+MCU_FLAGS := -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard
+MCU_CFLAGS := $(WARN) $(MCU_FLAGS) -O2 -ffunction-sections -fdata-sections -fno-tree-loop-distribute-patterns \
+	-ffreestanding $(INC) -Iport/mcu -Ibuild/mcu
+MCU_LDFLAGS := $(MCU_FLAGS) -nostdlib -nostartfiles -Wl,--gc-sections -T port/mcu/mps2_an386.ld -Wl,-Map,build/mcu/snake_mcu.map
+QEMU_RUN := -M mps2-an386 -cpu cortex-m4 -display none -monitor none -serial none \
+	-chardev stdio,id=sh0 -semihosting-config enable=on,target=native,chardev=sh0
+
+.PHONY: all host asan mcu mcu-test generate check-arm clean
+
+all: host
+
+host: build/host/snake_ctrl
+
+build/host/snake_ctrl: $(CORE) port/host/main_host.c core/snake_app.h generated/controller.h generated/snake_bus.h
+	@mkdir -p $(@D)
+	$(CC) $(HOST_CFLAGS) -o $@ $(CORE) port/host/main_host.c
+
+asan: build/asan/snake_ctrl
+
+build/asan/snake_ctrl: $(CORE) port/host/main_host.c core/snake_app.h
+	@mkdir -p $(@D)
+	$(CC) $(WARN) -O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer $(INC) \
+		-o $@ $(CORE) port/host/main_host.c
+
+check-arm:
+	@command -v $(ARM_CC) >/dev/null || { echo "arm-none-eabi-gcc not found: apt-get install gcc-arm-none-eabi libnewlib-arm-none-eabi"; exit 1; }
+
+mcu: check-arm build/mcu/snake_mcu.elf
+
+build/mcu/vectors.h: $(MODEL) generated/controller_twin.py
+	@mkdir -p $(@D)
+	$(PYTHON) -m snakeneat.firmware_vectors generated/controller_twin.py $@
+
+build/mcu/snake_mcu.elf: $(CORE) port/mcu/startup.c port/mcu/main_mcu.c port/mcu/mps2_an386.ld build/mcu/vectors.h
+	@mkdir -p $(@D)
+	$(ARM_CC) $(MCU_CFLAGS) $(MCU_LDFLAGS) -o $@ $(CORE) port/mcu/startup.c port/mcu/main_mcu.c -lgcc
+	$(ARM_SIZE) -A $@ | head -12
+
+mcu-test: mcu
+	@command -v $(QEMU) >/dev/null || { echo "qemu-system-arm not found: apt-get install qemu-system-arm"; exit 1; }
+	timeout 120 $(QEMU) $(QEMU_RUN) -kernel build/mcu/snake_mcu.elf
+
+generate:
+	$(PYTHON) -m snakeneat.export.cli $(MODEL) -o generated/controller.c
+	$(PYTHON) -m snakeneat.export.bus_codec generated
+
+clean:
+	rm -rf build

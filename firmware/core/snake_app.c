@@ -1,0 +1,230 @@
+#include "snake_app.h"
+
+#include "snake_bus.h"
+
+#define SNAKE_ALL_SEGMENTS ((((uint64_t)1) << SNAKE_APP_SEGMENTS) - 1u)
+
+static const char *const snake_result_names[SNAKE_RESULT_COUNT] = {
+    [SNAKE_OK] = "ok",
+    [SNAKE_ERR_UNKNOWN_ID] = "unknown identifier",
+    [SNAKE_ERR_LENGTH] = "wrong length",
+    [SNAKE_ERR_RANGE] = "value out of range",
+    [SNAKE_ERR_DUPLICATE] = "duplicate segment",
+    [SNAKE_ERR_STALE_FRAME] = "frame of another scan",
+    [SNAKE_ERR_INCOMPLETE_SCAN] = "tick for an incomplete scan",
+    [SNAKE_ERR_STALE_TICK] = "tick for a stale scan",
+    [SNAKE_ERR_ESTOP] = "emergency stop",
+};
+
+const char *snake_result_name(snake_result_t result)
+{
+    return (unsigned)result < (unsigned)SNAKE_RESULT_COUNT ? snake_result_names[result] : "?";
+}
+
+static uint8_t snake_sat8(uint32_t v)
+{
+    return v > 255u ? (uint8_t)255u : (uint8_t)v;
+}
+
+void snake_app_init(snake_app_t *app, const snake_port_t *port)
+{
+    uint16_t i;
+    uint8_t *bytes = (uint8_t *)app;
+    for (i = 0u; i < (uint16_t)sizeof(*app); i++) {
+        bytes[i] = 0u;
+    }
+    app->port = port;
+    snake_ctrl_init(&app->ctrl);
+    app->state = (uint8_t)SNAKE_STATE_RUNNING;
+}
+
+static void snake_send(snake_app_t *app, uint32_t id, const uint8_t *data, int len)
+{
+    snake_frame_t f;
+    uint8_t i;
+    f.id = id;
+    f.len = (uint8_t)len;
+    for (i = 0u; i < 8u; i++) {
+        f.data[i] = i < f.len ? data[i] : 0u;
+    }
+    app->port->send(app->port->ctx, &f);
+}
+
+/* SERVO_CMD_A, SERVO_CMD_B, then CTRL_STATUS for scan ``seq``. */
+static void snake_send_commands(snake_app_t *app, const int16_t cmd[SNAKE_JOINTS], uint8_t seq)
+{
+    struct snake_bus_servo_cmd_a_t a;
+    struct snake_bus_servo_cmd_b_t b;
+    struct snake_bus_ctrl_status_t s;
+    const snake_faults_t *f = &app->faults;
+    uint8_t buf[8];
+    a.joint0 = cmd[0];
+    a.joint1 = cmd[1];
+    a.joint2 = cmd[2];
+    a.joint3 = cmd[3];
+    b.joint4 = cmd[4];
+    b.joint5 = cmd[5];
+    b.joint6 = cmd[6];
+    b.joint7 = cmd[7];
+    snake_send(app, SNAKE_BUS_SERVO_CMD_A_FRAME_ID, buf, snake_bus_servo_cmd_a_pack(buf, &a, sizeof(buf)));
+    snake_send(app, SNAKE_BUS_SERVO_CMD_B_FRAME_ID, buf, snake_bus_servo_cmd_b_pack(buf, &b, sizeof(buf)));
+    s.scan_seq = seq;
+    s.state = app->state;
+    s.compute_cost = app->last_cost > 65535u ? (uint16_t)65535u : (uint16_t)app->last_cost;
+    s.scan_faults = snake_sat8(f->incomplete_tick + f->stale_tick + f->skipped_scans);
+    s.frame_faults = snake_sat8(f->unknown_id + f->bad_length + f->bad_value + f->duplicate_segment + f->stale_frame);
+    s.holds = snake_sat8(f->holds);
+    s.safe_stops = snake_sat8(f->safe_stops);
+    snake_send(app, SNAKE_BUS_CTRL_STATUS_FRAME_ID, buf, snake_bus_ctrl_status_pack(buf, &s, sizeof(buf)));
+}
+
+static const int16_t snake_straight[SNAKE_JOINTS] = { 0 };
+
+static snake_result_t snake_on_segment(snake_app_t *app, const uint8_t *data)
+{
+    struct snake_bus_lidar_seg_t m;
+    uint64_t bit;
+    uint16_t base;
+    (void)snake_bus_lidar_seg_unpack(&m, data, 8u);
+    if (m.seg_idx >= SNAKE_APP_SEGMENTS) {
+        app->faults.bad_value++;
+        return SNAKE_ERR_RANGE;
+    }
+    if (!app->open || m.scan_seq != app->seq) {
+        app->open = 1u;  /* a new scan opens; an unfinished one is abandoned */
+        app->seq = m.scan_seq;
+        app->have = 0u;
+        app->heading_ok = 0u;
+    }
+    bit = ((uint64_t)1) << m.seg_idx;
+    if ((app->have & bit) != 0u) {
+        app->faults.duplicate_segment++;
+        return SNAKE_ERR_DUPLICATE;
+    }
+    base = (uint16_t)(m.seg_idx * SNAKE_APP_RANGES_PER_SEGMENT);
+    app->ranges[base] = m.range0;
+    app->ranges[base + 1u] = m.range1;
+    app->ranges[base + 2u] = m.range2;
+    app->have |= bit;
+    return SNAKE_OK;
+}
+
+static snake_result_t snake_on_heading(snake_app_t *app, const uint8_t *data)
+{
+    struct snake_bus_body_heading_t m;
+    (void)snake_bus_body_heading_unpack(&m, data, 3u);
+    if (!app->open || m.scan_seq != app->seq) {
+        app->faults.stale_frame++;
+        return SNAKE_ERR_STALE_FRAME;
+    }
+    app->heading = m.heading;
+    app->heading_ok = 1u;
+    return SNAKE_OK;
+}
+
+/* A tick that cannot be computed: hold the last command, then stop straight. */
+static void snake_fault_tick(snake_app_t *app, uint8_t seq)
+{
+    if (app->bad_ticks < 255u) {
+        app->bad_ticks++;
+    }
+    if (app->bad_ticks <= SNAKE_APP_HOLD_TICKS && app->state != (uint8_t)SNAKE_STATE_SAFE_STOP) {
+        app->state = (uint8_t)SNAKE_STATE_HOLDING;
+        app->faults.holds++;
+        snake_send_commands(app, app->last_cmd, seq);
+    } else {
+        if (app->state != (uint8_t)SNAKE_STATE_SAFE_STOP) {
+            app->faults.safe_stops++;
+        }
+        app->state = (uint8_t)SNAKE_STATE_SAFE_STOP;
+        snake_send_commands(app, snake_straight, seq);
+    }
+}
+
+static snake_result_t snake_on_tick(snake_app_t *app, const uint8_t *data)
+{
+    struct snake_bus_sim_tick_t m;
+    uint32_t begin;
+    uint8_t i;
+    (void)snake_bus_sim_tick_unpack(&m, data, 6u);
+    app->faults.ticks++;
+    if ((m.flags & 1u) != 0u) {  /* first tick of an episode */
+        snake_ctrl_init(&app->ctrl);
+        app->computed_any = 0u;
+        app->bad_ticks = 0u;
+        for (i = 0u; i < SNAKE_JOINTS; i++) {
+            app->last_cmd[i] = 0;
+        }
+        if (app->state != (uint8_t)SNAKE_STATE_ESTOP) {
+            app->state = (uint8_t)SNAKE_STATE_RUNNING;
+        }
+    }
+    if (app->state == (uint8_t)SNAKE_STATE_ESTOP) {
+        snake_send_commands(app, snake_straight, m.scan_seq);
+        return SNAKE_ERR_ESTOP;
+    }
+    if (!app->open || m.scan_seq != app->seq) {
+        app->faults.stale_tick++;
+        snake_fault_tick(app, m.scan_seq);
+        return SNAKE_ERR_STALE_TICK;
+    }
+    if (app->have != SNAKE_ALL_SEGMENTS || !app->heading_ok) {
+        app->faults.incomplete_tick++;
+        app->open = 0u;
+        snake_fault_tick(app, m.scan_seq);
+        return SNAKE_ERR_INCOMPLETE_SCAN;
+    }
+    if (app->computed_any && m.scan_seq != (uint8_t)(app->last_seq + 1u)) {
+        app->faults.skipped_scans++;
+    }
+    begin = app->port->cost_begin(app->port->ctx);
+    snake_ctrl_step(&app->ctrl, app->ranges, app->heading, app->last_cmd);
+    app->last_cost = app->port->cost_end(app->port->ctx, begin);
+    app->faults.computed++;
+    app->computed_any = 1u;
+    app->last_seq = m.scan_seq;
+    app->open = 0u;  /* a scan is computed once */
+    app->bad_ticks = 0u;
+    app->state = (uint8_t)SNAKE_STATE_RUNNING;
+    snake_send_commands(app, app->last_cmd, m.scan_seq);
+    return SNAKE_OK;
+}
+
+snake_result_t snake_app_on_frame(snake_app_t *app, const snake_frame_t *frame)
+{
+    uint8_t expected;
+    switch (frame->id) {
+    case SNAKE_BUS_LIDAR_SEG_FRAME_ID:
+        expected = SNAKE_BUS_LIDAR_SEG_LENGTH;
+        break;
+    case SNAKE_BUS_BODY_HEADING_FRAME_ID:
+        expected = SNAKE_BUS_BODY_HEADING_LENGTH;
+        break;
+    case SNAKE_BUS_SIM_TICK_FRAME_ID:
+        expected = SNAKE_BUS_SIM_TICK_LENGTH;
+        break;
+    case SNAKE_BUS_ESTOP_FRAME_ID:
+        expected = SNAKE_BUS_ESTOP_LENGTH;
+        break;
+    default:
+        app->faults.unknown_id++;
+        return SNAKE_ERR_UNKNOWN_ID;
+    }
+    if (frame->len != expected) {
+        app->faults.bad_length++;
+        return SNAKE_ERR_LENGTH;
+    }
+    switch (frame->id) {
+    case SNAKE_BUS_LIDAR_SEG_FRAME_ID:
+        return snake_on_segment(app, frame->data);
+    case SNAKE_BUS_BODY_HEADING_FRAME_ID:
+        return snake_on_heading(app, frame->data);
+    case SNAKE_BUS_SIM_TICK_FRAME_ID:
+        return snake_on_tick(app, frame->data);
+    default:
+        app->faults.estops++;
+        app->state = (uint8_t)SNAKE_STATE_ESTOP;
+        snake_send_commands(app, snake_straight, app->seq);
+        return SNAKE_ERR_ESTOP;
+    }
+}

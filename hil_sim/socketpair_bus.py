@@ -1,0 +1,124 @@
+"""A python-can interface over a UNIX SOCK_SEQPACKET socket of 16-byte ``struct can_frame``.
+
+For machines without kernel CAN (``socket(AF_CAN)`` fails with errno 97, no vcan): the
+harness creates a socketpair, hands one end to the firmware process as an inherited fd
+(``--can fd:N``) and wraps the other in ``SocketPairBus``. Records are exactly Linux's
+``struct can_frame``, so the firmware's read/write code is the same as for CAN_RAW.
+Registered as the ``socketpair`` interface (``can.interface`` entry point), so
+``python -m can.logger -i socketpair -c fd:N`` and any python-can code work with it.
+"""
+
+from __future__ import annotations
+
+import os
+import select
+import socket
+import struct
+import subprocess
+import time
+
+import can
+
+CAN_FRAME = struct.Struct("=IB3x8s")  # can_id, can_dlc, pad, data: 16 bytes
+CAN_EFF_FLAG = 0x80000000
+CAN_RTR_FLAG = 0x40000000
+CAN_ERR_FLAG = 0x20000000
+CAN_EFF_MASK = 0x1FFFFFFF
+
+
+def _fd_from_channel(channel) -> int:
+    if isinstance(channel, int):
+        return channel
+    text = str(channel)
+    if text.startswith("fd:"):
+        text = text[3:]
+    try:
+        return int(text)
+    except ValueError:
+        raise can.CanInitializationError(f"socketpair channel must be fd:N or a file descriptor, not {channel!r}") from None
+
+
+def pack_frame(msg: can.Message) -> bytes:
+    can_id = msg.arbitration_id | (CAN_EFF_FLAG if msg.is_extended_id else 0) | (CAN_RTR_FLAG if msg.is_remote_frame else 0)
+    data = bytes(msg.data)
+    return CAN_FRAME.pack(can_id, msg.dlc if msg.dlc is not None else len(data), data.ljust(8, b"\0"))
+
+
+def unpack_frame(record: bytes) -> can.Message:
+    can_id, dlc, data = CAN_FRAME.unpack(record)
+    return can.Message(timestamp=time.time(), arbitration_id=can_id & CAN_EFF_MASK, is_extended_id=bool(can_id & CAN_EFF_FLAG),
+                       is_remote_frame=bool(can_id & CAN_RTR_FLAG), is_error_frame=bool(can_id & CAN_ERR_FLAG),
+                       dlc=dlc, data=data[:min(dlc, 8)])
+
+
+class SocketPairBus(can.BusABC):
+    """``channel``: ``fd:N``, an fd number, or a connected SOCK_SEQPACKET ``socket.socket``."""
+
+    def __init__(self, channel=None, sock: socket.socket | None = None, **kwargs):
+        if sock is None:
+            if channel is None:
+                raise can.CanInitializationError("socketpair needs channel='fd:N' or sock=")
+            if isinstance(channel, socket.socket):
+                sock, channel = channel, f"fd:{channel.fileno()}"
+            else:
+                fd = _fd_from_channel(channel)
+                try:
+                    sock = socket.socket(fileno=fd)
+                except OSError as e:
+                    raise can.CanInitializationError(f"fd {fd} is not a socket: {e.strerror}") from e
+        self._sock = sock
+        self.channel_info = f"socketpair {channel or 'fd:%d' % sock.fileno()}"
+        self._closed = False
+        super().__init__(channel=channel or f"fd:{sock.fileno()}", **kwargs)
+
+    def _recv_internal(self, timeout: float | None):
+        if self._closed:
+            raise can.CanOperationError("bus is shut down")
+        try:
+            ready, _, _ = select.select([self._sock], [], [], timeout)
+            if not ready:
+                return None, False
+            record = self._sock.recv(64)
+        except OSError as e:
+            raise can.CanOperationError(f"socketpair receive failed: {e.strerror}", e.errno) from e
+        if not record:
+            raise can.CanOperationError("the other end of the socketpair closed it")
+        if len(record) != CAN_FRAME.size:
+            raise can.CanOperationError(f"record of {len(record)} bytes is not a struct can_frame")
+        return unpack_frame(record), False
+
+    def send(self, msg: can.Message, timeout: float | None = None) -> None:
+        try:
+            if timeout is not None:
+                _, ready, _ = select.select([], [self._sock], [], timeout)
+                if not ready:
+                    raise can.CanOperationError("socketpair send timed out")
+            self._sock.send(pack_frame(msg))
+        except OSError as e:
+            raise can.CanOperationError(f"socketpair send failed: {e.strerror}", e.errno) from e
+
+    def fileno(self) -> int:
+        return self._sock.fileno()
+
+    def shutdown(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        super().shutdown()
+        self._sock.close()
+
+    @staticmethod
+    def _detect_available_configs():
+        return []  # a socketpair exists only between two processes that made it
+
+
+def spawn_firmware(binary: str, extra_env: dict | None = None) -> tuple[subprocess.Popen, SocketPairBus]:
+    """Start the firmware on one end of a new socketpair; return it and a bus on the other end."""
+    ours, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_SEQPACKET)
+    env = dict(os.environ, **(extra_env or {}))
+    try:
+        proc = subprocess.Popen([binary, "--can", f"fd:{theirs.fileno()}"], pass_fds=[theirs.fileno()],
+                                stdin=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
+    finally:
+        theirs.close()
+    return proc, SocketPairBus(sock=ours)
