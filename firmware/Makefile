@@ -45,11 +45,11 @@ mcu: check-arm build/mcu/snake_mcu.elf
 
 build/mcu/vectors.h: $(MODEL) generated/controller_twin.py
 	@mkdir -p $(@D)
-	$(PYTHON) -m snakeneat.firmware_vectors generated/controller_twin.py $@
+	$(PYTHON) -m snakeneat.export.vectors generated/controller_twin.py $@
 
-build/mcu/snake_mcu.elf: $(CORE) port/mcu/startup.c port/mcu/main_mcu.c port/mcu/mps2_an386.ld build/mcu/vectors.h
+build/mcu/snake_mcu.elf: $(CORE) port/mcu/startup.c port/mcu/main_mcu.c port/mcu/libc_min.c port/mcu/mps2_an386.ld build/mcu/vectors.h
 	@mkdir -p $(@D)
-	$(ARM_CC) $(MCU_CFLAGS) $(MCU_LDFLAGS) -o $@ $(CORE) port/mcu/startup.c port/mcu/main_mcu.c -lgcc
+	$(ARM_CC) $(MCU_CFLAGS) $(MCU_LDFLAGS) -o $@ $(CORE) port/mcu/startup.c port/mcu/main_mcu.c port/mcu/libc_min.c -lgcc
 	$(ARM_SIZE) -A $@ | head -12
 
 mcu-test: mcu

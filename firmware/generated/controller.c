@@ -1459,6 +1459,15 @@ void snake_ctrl_init(snake_ctrl_t *ctrl)
     ctrl->phi0 = 0.0f;
 }
 
+void snake_ctrl_inputs(const uint16_t ranges_mm[SNAKE_RANGES], float in[SNAKE_NET_INPUTS])
+{
+    uint16_t i;
+    for (i = 0u; i < SNAKE_RANGES; i++) {
+        uint16_t mm = ranges_mm[i] < SNAKE_MAX_RANGE_MM ? ranges_mm[i] : (uint16_t)SNAKE_MAX_RANGE_MM;
+        in[i] = 1.0f - (float)mm * SNAKE_INPUT_SCALE;
+    }
+}
+
 void snake_ctrl_step(snake_ctrl_t *ctrl, const uint16_t ranges_mm[SNAKE_RANGES], int16_t heading,
                      int16_t servo[SNAKE_JOINTS])
 {
@@ -1467,10 +1476,7 @@ void snake_ctrl_step(snake_ctrl_t *ctrl, const uint16_t ranges_mm[SNAKE_RANGES],
     float omega, phi0, h, offset, target, q;
     int32_t counts;
     uint16_t i;
-    for (i = 0u; i < SNAKE_RANGES; i++) {
-        uint16_t mm = ranges_mm[i] < SNAKE_MAX_RANGE_MM ? ranges_mm[i] : (uint16_t)SNAKE_MAX_RANGE_MM;
-        in[i] = 1.0f - (float)mm * SNAKE_INPUT_SCALE;
-    }
+    snake_ctrl_inputs(ranges_mm, in);
     snake_net_eval(in, out);
     for (i = 0u; i < SNAKE_NET_OUTPUTS; i++) {
         if (out[i] != out[i]) {

@@ -36,6 +36,9 @@ typedef struct {
 
 void snake_ctrl_init(snake_ctrl_t *ctrl);
 
+/* The network's inputs from the ranges: proximity 1 - min(mm, max) / max, in float32. */
+void snake_ctrl_inputs(const uint16_t ranges_mm[SNAKE_RANGES], float in[SNAKE_NET_INPUTS]);
+
 /* One control step of 83.3 ms: ranges in, servo counts out. */
 void snake_ctrl_step(snake_ctrl_t *ctrl, const uint16_t ranges_mm[SNAKE_RANGES], int16_t heading,
                      int16_t servo[SNAKE_JOINTS]);

@@ -1136,6 +1136,11 @@ SERVO_LIMIT = 7853
 JOINT_PHASE = [_f(p) for p in (0.0, 0.52359879, 1.04719758, 1.57079637, 2.09439516, 2.61799383, 3.14159274, 3.66519141,)]
 
 
+def inputs_from_ranges(ranges_mm):
+    """snake_ctrl_inputs of the C: proximity 1 - min(mm, max) * scale, in float32."""
+    return [_f(1.0 - _f(float(min(int(mm), MAX_RANGE_MM)) * _F_INPUT_SCALE)) for mm in ranges_mm]
+
+
 class Controller:
     """The controller layer of the C: ``step(ranges_mm, heading) -> servo counts``."""
 
@@ -1147,7 +1152,7 @@ class Controller:
     def step(self, ranges_mm, heading):
         if len(ranges_mm) != 120:
             raise ValueError("step takes 120 ranges, not %d" % len(ranges_mm))
-        inputs = [_f(1.0 - _f(float(min(int(mm), MAX_RANGE_MM)) * _F_INPUT_SCALE)) for mm in ranges_mm]
+        inputs = inputs_from_ranges(ranges_mm)
         o = [0.0 if v != v else v for v in net_eval(inputs)]
         omega = _f(_F_MAP_A + _f(_F_MAP_B * _f(1.0 / _f(1.0 + expf(-_f(o[0] / _F_MAP_TAU))))))
         phi0 = tanhf(_f(o[1] / _F_MAP_TAU))
