@@ -16,7 +16,9 @@ def main(argv: list[str] | None = None) -> int:
     sim.add_argument("--steps", type=int, default=200, help="control steps per path (default: 200)")
     sim.add_argument("--seed", type=int, default=1, help="seed of the paper-config genome that drives both paths")
     sim.add_argument("--repeats", type=int, default=3, help="interleaved repeats of each path; the best counts (default: 3)")
-    for p in (sim,):
+    mcu = sub.add_parser("mcu", help="flash, RAM and instructions of the controller on the Cortex-M4F under QEMU")
+    mcu.add_argument("--model", default="models/paper/best.pkl", help="trained controller (default: models/paper/best.pkl)")
+    for p in (sim, mcu):
         p.add_argument("--json", action="store_true", help="one JSON object on stdout, progress on stderr")
     args = ap.parse_args(argv)
     log = (lambda s: print(s, file=sys.stderr, flush=True))
@@ -26,6 +28,15 @@ def main(argv: list[str] | None = None) -> int:
             return 2
         from snakeneat.bench import sim as bench_sim
         result = bench_sim.run(steps=args.steps, seed=args.seed, repeats=args.repeats, log=log)
+    elif args.what == "mcu":
+        from pathlib import Path
+
+        from snakeneat.bench import mcu as bench_mcu
+        try:
+            result = bench_mcu.run(Path(args.model), log=log)
+        except (bench_mcu.ToolMissing, RuntimeError, ValueError, OSError) as e:
+            print(f"snake-bench: error: {e}", file=sys.stderr)
+            return 2
     result["machine"] = {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version()}
     if args.json:
         print(json.dumps(result))

@@ -7,8 +7,12 @@ CC ?= gcc
 PYTHON ?= ../.venv/bin/python
 MODEL ?= ../models/paper/best.pkl
 WARN := -std=c99 -Wall -Wextra -Werror -pedantic -Wdouble-promotion -Wconversion -Wshadow -ffp-contract=off
-INC := -Icore -Igenerated
-CORE := core/snake_app.c generated/controller.c generated/snake_bus.c
+# CTRL: the folder of the exported controller (controller.c, controller.h, controller_twin.py);
+# BUILD: where images go. snake-bench mcu builds a folded export into its own BUILD.
+CTRL ?= generated
+BUILD ?= build
+INC := -Icore -Igenerated -I$(CTRL)
+CORE := core/snake_app.c $(CTRL)/controller.c generated/snake_bus.c
 HOST_CFLAGS := $(WARN) -O2 $(INC)
 
 ARM_CC ?= arm-none-eabi-gcc
@@ -16,8 +20,9 @@ ARM_SIZE ?= arm-none-eabi-size
 QEMU ?= qemu-system-arm
 MCU_FLAGS := -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard
 MCU_CFLAGS := $(WARN) $(MCU_FLAGS) -O2 -ffunction-sections -fdata-sections -fno-tree-loop-distribute-patterns \
-	-ffreestanding $(INC) -Iport/mcu -Ibuild/mcu
-MCU_LDFLAGS := $(MCU_FLAGS) -nostdlib -nostartfiles -Wl,--gc-sections -T port/mcu/mps2_an386.ld -Wl,-Map,build/mcu/snake_mcu.map
+	-ffreestanding $(INC) -Iport/mcu -I$(BUILD)/mcu
+MCU_LDFLAGS := $(MCU_FLAGS) -nostdlib -nostartfiles -Wl,--gc-sections -T port/mcu/mps2_an386.ld
+MCU_SRC := $(CORE) port/mcu/startup.c port/mcu/main_mcu.c port/mcu/libc_min.c
 QEMU_RUN := -M mps2-an386 -cpu cortex-m4 -display none -monitor none -serial none \
 	-chardev stdio,id=sh0 -semihosting-config enable=on,target=native,chardev=sh0
 
@@ -27,7 +32,7 @@ all: host
 
 host: build/host/snake_ctrl
 
-build/host/snake_ctrl: $(CORE) port/host/main_host.c core/snake_app.h generated/controller.h generated/snake_bus.h
+build/host/snake_ctrl: $(CORE) port/host/main_host.c core/snake_app.h $(CTRL)/controller.h generated/snake_bus.h
 	@mkdir -p $(@D)
 	$(CC) $(HOST_CFLAGS) -o $@ $(CORE) port/host/main_host.c
 
@@ -41,24 +46,28 @@ build/asan/snake_ctrl: $(CORE) port/host/main_host.c core/snake_app.h
 check-arm:
 	@command -v $(ARM_CC) >/dev/null || { echo "arm-none-eabi-gcc not found: apt-get install gcc-arm-none-eabi libnewlib-arm-none-eabi"; exit 1; }
 
-mcu: check-arm build/mcu/snake_mcu.elf
+mcu: check-arm $(BUILD)/mcu/snake_mcu.elf $(BUILD)/mcu/snake_measure.elf
 
-build/mcu/vectors.h: $(MODEL) generated/controller_twin.py
+$(BUILD)/mcu/vectors.h: $(CTRL)/controller_twin.py
 	@mkdir -p $(@D)
-	$(PYTHON) -m snakeneat.export.vectors generated/controller_twin.py $@
+	$(PYTHON) -m snakeneat.export.vectors $(CTRL)/controller_twin.py $@
 
-build/mcu/snake_mcu.elf: $(CORE) port/mcu/startup.c port/mcu/main_mcu.c port/mcu/libc_min.c port/mcu/mps2_an386.ld build/mcu/vectors.h
+$(BUILD)/mcu/snake_mcu.elf: $(MCU_SRC) port/mcu/mps2_an386.ld $(BUILD)/mcu/vectors.h
 	@mkdir -p $(@D)
-	$(ARM_CC) $(MCU_CFLAGS) $(MCU_LDFLAGS) -o $@ $(CORE) port/mcu/startup.c port/mcu/main_mcu.c port/mcu/libc_min.c -lgcc
-	$(ARM_SIZE) -A $@ | head -12
+	$(ARM_CC) $(MCU_CFLAGS) $(MCU_LDFLAGS) -Wl,-Map,$(BUILD)/mcu/snake_mcu.map -o $@ $(MCU_SRC) -lgcc
+	$(ARM_SIZE) -A $@ | head -6
+
+# the same program without the parity loop: what snake-bench mcu counts instructions in
+$(BUILD)/mcu/snake_measure.elf: $(MCU_SRC) port/mcu/mps2_an386.ld $(BUILD)/mcu/vectors.h
+	$(ARM_CC) $(MCU_CFLAGS) -DSNAKE_MEASURE_ONLY $(MCU_LDFLAGS) -o $@ $(MCU_SRC) -lgcc
 
 mcu-test: mcu
 	@command -v $(QEMU) >/dev/null || { echo "qemu-system-arm not found: apt-get install qemu-system-arm"; exit 1; }
-	timeout 120 $(QEMU) $(QEMU_RUN) -kernel build/mcu/snake_mcu.elf
+	timeout 120 $(QEMU) $(QEMU_RUN) -kernel $(BUILD)/mcu/snake_mcu.elf
 
 generate:
 	$(PYTHON) -m snakeneat.export.cli $(MODEL) -o generated/controller.c
 	$(PYTHON) -m snakeneat.export.bus_codec generated
 
 clean:
-	rm -rf build
+	rm -rf $(BUILD)

@@ -4,7 +4,7 @@ genome sha256 ec8fc45d7f20e22e2c9148bafa8e4b550e1d2040545f9a89fb46c3c729b50c32 (
 NEAT config sha256 a4dbc5610274931c7b8bee0c827ecc8401efe361bfdd87336be89a79537d5958
 task config sha256 4047634e181bbcd987d26c4a9b8f454a2c0cce6e826aeff06ef33999fec17cbb
 tool snake-export 0.1.0
-command snake-export models/paper/best.pkl -o firmware/generated/controller.c
+command snake-export ../models/paper/best.pkl -o generated/controller.c
 
 Pure Python, standard library only. Every operation of the C is here in the same order,
 its result rounded to float32 (``_f``), so the two compute the same bits. Do not edit.

@@ -61,12 +61,13 @@ int main(void)
     static snake_ctrl_t ctrl;
     static snake_app_t app;
     snake_port_t port = { 0, snake_discard, snake_no_cost, snake_no_cost_end };
-    snake_frame_t frame = { 0x200u, 8u, { 0 } };
+    static snake_frame_t frames[42];
     float in[SNAKE_NET_INPUTS];
     float out[SNAKE_NET_OUTPUTS];
     int16_t servo[SNAKE_JOINTS];
     uint32_t step, j, bad = 0u;
     snake_ctrl_init(&ctrl);
+#ifndef SNAKE_MEASURE_ONLY
     for (step = 0u; step < SNAKE_VECTOR_STEPS; step++) {
         const snake_vector_in_t *vi = &snake_vector_in[step];
         const snake_vector_out_t *vo = &snake_vector_out[step];
@@ -87,9 +88,19 @@ int main(void)
     snake_semihost_write(" of ");
     snake_write_uint(SNAKE_VECTOR_STEPS);
     snake_semihost_write(" steps bit-exact\n");
+#else
+    (void)step;
+    (void)j;
+    (void)snake_bits;
+    (void)snake_write_uint;
+#endif
 
-    /* regions for instruction counting: 1 network, 2 control step, 3 one frame through the core */
+    /* Marked regions for instruction counting: 0 empty, 1 the network, 2 one controller step,
+     * 3 one whole scan through the core (40 LIDAR_SEG, BODY_HEADING, SIM_TICK: decode,
+     * assemble, step, pack and send the three replies). */
     snake_ctrl_inputs(snake_vector_in[2].ranges, in);
+    snake_mark(0u); /* region 0: nothing, the markers' own cost */
+    snake_mark(0u);
     snake_mark(1u);
     snake_net_eval(in, out);
     snake_mark(1u);
@@ -97,8 +108,25 @@ int main(void)
     snake_ctrl_step(&ctrl, snake_vector_in[2].ranges, snake_vector_in[2].heading, servo);
     snake_mark(2u);
     snake_app_init(&app, &port);
+    for (j = 0u; j < 42u; j++) {
+        snake_frame_t *f = &frames[j];
+        f->id = j < 40u ? 0x200u : (j == 40u ? 0x090u : 0x080u);
+        f->len = j < 40u ? 8u : (j == 40u ? 3u : 6u);
+        f->data[0] = (uint8_t)(j < 40u ? j : 0u); /* segment index; heading low byte; time */
+        f->data[1] = 0x10u;
+        f->data[2] = j == 40u ? 7u : 0x20u;       /* the heading's scan_seq is 7 */
+        f->data[3] = 0u;
+        f->data[4] = j == 41u ? 7u : 0x30u;       /* the tick's scan_seq is 7 */
+        f->data[5] = j == 41u ? 1u : 0u;          /* first tick of an episode */
+        f->data[6] = 0u;
+        f->data[7] = 7u;                          /* the segments' scan_seq */
+    }
     snake_mark(3u);
-    (void)snake_app_on_frame(&app, &frame);
+    for (j = 0u; j < 42u; j++) {
+        (void)snake_app_on_frame(&app, &frames[j]);
+    }
     snake_mark(3u);
+    snake_write_uint(app.faults.computed);
+    snake_semihost_write(" scan computed through the core\n");
     return (int)bad;
 }

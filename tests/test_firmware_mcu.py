@@ -1,0 +1,64 @@
+"""The Cortex-M4F image under QEMU: parity bit for bit, and the size and instruction budgets.
+
+Skipped, with the install command, where the ARM toolchain or QEMU is missing; CI installs
+them (.ci/run).
+"""
+
+import json
+import shutil
+import subprocess
+
+import pytest
+
+from conftest import ROOT
+
+TOOLS = ("arm-none-eabi-gcc", "arm-none-eabi-nm", "qemu-system-arm")
+needs_arm = pytest.mark.skipif(
+    any(shutil.which(t) is None for t in TOOLS),
+    reason="needs gcc-arm-none-eabi, libnewlib-arm-none-eabi and qemu-system-arm (apt-get install them)")
+FIRMWARE = ROOT / "firmware"
+
+
+@needs_arm
+def test_mcu_test_runs_the_parity_vectors_bit_exact():
+    r = subprocess.run(["make", "-C", str(FIRMWARE), "mcu-test"], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "parity: 48 of 48 steps bit-exact" in r.stdout
+
+
+@pytest.fixture(scope="module")
+def measured():
+    from snakeneat.bench import mcu
+    return mcu.run(ROOT / "models" / "paper" / "best.pkl", log=lambda s: None)
+
+
+@needs_arm
+@pytest.mark.parametrize("mode", ["table", "fold_affine"])
+def test_within_budget(measured, mode):
+    budget = json.loads((FIRMWARE / "budgets.json").read_text())[mode]
+    got = measured[mode]
+    assert got["parity_exit_code"] == 0
+    assert got["flash_bytes"] <= budget["flash_bytes"], got
+    assert got["ram_bytes"] <= budget["ram_bytes"], got
+    for key in ("network", "controller_step", "scan_through_core"):
+        assert got["instructions"][key] <= budget[key], (key, got["instructions"])
+    assert got["instructions"]["network"] > 0 and got["flash_bytes"] > 1000  # the measurement measured something
+
+
+def test_committed_sources_equal_a_fresh_generation(tmp_path):
+    """generated/ is what `make -C firmware generate` writes, byte for byte."""
+    import sys
+
+    from snakeneat.export.bus_codec import generate_codec
+    for name, text in generate_codec().items():
+        assert (FIRMWARE / "generated" / name).read_text() == text, name
+    # the same command line as the make target, from a folder laid out like the repository
+    (tmp_path / "models").mkdir()
+    (tmp_path / "models" / "paper").symlink_to(ROOT / "models" / "paper")
+    fw = tmp_path / "firmware"
+    fw.mkdir()
+    r = subprocess.run([sys.executable, "-m", "snakeneat.export.cli", "../models/paper/best.pkl", "-o", "generated/controller.c"],
+                       cwd=fw, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    for name in ("controller.c", "controller.h", "controller_twin.py"):
+        assert (fw / "generated" / name).read_bytes() == (FIRMWARE / "generated" / name).read_bytes(), name
