@@ -1,0 +1,212 @@
+"""One episode in lockstep: the simulated snake and the firmware, talking only CAN.
+
+Per control step the harness sends the scan (40 LIDAR_SEG), BODY_HEADING and SIM_TICK, then
+waits for SERVO_CMD_A, SERVO_CMD_B and CTRL_STATUS of that scan. Receiving B applies the
+eight commands and the simulator steps. No B before the deadline is a fault: the joints
+hold their last command for that step. Faults are injected, seeded, on the simulator-to-
+controller direction only: LiDAR frames dropped or corrupted, scans delayed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import random
+import statistics
+import time
+
+import can
+
+from snakeneat import bus as busdef
+from snakeneat import contract
+from snakeneat.hil_sim.busload import frame_bits_worst_case
+from snakeneat.train.env import SnakeEnv
+
+
+class FirmwareLost(RuntimeError):
+    """The firmware process died or stopped answering."""
+
+
+@dataclasses.dataclass
+class Faults:
+    drop_rate: float = 0.0
+    corrupt_rate: float = 0.0
+    delay_ms: float = 0.0
+    seed: int = 0
+
+
+@dataclasses.dataclass
+class Counters:
+    frames_out: int = 0
+    bytes_out: int = 0
+    frames_in: int = 0
+    bytes_in: int = 0
+    bits_worst_case: int = 0
+    dropped: int = 0
+    corrupted: int = 0
+    delayed_scans: int = 0
+    deadline_misses: int = 0
+    garbage_in: int = 0  # frames from the firmware with an unknown id or a wrong length
+    out_of_limit_commands: int = 0
+
+
+def _percentile(values: list[float], q: float) -> float | None:
+    if not values:
+        return None
+    s = sorted(values)
+    return s[min(len(s) - 1, int(math.ceil(q * len(s))) - 1)]
+
+
+class Harness:
+    def __init__(self, env: SnakeEnv, can_bus: can.BusABC, proc, faults: Faults, deadline_s: float,
+                 logger: can.Listener | None, progress=None, channel: str = "can0"):
+        self.channel = channel
+        self.env, self.bus, self.proc, self.faults = env, can_bus, proc, faults
+        self.deadline_s = deadline_s
+        self.logger = logger
+        self.progress = progress
+        self.db = busdef.database()
+        self.rng = random.Random(faults.seed)
+        self.c = Counters()
+        self.cost: list[int] = []
+        self.round_trip_s: list[float] = []
+        self.status: dict | None = None
+        self.commands: list[list[int]] = []
+        self.trace_xy: list[tuple[float, float]] = []
+        self._sim_t0 = time.time()
+
+    # -- frames ------------------------------------------------------------------------------
+    def _msg(self, name: str, **signals) -> can.Message:
+        m = self.db.get_message_by_name(name)
+        return can.Message(arbitration_id=m.frame_id, is_extended_id=False, data=m.encode(signals, scaling=False))
+
+    def _log(self, msg: can.Message, sent: bool) -> None:
+        if self.logger is not None:
+            msg.timestamp = self._sim_t0 + self.env.world.t_s  # the log's clock is simulation time
+            msg.channel = self.channel
+            msg.is_rx = not sent
+            self.logger(msg)
+
+    def _send(self, msg: can.Message) -> None:
+        if msg.arbitration_id == busdef.LIDAR_SEG:
+            if self.faults.drop_rate and self.rng.random() < self.faults.drop_rate:
+                self.c.dropped += 1
+                return
+            if self.faults.corrupt_rate and self.rng.random() < self.faults.corrupt_rate:
+                data = bytearray(msg.data)
+                data[self.rng.randrange(len(data))] ^= 1 << self.rng.randrange(8)
+                msg = can.Message(arbitration_id=msg.arbitration_id, is_extended_id=False, data=bytes(data))
+                self.c.corrupted += 1
+        try:
+            self.bus.send(msg)
+        except can.CanError as e:
+            raise FirmwareLost(f"the firmware's end of the bus is gone ({e})") from None
+        self.c.frames_out += 1
+        self.c.bytes_out += len(msg.data)
+        self.c.bits_worst_case += frame_bits_worst_case(len(msg.data))
+        self._log(msg, sent=True)
+
+    def _send_scan(self, seq: int, scan_mm, heading: int, first: bool) -> None:
+        for k in range(busdef.SEGMENTS):
+            r = scan_mm[3 * k: 3 * k + 3]
+            self._send(self._msg("LIDAR_SEG", seg_idx=k, range0=int(r[0]), range1=int(r[1]), range2=int(r[2]), scan_seq=seq))
+        self._send(self._msg("BODY_HEADING", heading=int(heading), scan_seq=seq))
+        t_us = round(self.env.world.t_s * 1e6) & 0xFFFFFFFF
+        self._send(self._msg("SIM_TICK", sim_time_us=t_us, scan_seq=seq, flags=busdef.TICK_FLAG_EPISODE_START if first else 0))
+
+    def _await_commands(self, seq: int) -> list[int] | None:
+        """Servo counts of this scan's SERVO_CMD_A and B (then its CTRL_STATUS is read too),
+        or None when B has not come by the deadline."""
+        end = time.monotonic() + self.deadline_s
+        a = counts = None
+        while True:
+            left = end - time.monotonic()
+            if left <= 0:
+                return counts
+            try:
+                msg = self.bus.recv(left)
+            except can.CanError as e:
+                raise FirmwareLost(f"the firmware closed the bus ({e})") from None
+            if msg is None:
+                if self.proc.poll() is not None:
+                    raise FirmwareLost(f"the firmware exited with code {self.proc.returncode}")
+                return counts
+            self.c.frames_in += 1
+            self.c.bytes_in += len(msg.data)
+            self.c.bits_worst_case += frame_bits_worst_case(len(msg.data))
+            self._log(msg, sent=False)
+            try:
+                decoded = self.db.decode_message(msg.arbitration_id, msg.data, scaling=False)
+            except Exception:  # an unknown id or a wrong length from the firmware: counted, ignored
+                self.c.garbage_in += 1
+                continue
+            if msg.arbitration_id == busdef.SERVO_CMD_A:
+                a = [decoded[f"joint{i}"] for i in range(4)]
+            elif msg.arbitration_id == busdef.SERVO_CMD_B:
+                if a is not None:
+                    counts = a + [decoded[f"joint{i}"] for i in range(4, 8)]
+            elif msg.arbitration_id == busdef.CTRL_STATUS:
+                self.status = decoded
+                if decoded["scan_seq"] == seq and counts is not None:
+                    self.cost.append(decoded["compute_cost"])
+                    return counts
+            else:
+                self.c.garbage_in += 1
+
+    # -- the episode ---------------------------------------------------------------------------
+    def run(self) -> dict:
+        env = self.env
+        obs, info = env.reset()
+        last = [0] * contract.NUM_JOINTS
+        path = 0.0
+        prev = env.state.centroid_xy
+        while True:
+            seq = env.steps % 256
+            if self.faults.delay_ms:
+                time.sleep(self.faults.delay_ms / 1000)
+                self.c.delayed_scans += 1
+            t0 = time.perf_counter()
+            self._send_scan(seq, obs["scan_mm"], int(obs["heading"][0]), first=env.steps == 0)
+            counts = self._await_commands(seq)
+            if counts is None:
+                self.c.deadline_misses += 1
+                counts = last
+            else:
+                self.round_trip_s.append(time.perf_counter() - t0)
+            if any(abs(v) > contract.SERVO_LIMIT_COUNTS for v in counts):
+                self.c.out_of_limit_commands += 1
+                counts = [max(-contract.SERVO_LIMIT_COUNTS, min(contract.SERVO_LIMIT_COUNTS, v)) for v in counts]
+            last = counts
+            self.commands.append(counts)
+            obs, _r, terminated, truncated, info = env.step_servo_counts(counts)
+            c = env.state.centroid_xy
+            path += math.hypot(c[0] - prev[0], c[1] - prev[1])
+            prev = c
+            self.trace_xy.append(env.state.head_xy)
+            if self.progress and env.steps % 100 == 0:
+                self.progress(env.steps, env.goal_distance_m(), info["collisions"])
+            if terminated or truncated:
+                break
+        return self.metrics(info, path)
+
+    def metrics(self, info: dict | None, path_m: float) -> dict:
+        env, c = self.env, self.c
+        ph = env.task.physics
+        hx, hy, yaw = info["head_pose"] if info else (*env.state.head_xy, env.state.head_yaw_rad)
+        sim_s = max(env.steps, 1) * ph.control_period_s
+        firmware = dict(self.status) if self.status else {}
+        return {
+            "controller": "firmware", "arena": env.layout.name,
+            "reached_goal": bool(info and info["reached_goal"]), "steps": env.steps,
+            "sim_time_s": env.steps * ph.control_period_s, "routing_time_10ms_s": env.steps * ph.routing_step_s,
+            "collisions": info["collisions"] if info else env.collisions.count, "fitness": env.fitness,
+            "final_distance_m": env.goal_distance_m(), "path_length_m": path_m, "final_head_pose": [hx, hy, yaw],
+            "bus": {"frames_to_controller": c.frames_out, "bytes_to_controller": c.bytes_out,
+                    "frames_from_controller": c.frames_in, "bytes_from_controller": c.bytes_in,
+                    "load_1mbit_worst_case": c.bits_worst_case / (1e6 * sim_s)},
+            "compute_cost_us": {"p50": _percentile(self.cost, 0.5), "p99": _percentile(self.cost, 0.99)},
+            "round_trip_ms": {"p50": None if not self.round_trip_s else 1e3 * _percentile(self.round_trip_s, 0.5),
+                              "p99": None if not self.round_trip_s else 1e3 * _percentile(self.round_trip_s, 0.99)},
+            "faults_harness": dataclasses.asdict(c) | {"injected": dataclasses.asdict(self.faults)},
+            "faults_firmware": firmware,
+        }

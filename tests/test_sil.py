@@ -1,0 +1,104 @@
+"""snake-sil: the compiled firmware over the bus drives the snake exactly as the twin does."""
+
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import can
+import pytest
+
+from conftest import ROOT, run_cli
+from firmware_harness import build
+
+TWIN = ROOT / "firmware" / "generated" / "controller_twin.py"
+
+
+@pytest.fixture(scope="module")
+def firmware():
+    return build("host")
+
+
+@pytest.mark.parametrize("arena", ["paper", "random:3"])
+def test_sil_equals_twin_in_the_simulator(tmp_path, firmware, arena):
+    sil = run_cli("snake-sil", "--can", "socketpair", "--firmware", firmware, "--arena", arena, "--task", "steer",
+                  "--json", "--log", str(tmp_path / "bus.log"), "--plot", str(tmp_path / "sil.png"))
+    assert sil.returncode == 0, sil.stderr
+    twin = run_cli("snake-eval", "--controller", f"twin:{TWIN}", "--arena", arena, "--task", "steer", "--json",
+                   "--plot", str(tmp_path / "twin.png"))
+    assert twin.returncode == 0, twin.stderr
+    a, b = json.loads(sil.stdout), json.loads(twin.stdout)
+    for key in ("steps", "collisions", "reached_goal", "final_head_pose", "fitness", "path_length_m"):
+        assert a[key] == b[key], key  # equal to the bit
+    assert a["firmware_exit_code"] == 0
+    assert a["faults_harness"]["deadline_misses"] == 0 and a["faults_firmware"]["scan_faults"] == 0
+    assert 0.05 < a["bus"]["load_1mbit_worst_case"] < 0.10  # about 7% at 12 Hz
+    assert a["bus"]["frames_from_controller"] == 3 * a["steps"]
+    assert a["compute_cost_us"]["p50"] is not None
+    frames = list(can.LogReader(str(tmp_path / "bus.log")))
+    assert len(frames) == a["bus"]["frames_to_controller"] + a["bus"]["frames_from_controller"]
+
+
+def test_lidar_loss_is_survived_and_counted(tmp_path, firmware):
+    r = run_cli("snake-sil", "--can", "socketpair", "--firmware", firmware, "--task", "steer", "--drop-rate", "0.05",
+                "--corrupt-rate", "0.02", "--seed", "3", "--json", "--log", str(tmp_path / "b.log"), "--plot", str(tmp_path / "p.png"))
+    assert r.returncode == 0, r.stderr
+    m = json.loads(r.stdout)
+    h, fw = m["faults_harness"], m["faults_firmware"]
+    assert h["dropped"] > 0 and h["corrupted"] > 0 and h["out_of_limit_commands"] == 0
+    # a scan that lost a segment cannot be computed: the firmware counts one scan fault per such tick
+    assert fw["scan_faults"] > 0 and fw["holds"] > 0
+    assert h["deadline_misses"] == 0
+
+
+def test_firmware_killed_mid_run(tmp_path, firmware):
+    cmd = [str(ROOT / ".venv" / "bin" / "snake-sil") if (ROOT / ".venv").exists() else "snake-sil",
+           "--can", "socketpair", "--firmware", firmware, "--task", "steer", "--json", "--deadline-ms", "300",
+           "--log", str(tmp_path / "k.log"), "--plot", str(tmp_path / "k.png")]
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(1.5)
+    fw = subprocess.run(["pgrep", "-f", f"{firmware} --can fd:"], capture_output=True, text=True).stdout.split()
+    assert fw, "the firmware process was not found"
+    for pid in fw:
+        subprocess.run(["kill", "-9", pid])
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 1
+    last = err.strip().splitlines()[-1]
+    assert last.startswith("snake-sil: error:") and "firmware" in last
+    m = json.loads(out)
+    assert m["steps"] > 0 and "error" in m
+    assert (tmp_path / "k.log").stat().st_size > 0
+    assert not subprocess.run(["pgrep", "-f", f"{firmware} --can fd:"], capture_output=True).stdout
+
+
+def test_missing_firmware_and_vcan_errors(tmp_path):
+    r = run_cli("snake-sil", "--firmware", str(tmp_path / "none"))
+    assert r.returncode == 2 and "make -C firmware" in r.stderr
+    r = run_cli("snake-sil", "--can", "vcan9", "--firmware", build("host"))
+    assert r.returncode == 2 and "ip link add dev vcan9 type vcan" in r.stderr
+
+
+def test_python_can_tools_use_the_socketpair_interface(firmware):
+    """The interface is registered: python-can's own Bus() and logger open it by name."""
+    import socket
+    a, b = socket.socketpair(socket.AF_UNIX, socket.SOCK_SEQPACKET)
+    bus = can.Bus(interface="socketpair", channel=f"fd:{b.detach()}")  # the bus owns the fd now
+    a.send(bytes.fromhex("00020000" "08000000" "0102030405060708"))
+    msg = bus.recv(1.0)
+    assert msg.arbitration_id == 0x200 and msg.data == bytes(range(1, 9))
+    bus.shutdown()
+    bus.shutdown()  # safe twice
+    a.close()
+    a, b = socket.socketpair(socket.AF_UNIX, socket.SOCK_SEQPACKET)
+    logger = subprocess.Popen([sys.executable, "-m", "can.logger", "-i", "socketpair", "-c", f"fd:{b.fileno()}"],
+                              pass_fds=[b.fileno()], stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True)
+    b.close()
+    time.sleep(2.0)
+    a.send(bytes.fromhex("00020000" "08000000" "0102030405060708"))
+    time.sleep(1.0)
+    logger.send_signal(signal.SIGINT)
+    out, err = logger.communicate(timeout=10)
+    a.close()
+    assert "200" in out and "01 02 03 04 05 06 07 08" in out, out + err
