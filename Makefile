@@ -11,9 +11,11 @@ $(STAMP): pyproject.toml
 	$(VENV)/bin/pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
-# The main job on the shipped defaults: an episode in the paper arena, metrics and figure.
+# The main job on the shipped defaults: the shipped controller exported, built for the host
+# (and the Cortex-M4F where its toolchain exists), run over CAN against the simulated snake,
+# and the paper's table with the measured figures (out/results.md, out/sil-trajectory.png).
 demo: $(STAMP)
-	$(VENV)/bin/snake-eval --controller reactive --arena paper --plot out/trajectory.png
+	$(VENV)/bin/python -m snakeneat.hil_sim.chain
 
 test: $(STAMP)
 	$(VENV)/bin/python -m pytest -q tests

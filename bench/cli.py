@@ -18,7 +18,10 @@ def main(argv: list[str] | None = None) -> int:
     sim.add_argument("--repeats", type=int, default=3, help="interleaved repeats of each path; the best counts (default: 3)")
     mcu = sub.add_parser("mcu", help="flash, RAM and instructions of the controller on the Cortex-M4F under QEMU")
     mcu.add_argument("--model", default="models/paper/best.pkl", help="trained controller (default: models/paper/best.pkl)")
-    for p in (sim, mcu):
+    fold = sub.add_parser("fold", help="the folded network against the unfolded one: output deviation and episode outcome")
+    fold.add_argument("--model", default="models/paper/best.pkl", help="trained controller (default: models/paper/best.pkl)")
+    fold.add_argument("--arena", default="paper", help="layout of the episode (default: paper)")
+    for p in (sim, mcu, fold):
         p.add_argument("--json", action="store_true", help="one JSON object on stdout, progress on stderr")
     args = ap.parse_args(argv)
     log = (lambda s: print(s, file=sys.stderr, flush=True))
@@ -28,6 +31,15 @@ def main(argv: list[str] | None = None) -> int:
             return 2
         from snakeneat.bench import sim as bench_sim
         result = bench_sim.run(steps=args.steps, seed=args.seed, repeats=args.repeats, log=log)
+    elif args.what == "fold":
+        from pathlib import Path
+
+        from snakeneat.bench import fold as bench_fold
+        try:
+            result = bench_fold.run(Path(args.model), args.arena, log=log)
+        except (RuntimeError, ValueError, OSError) as e:
+            print(f"snake-bench: error: {e}", file=sys.stderr)
+            return 2
     elif args.what == "mcu":
         from pathlib import Path
 

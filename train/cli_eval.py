@@ -25,7 +25,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("genome", nargs="?", help="a trained controller: best.pkl or best.json (or a bare genome pickle with --config)")
     ap.add_argument("--controller", help="a baseline (straight, reactive) or twin:PATH, an exported controller_twin.py")
     ap.add_argument("--config", help="NEAT config for a bare pickled genome")
-    ap.add_argument("--arena", default="paper", help="paper, random:SEED or a layout file (default: paper)")
+    ap.add_argument("--arena", default="paper",
+                    help="paper, random:SEED or a layout file (default: paper); a list such as random:1-20 or "
+                         "paper,random:1-5 evaluates each and reports the success rate")
     ap.add_argument("--task", default=None, help="task preset or TOML (default: the genome's own, else paper)")
     ap.add_argument("--runs", type=int, default=1, help="episodes; with more than one, the start pose is jittered (default: 1)")
     ap.add_argument("--jitter", default="0.02,2", help="start jitter for --runs > 1: metres,degrees, uniform (default: 0.02,2)")
@@ -56,7 +58,8 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError:
         return _fail(f"--jitter must be METRES,DEGREES, not {args.jitter!r}")
     try:
-        layout = arena_mod.load_layout(args.arena)
+        layouts = arena_mod.parse_arena_list(args.arena)
+        layout = layouts[0]
         size = None
         if args.controller and args.controller.startswith("twin:"):
             task = task_mod.load_task(args.task or "paper")  # the twin carries its own gait and mapping
@@ -85,6 +88,8 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, OSError) as e:
         return _fail(str(e))
 
+    if len(layouts) > 1:
+        return _over_layouts(layouts, task, controller, name, args, jitter)
     env = SnakeEnv(layout, task, goal_radius="eval", start_jitter=jitter if args.runs > 1 else (0.0, 0.0),
                    visuals=args.figures is not None)
     runs, traces = _runs(env, controller, name, args, render_first=args.figures is not None)
@@ -109,6 +114,29 @@ def main(argv: list[str] | None = None) -> int:
         for k, v in result.items():
             if k != "runs":
                 print(f"{k:22s} {v}")
+    return 0
+
+
+def _over_layouts(layouts, task, controller, name, args, jitter) -> int:
+    """Each layout in turn: success per layout, and over all of them."""
+    rows = []
+    for layout in layouts:
+        env = SnakeEnv(layout, task, goal_radius="eval", start_jitter=jitter if args.runs > 1 else (0.0, 0.0))
+        print(f"{layout.name}:", file=sys.stderr)
+        runs, _traces = _runs(env, controller, name, args, render_first=False)
+        env.close()
+        rows.append({"arena": layout.name, "reached": sum(r["reached_goal"] for r in runs), "runs": len(runs),
+                     "steps_mean": statistics.fmean(r["steps"] for r in runs),
+                     "collisions_mean": statistics.fmean(r["collisions"] for r in runs)})
+    total = sum(r["runs"] for r in rows)
+    result = {"controller": name, "arenas": rows, "success_rate": sum(r["reached"] for r in rows) / total}
+    if args.json:
+        print(json.dumps(result))
+    else:
+        for r in rows:
+            print(f"{r['arena']:12s} {r['reached']}/{r['runs']} reached, {r['steps_mean']:.0f} steps, "
+                  f"{r['collisions_mean']:.1f} collisions")
+        print(f"success rate {result['success_rate']:.2f}")
     return 0
 
 

@@ -1,0 +1,96 @@
+"""The main job: the shipped controller through the whole chain, and the paper's table.
+
+export (make -C firmware generate) -> build (make -C firmware, and the Cortex-M4F image
+where the ARM toolchain exists) -> size and instructions on the target (snake-bench mcu)
+-> one episode of snake-sil over the bus -> a Markdown table beside the paper's rows.
+
+``python -m snakeneat.hil_sim.chain [--model M] [--task T] [--out DIR]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+from snakeneat.bench import mcu as bench_mcu
+from snakeneat.hil_sim import cli as sil_cli
+from snakeneat.train.genome_io import controller_size, load_controller, write_atomic
+from snakeneat.train.results import PAPER_ROWS
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _make(*targets: str) -> None:
+    r = subprocess.run(["make", "-C", str(ROOT / "firmware"), *targets], capture_output=True, text=True)
+    if r.returncode:
+        raise RuntimeError(f"make -C firmware {' '.join(targets)} failed:\n{r.stdout[-2000:]}{r.stderr[-2000:]}")
+
+
+def run(model: Path, task: str, out: Path, log=print) -> dict:
+    genome, cfg, *_ = load_controller(model)
+    size = controller_size(genome, cfg)
+    log(f"1. export {model} and the bus codec into firmware/generated (make -C firmware generate)")
+    _make("generate")
+    log("2. build the host firmware (make -C firmware)")
+    _make("host")
+    target = None
+    try:
+        bench_mcu.require_tools()
+        log("3. build the Cortex-M4F image and measure it under QEMU (snake-bench mcu)")
+        target = bench_mcu.measure(model, fold=False, log=log)
+    except bench_mcu.ToolMissing as e:
+        log(f"3. skipped the target: {e}")
+    log(f"4. one episode over the bus (snake-sil --task {task})")
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        code = sil_cli.main(["--task", task, "--json", "--log", str(out / "sil.log"), "--plot", str(out / "sil-trajectory.png")])
+    sil = json.loads(buf.getvalue())
+    if code:
+        raise RuntimeError(f"snake-sil failed: {sil.get('error')}")
+    table = render(sil, size, target)
+    write_atomic(out / "results.md", table)
+    print(table)
+    return {"sil": sil, "size": size, "target": target}
+
+
+def render(sil: dict, size: dict, target: dict | None) -> str:
+    t = target or {}
+    flash = f"{t['flash_bytes'] / 1024:.1f}" if t else "-"
+    instr = f"{t['instructions']['controller_step']}" if t else "-"
+    lines = [
+        "| method | routing time (s) | collisions | goal | size (KB) | parameters | M4F flash (KB) | M4F instructions / step |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        f"| NEAT, this project: firmware over CAN (measured) | {sil['routing_time_10ms_s']:.2f} | {sil['collisions']} | "
+        f"{'reached' if sil['reached_goal'] else 'not reached'} | {size['size_kb']:.2f} | {size['parameters']} | {flash} | {instr} |",
+    ]
+    for name, rt, col, kb, params in PAPER_ROWS:
+        lines.append(f"| {name}, reported | {rt:.2f} | {col} | - | {kb if kb else '-'} | {params if params else '-'} | - | - |")
+    bus = sil["bus"]
+    lines += ["", f"Routing time is steps x 10 ms (the paper's normalisation). Bus load {100 * bus['load_1mbit_worst_case']:.1f}% "
+              f"of 1 Mbit/s with worst-case stuffing; controller compute p50 {sil['compute_cost_us']['p50']} us on the host; "
+              f"harness round trip p50 {sil['round_trip_ms']['p50']:.2f} ms. Target figures are instructions under QEMU, "
+              "not cycles."]
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m snakeneat.hil_sim.chain", description=__doc__.splitlines()[0])
+    ap.add_argument("--model", type=Path, default=ROOT / "models" / "paper" / "best.pkl")
+    ap.add_argument("--task", default="steer", help="the simulator's task preset (default: steer, the shipped model's)")
+    ap.add_argument("--out", type=Path, default=Path("out"))
+    args = ap.parse_args(argv)
+    try:
+        run(args.model, args.task, args.out, log=lambda s: print(s, file=sys.stderr, flush=True))
+    except (RuntimeError, ValueError, OSError) as e:
+        print(f"chain: error: {e}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
