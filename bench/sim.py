@@ -2,8 +2,9 @@
 
 (a) paper-style: PyBullet's defaults (240 Hz, 50 solver iterations), the paper's walls of 0.5 m cubes, PyBullet ``rayTestBatch``
     over all 360 rays, neat-python's ``FeedForwardNetwork.activate`` (float64);
-(b) training: the shipped task preset (60 Hz, 25 solver iterations, analytic 2-D caster over the 120 used
-    rays, the float32 ``FastNet``).
+(b) training: the shipped task preset (60 Hz, 25 solver iterations, analytic 2-D caster over the
+    120 used rays) and the controller snake-train evaluates: the folded float32 network and
+    the export's own float32 controller layer, the deployed C bit for bit.
 Both drive the same 120-40-2 full_direct genome of the paper config through the same
 episode prefix. Then the gait on open ground at each physics rate: speed at omega 0.5, 1.5,
 2.5 and turning rate for each offset placement.
@@ -21,9 +22,9 @@ import numpy as np
 from snakeneat import contract
 from snakeneat.train import arena as arena_mod
 from snakeneat.train import config as task_mod
-from snakeneat.train.gait import Serpenoid, map_outputs
+from snakeneat.train.gait import Serpenoid, head_angle_rule, map_outputs
 from snakeneat.train.lidar import ALL_RAYS, USED_RAYS, AnalyticLidar, PyBulletLidar
-from snakeneat.train.fastnet import FastNet
+from snakeneat.train.neat_controller import NeatController
 from snakeneat.train.neat_setup import PAPER_CONFIG, load_neat_config
 from snakeneat.train.world import World
 
@@ -40,31 +41,32 @@ def control_loop_rate(task, path: str, genome, neat_config, steps: int) -> dict:
     """Control steps per second of one path over ``steps`` steps of the paper arena."""
     layout = arena_mod.load_layout("paper")
     world = World(layout, task, wall_geometry="cubes" if path == "paper" else "boxes")
-    gait = Serpenoid(task.gait, world.robot.num_joints, task.physics.control_period_s)
     max_mm = task.lidar.max_range_mm
     if path == "paper":
         lidar = PyBulletLidar(world.client, task.lidar.max_range_m, task.lidar.mount_height_m, world.snake)
         net = neat.nn.FeedForwardNetwork.create(genome, neat_config)
+        gait = Serpenoid(task.gait, world.robot.num_joints, task.physics.control_period_s)
     else:
         lidar = AnalyticLidar(layout, task.lidar.max_range_m)
-        net = FastNet(genome, neat_config)
+        controller = NeatController(genome, neat_config, task)  # what snake-train evaluates
     state = world._state(frozenset())
     t0 = time.perf_counter()
     for _ in range(steps):
+        heading = contract.heading_counts(state.heading_rad)
         if path == "paper":
             scan = contract.ranges_to_mm(lidar.scan(*state.head_xy, state.head_yaw_rad, ALL_RAYS), task.lidar.max_range_m)
             x = contract.scan_to_inputs(contract.used_rays(scan), max_mm)
             o1, o2 = net.activate(x.astype(np.float64).tolist())
+            omega, phi0 = map_outputs(float(o1), float(o2), task.mapping)
+            phi0 = head_angle_rule(phi0, heading * contract.HEADING_LSB_RAD, task.head_angle)
+            counts = contract.servo_counts(gait.step(omega, phi0))
         else:
             scan = contract.ranges_to_mm(lidar.scan(*state.head_xy, state.head_yaw_rad, USED_RAYS), task.lidar.max_range_m)
-            o1, o2 = net.activate(contract.scan_to_inputs(scan, max_mm))
-        omega, phi0 = map_outputs(float(o1), float(o2), task.mapping)
-        state = world.apply_servo_counts(contract.servo_counts(gait.step(omega, phi0)))
+            counts = controller.step_counts(scan, heading)
+        state = world.apply_servo_counts(counts)
     dt = time.perf_counter() - t0
     world.close()
     return {"steps": steps, "seconds": dt, "steps_per_s": steps / dt, "ms_per_step": 1e3 * dt / steps}
-
-
 
 
 def _open_layout() -> arena_mod.Layout:
@@ -112,7 +114,8 @@ def run(steps: int = 200, seed: int = 1, repeats: int = 3, log=print) -> dict:
         "benchmark": "sim",
         "paper_style": dict(a, physics_hz=240, solver_iterations=50, lidar="pybullet rayTestBatch, 360 rays", network="neat-python activate (float64)",
                             walls="0.5 m cubes"),
-        "training": dict(b, physics_hz=training.physics.physics_hz, solver_iterations=training.physics.solver_iterations, lidar="analytic 2-D caster, 120 rays", network="FastNet float32",
+        "training": dict(b, physics_hz=training.physics.physics_hz, solver_iterations=training.physics.solver_iterations, lidar="analytic 2-D caster, 120 rays",
+                         network="folded float32 + the export's controller layer",
                          walls="one box per side"),
         "ratio": b["steps_per_s"] / a["steps_per_s"],
         "gait": {},

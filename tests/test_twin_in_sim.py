@@ -1,15 +1,14 @@
-"""An exported twin in the simulator: it runs as a controller, and along one trajectory it
-commands what the training controller commands, to one servo count (1e-4 rad)."""
+"""An exported twin in the simulator: the folded export is the training controller bit for
+bit; the table-driven one commands the same to within one servo count (1e-4 rad)."""
 
 import json
 
 from conftest import run_cli
 from exporting import config_file, export, genomes, save
-from snakeneat import contract
 from snakeneat.export.twin_loader import TwinController
 from snakeneat.train import config as task_mod
 from snakeneat.train.env import SnakeEnv
-from snakeneat.train.gait import Serpenoid, head_angle_rule
+from snakeneat.train.episode import run_episode
 from snakeneat.train.neat_controller import NeatController
 from snakeneat.train.neat_setup import load_neat_config
 
@@ -23,21 +22,36 @@ def _export(tmp_path, task):
     return g, cfg, c.with_name("controller_twin.py")
 
 
-def test_twin_matches_training_controller_to_one_count(tmp_path):
+def test_training_controller_is_the_folded_export_bit_for_bit(tmp_path):
+    """What snake-train evaluates is what snake-export --fold-affine puts on the chip."""
+    task = task_mod.load_preset("steer")
+    ini = config_file(tmp_path)
+    cfg = load_neat_config(ini)
+    g = genomes(cfg, seed=5, count=1)[0]
+    code, c = export(tmp_path, save(tmp_path, g, ini, task=task.to_dict()), "--fold-affine")
+    assert code == 0
+    env = SnakeEnv("paper", task)
+    trained = run_episode(env, NeatController(g, cfg, task))[0]
+    twin = run_episode(env, TwinController(c.with_name("controller_twin.py")))[0]
+    env.close()
+    assert {k: v for k, v in trained.items() if k != "controller"} == {k: v for k, v in twin.items() if k != "controller"}
+    assert trained["steps"] > 20
+
+
+def test_unfolded_twin_within_one_count_along_a_trajectory(tmp_path):
+    """The table-driven export sums in neat-python's order, the folded one in input order:
+    along one trajectory their commands differ by at most one servo count (1e-4 rad)."""
     task = task_mod.load_preset("steer")
     g, cfg, twin_path = _export(tmp_path, task)
     env = SnakeEnv("paper", task)
-    fast, twin = NeatController(g, cfg, task), TwinController(twin_path)
-    gait = Serpenoid(task.gait, 8, task.physics.control_period_s)
+    trained, table = NeatController(g, cfg, task), TwinController(twin_path)
     obs, _ = env.reset()
     worst = 0
     for _ in range(200):
-        omega, phi0 = fast.act(obs["scan_mm"], int(obs["heading"][0]))
-        phi0 = head_angle_rule(phi0, int(obs["heading"][0]) * contract.HEADING_LSB_RAD, task.head_angle)
-        ours = contract.servo_counts(gait.step(omega, phi0))
-        theirs = twin.step_counts(obs["scan_mm"], int(obs["heading"][0]))
+        ours = trained.step_counts(obs["scan_mm"], int(obs["heading"][0]))
+        theirs = table.step_counts(obs["scan_mm"], int(obs["heading"][0]))
         worst = max(worst, max(abs(a - b) for a, b in zip(ours, theirs)))
-        obs, _r, term, trunc, _info = env.step_servo_counts(ours, omega, phi0)
+        obs, _r, term, trunc, _info = env.step_servo_counts(ours)
         if term or trunc:
             break
     env.close()

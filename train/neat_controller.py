@@ -1,29 +1,41 @@
-"""A NEAT genome as a controller: LiDAR millimetres in, (omega, phi0) out."""
+"""A NEAT genome as the controller the robot runs: LiDAR millimetres in, servo counts out.
+
+For an affine genome (the paper's config) this is, bit for bit, what ``snake-export
+--fold-affine`` puts on the chip: the folded network in float32 (``export.runtime.FoldedNet``)
+and the export's own controller layer. Other genomes use the float32 ``FastNet`` (close to,
+not bit-identical with, the exported table-driven C).
+"""
 
 from __future__ import annotations
+
+import json
 
 import numpy as np
 import neat
 
 from snakeneat import contract
+from snakeneat.export.runtime import FoldedNet, controller_layer
 from snakeneat.train.config import TaskConfig
 from snakeneat.train.fastnet import FastNet
-from snakeneat.train.gait import map_outputs
 
 
 class NeatController:
     name = "neat"
 
     def __init__(self, genome, neat_config: neat.Config, task: TaskConfig):
-        self.net = FastNet(genome, neat_config)
-        self.mapping = task.mapping
+        fast = FastNet(genome, neat_config)
+        self.bit_exact = fast.affine
+        self.net = FoldedNet(genome, neat_config) if fast.affine else (lambda x: [float(v) for v in fast.activate(x)])
+        self.layer = controller_layer(json.dumps(task.to_dict(), sort_keys=True))
         self.max_range_mm = task.lidar.max_range_mm
-        self.last_outputs = (0.0, 0.0)
+        self.reset()
 
     def reset(self) -> None:
-        self.last_outputs = (0.0, 0.0)
+        self.ctrl = self.layer.Controller(net=self.net)
 
-    def act(self, scan_mm: np.ndarray, heading_counts: int) -> tuple[float, float]:
-        o1, o2 = self.net.activate(contract.scan_to_inputs(scan_mm, self.max_range_mm))
-        self.last_outputs = (float(o1), float(o2))
-        return map_outputs(float(o1), float(o2), self.mapping)
+    def step_counts(self, scan_mm: np.ndarray, heading_counts: int) -> list[int]:
+        return self.ctrl.step(scan_mm, int(heading_counts), inputs=contract.scan_to_inputs(scan_mm, self.max_range_mm))
+
+    @property
+    def telemetry(self) -> tuple[float, float]:
+        return self.ctrl.omega, self.ctrl.phi0

@@ -1,0 +1,55 @@
+"""The deployed controller's float32 arithmetic, for the trainer: the same bits as the C.
+
+``controller_layer(task)`` is the controller layer of an export (input scaling, the omega
+and phi mapping, the head-angle rule, the serpenoid gait, servo quantisation): the twin
+generated for that task, loaded once per process. ``FoldedNet`` evaluates an affine
+genome's folded form ``y = A x + c`` with numpy exactly as the folded C does: float32
+products, then a float32 running sum starting from c, in input order. Together they make
+training run the controller ``snake-export --fold-affine`` writes, bit for bit.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import types
+from functools import cache
+
+import numpy as np
+
+from snakeneat import contract
+from snakeneat.export.generate import generate
+from snakeneat.export.plan import NetPlan, build_plan, fold_affine
+
+
+class FoldedNet:
+    def __init__(self, genome, neat_config):
+        folded = fold_affine(build_plan(genome, neat_config))
+        self.A = np.array(folded.A, dtype=np.float64).astype(np.float32)
+        self.c = np.array(folded.c, dtype=np.float64).astype(np.float32)
+        self._buf = np.empty((self.A.shape[0], self.A.shape[1] + 1), dtype=np.float32)
+
+    def __call__(self, x) -> list[float]:
+        buf = self._buf
+        buf[:, 0] = self.c
+        np.multiply(self.A, np.asarray(x, dtype=np.float32), out=buf[:, 1:])
+        total = np.add.accumulate(buf, axis=1, dtype=np.float32)[:, -1]  # sequential, in float32
+        return [float(total[0]), float(total[1])]
+
+
+@cache
+def _layer_source(task_json: str) -> str:
+    empty = NetPlan(contract.LIDAR_USED_RAYS, 2, (), (-1, -1))
+    files = generate(empty, c_name="controller.c", header_name="controller.h", twin_name="controller_twin.py",
+                     provenance=["controller layer for the trainer"], task=json.loads(task_json), net_only=False, folded=False)
+    return files["controller_twin.py"]
+
+
+@cache
+def controller_layer(task_json: str) -> types.ModuleType:
+    """The twin of an export for this task (its network unused), as a module."""
+    name = f"snake_controller_layer_{abs(hash(task_json))}"
+    module = types.ModuleType(name)
+    exec(compile(_layer_source(task_json), f"<controller layer {name}>", "exec"), module.__dict__)
+    sys.modules.setdefault(name, module)
+    return module
