@@ -30,7 +30,7 @@ class _Recording(TwinController):
 
 def run(model: Path, arena: str = "paper", log=print) -> dict:
     _g, _cfg, _text, task_dict, _arena = genome_io.load_controller(model)
-    task = task_mod.from_dict(task_dict, str(model)) if task_dict else task_mod.load_preset("paper")
+    task = task_mod.resolve_task(None, task_dict, str(model))
     with tempfile.TemporaryDirectory(prefix="snake-fold-") as tmp:
         paths = {}
         for mode, extra in (("table", []), ("fold_affine", ["--fold-affine"])):

@@ -82,12 +82,7 @@ def main(argv: list[str] | None = None) -> int:
         if not args.net_only and (plan.num_inputs != contract.LIDAR_USED_RAYS or plan.num_outputs != 2):
             raise ExportError(f"a controller needs {contract.LIDAR_USED_RAYS} inputs and 2 outputs (the sensor contract); "
                               f"this genome has {plan.num_inputs} and {plan.num_outputs}: use --net-only")
-        if args.task:
-            task = task_mod.load_task(args.task)
-        elif task_dict:
-            task = task_mod.from_dict(task_dict, f"{args.genome} (task)")
-        else:
-            task = task_mod.load_preset("paper")
+        task = task_mod.resolve_task(args.task, task_dict, args.genome)
     except (ValueError, OSError) as e:
         print(f"snake-export: error: {e}", file=sys.stderr)
         return 2

@@ -73,12 +73,7 @@ def main(argv: list[str] | None = None) -> int:
             name = args.controller
         else:
             genome, neat_config, _text, task_dict, _arena = genome_io.load_controller(args.genome, args.config)
-            if args.task:
-                task = task_mod.load_task(args.task)
-            elif task_dict:
-                task = task_mod.from_dict(task_dict, f"{args.genome} (task)")
-            else:
-                task = task_mod.load_preset("paper")
+            task = task_mod.resolve_task(args.task, task_dict, args.genome)
             gc = neat_config.genome_config
             if gc.num_inputs != 120 or gc.num_outputs != 2:
                 raise genome_io.GenomeFileError(f"{args.genome}: config has {gc.num_inputs} inputs and {gc.num_outputs} outputs; the controller needs 120 and 2")

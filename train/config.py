@@ -202,3 +202,13 @@ def load_task(spec: str) -> TaskConfig:
 def from_dict(data: dict, source: str) -> TaskConfig:
     """A complete task config from its ``to_dict()`` form (as stored in best.pkl)."""
     return _build({}, data, source)
+
+
+def resolve_task(spec: str | None, stored: dict | None, source: str) -> TaskConfig:
+    """The task a controller runs with: ``spec`` if given, else the one stored with the
+    genome (best.pkl / best.json), else the ``paper`` preset."""
+    if spec:
+        return load_task(spec)
+    if stored:
+        return from_dict(stored, f"{source} (task)")
+    return load_preset("paper")
