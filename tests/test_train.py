@@ -113,3 +113,12 @@ def test_ray_executor(small, tmp_path):
     assert r.returncode == 0, r.stderr
     local = train(small, tmp_path / "local", "--workers", "1", generations=2)
     assert outcome(tmp_path / "ray") == outcome(tmp_path / "local")
+
+
+def test_ablation_writes_its_table(small, tmp_path):
+    r = run_cli("snake-train", "ablate", "--head-angles", "30,90", "--config", str(small / "neat.ini"),
+                "--task", str(small / "task.toml"), "--generations", "1", "--workers", "1", "--out", str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    table = (tmp_path / "ablation.md").read_text()
+    assert "| 30 |" in table and "| 90 |" in table and "4 / 1523 / 2145.6" in table
+    assert (tmp_path / "head-30" / "best.pkl").exists() and (tmp_path / "head-90" / "run.json").exists()

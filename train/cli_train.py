@@ -15,7 +15,8 @@ from snakeneat.train.trainer import Interrupted, train
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="snake-train", description=__doc__)
+    ap = argparse.ArgumentParser(prog="snake-train", description=__doc__,
+                                 epilog="snake-train ablate --help: the head-angle ablation (one run per angle)")
     ap.add_argument("--config", default=str(neat_setup.PAPER_CONFIG), help="NEAT config (default: the paper's, train/configs/paper.ini)")
     ap.add_argument("--task", default="paper", help="task preset name (paper, steer) or a task TOML file (default: paper)")
     ap.add_argument("--arena", default="paper", help="layout(s): paper, random:SEED, a file, or a comma list like paper,random:101-104")
@@ -35,6 +36,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["ablate"]:
+        from snakeneat.train.ablation import main as ablate
+        return ablate(argv[1:])
     args = build_parser().parse_args(argv)
     try:
         if min(args.generations, args.workers, args.checkpoint_every, args.starts) < 1:
@@ -58,7 +63,7 @@ def main(argv: list[str] | None = None) -> int:
         executor = SerialExecutor(arenas, task, neat_config, args.starts)
     else:
         executor = PoolExecutor(arenas, task, neat_config, args.workers, args.starts)
-    command = ["snake-train"] + (argv if argv is not None else sys.argv[1:])
+    command = ["snake-train", *argv]
     try:
         state = train(neat_config=neat_config, neat_config_text=neat_text, task=task, arena_spec=args.arena,
                       executor=executor, generations=args.generations, seed=args.seed, out_dir=args.out,

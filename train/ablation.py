@@ -1,0 +1,80 @@
+"""``snake-train ablate``: the paper's head-angle ablation (tab:head_angle_ablation).
+
+One evolution per maximum head angle, each with the same seed and budget; each row is the
+best genome of its run, evaluated from the nominal start (0.5 m goal rule): collisions,
+steps to the goal (or "-"), and its final training fitness. The table and the exact command
+go to OUT/ablation.md, every run's files to OUT/head-DEG/.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+from snakeneat.train import arena as arena_mod
+from snakeneat.train import config as task_mod
+from snakeneat.train import neat_setup
+from snakeneat.train.env import SnakeEnv
+from snakeneat.train.episode import run_episode
+from snakeneat.train.executors import PoolExecutor, SerialExecutor
+from snakeneat.train.genome_io import write_atomic
+from snakeneat.train.neat_controller import NeatController
+from snakeneat.train.trainer import Interrupted, train
+
+PAPER = {30: (4, 1523, 2145.6), 45: (0, 1781, 2181.1), 60: (3, 2203, 1872.7), 90: (2, 1927, 1812.2), 180: (4, 2046, 1730.7)}
+
+
+def main(argv: list[str]) -> int:
+    ap = argparse.ArgumentParser(prog="snake-train ablate", description=__doc__.splitlines()[0])
+    ap.add_argument("--head-angles", default="30,45,60,90,180", help="maximum head angles in degrees (default: the paper's)")
+    ap.add_argument("--config", default=str(neat_setup.PAPER_CONFIG))
+    ap.add_argument("--task", default="steer")
+    ap.add_argument("--arena", default="paper")
+    ap.add_argument("--generations", type=int, default=20, help="budget of each run (default: 20)")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--out", type=Path, default=Path("docs/results"))
+    args = ap.parse_args(argv)
+    try:
+        angles = [float(a) for a in args.head_angles.split(",")]
+        neat_config = neat_setup.load_neat_config(args.config)
+        base = task_mod.load_task(args.task)
+        arenas = arena_mod.parse_arena_list(args.arena)
+    except (ValueError, OSError) as e:
+        print(f"snake-train ablate: error: {e}", file=sys.stderr)
+        return 2
+    neat_config.no_fitness_termination = True
+    rows = []
+    for angle in angles:
+        task = base.replace(head_angle={"max_deg": angle})
+        out = args.out / f"head-{angle:g}"
+        print(f"snake-train ablate: max head angle {angle:g} deg -> {out}", file=sys.stderr)
+        executor = SerialExecutor(arenas, task, neat_config) if args.workers == 1 else PoolExecutor(arenas, task, neat_config, args.workers)
+        try:
+            state = train(neat_config=neat_config, neat_config_text=Path(args.config).read_text(), task=task,
+                          arena_spec=args.arena, executor=executor, generations=args.generations, seed=args.seed,
+                          out_dir=out, resume=True, checkpoint_every=5, command=["snake-train", "ablate", *argv])
+        except Interrupted:
+            return 130
+        finally:
+            executor.close()
+        best = state.population.best_genome
+        env = SnakeEnv(arenas[0], task, goal_radius="eval")
+        m, _ = run_episode(env, NeatController(best, neat_config, task))
+        env.close()
+        rows.append((angle, m["collisions"], m["steps"] if m["reached_goal"] else None, best.fitness))
+    lines = [f"# Head-angle ablation in `{args.arena}`", "",
+             f"Made by `snake-train ablate {' '.join(argv)}`: each run {args.generations} generations of the paper's "
+             f"NEAT config, seed {args.seed}, task `{args.task}`; the best genome of each run from the nominal start "
+             "(0.5 m goal rule). A reduced budget: the paper does not give its own.", "",
+             "| max head angle (deg) | collisions | steps to goal | final fitness | paper: collisions / steps / fitness |",
+             "| --- | --- | --- | --- | --- |"]
+    for angle, coll, steps, fit in rows:
+        p = PAPER.get(int(angle))
+        lines.append(f"| {angle:g} | {coll} | {steps if steps is not None else '- (not reached)'} | {fit:.1f} | "
+                     f"{'%d / %d / %.1f' % p if p else '-'} |")
+    write_atomic(args.out / "ablation.md", "\n".join(lines) + "\n")
+    print("\n".join(lines))
+    return 0
