@@ -21,7 +21,9 @@ def main(argv: list[str] | None = None) -> int:
     fold = sub.add_parser("fold", help="the folded network against the unfolded one: output deviation and episode outcome")
     fold.add_argument("--model", default="models/paper/best.pkl", help="trained controller (default: models/paper/best.pkl)")
     fold.add_argument("--arena", default="paper", help="layout of the episode (default: paper)")
-    for p in (sim, mcu, fold):
+    sil = sub.add_parser("sil", help="snake-sil against the twin in the simulator: steps per second, bus round trip")
+    sil.add_argument("--steps", type=int, default=300, help="control steps of each run (default: 300)")
+    for p in (sim, mcu, fold, sil):
         p.add_argument("--json", action="store_true", help="one JSON object on stdout, progress on stderr")
     args = ap.parse_args(argv)
     log = (lambda s: print(s, file=sys.stderr, flush=True))
@@ -31,6 +33,13 @@ def main(argv: list[str] | None = None) -> int:
             return 2
         from snakeneat.bench import sim as bench_sim
         result = bench_sim.run(steps=args.steps, seed=args.seed, repeats=args.repeats, log=log)
+    elif args.what == "sil":
+        from snakeneat.bench import sil as bench_sil
+        try:
+            result = bench_sil.run(steps=args.steps, log=log)
+        except (RuntimeError, ValueError, OSError) as e:
+            print(f"snake-bench: error: {e} (build the firmware: make -C firmware)", file=sys.stderr)
+            return 2
     elif args.what == "fold":
         from pathlib import Path
 
