@@ -65,8 +65,9 @@ mcu-test: mcu
 	@command -v $(QEMU) >/dev/null || { echo "qemu-system-arm not found: apt-get install qemu-system-arm"; exit 1; }
 	timeout 120 $(QEMU) $(QEMU_RUN) -kernel $(BUILD)/mcu/snake_mcu.elf
 
+# the shipped firmware carries the folded network: it is what snake-train evaluated, bit for bit
 generate:
-	$(PYTHON) -m snakeneat.export.cli $(MODEL) -o generated/controller.c
+	$(PYTHON) -m snakeneat.export.cli $(MODEL) --fold-affine -o generated/controller.c
 	$(PYTHON) -m snakeneat.export.bus_codec generated
 
 clean:

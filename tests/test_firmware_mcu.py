@@ -57,7 +57,8 @@ def test_committed_sources_equal_a_fresh_generation(tmp_path):
     (tmp_path / "models" / "paper").symlink_to(ROOT / "models" / "paper")
     fw = tmp_path / "firmware"
     fw.mkdir()
-    r = subprocess.run([sys.executable, "-m", "snakeneat.export.cli", "../models/paper/best.pkl", "-o", "generated/controller.c"],
+    r = subprocess.run([sys.executable, "-m", "snakeneat.export.cli", "../models/paper/best.pkl", "--fold-affine",
+                        "-o", "generated/controller.c"],
                        cwd=fw, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     for name in ("controller.c", "controller.h", "controller_twin.py"):

@@ -4,7 +4,7 @@
  * NEAT config sha256 a4dbc5610274931c7b8bee0c827ecc8401efe361bfdd87336be89a79537d5958
  * task config sha256 4047634e181bbcd987d26c4a9b8f454a2c0cce6e826aeff06ef33999fec17cbb
  * tool snake-export 0.1.0
- * command snake-export ../models/paper/best.pkl -o generated/controller.c
+ * command snake-export ../models/paper/best.pkl --fold-affine -o generated/controller.c
  *
  * C99, freestanding: no heap, no stdio, no libm, no mutable globals. The caller owns all
  * state. snake_net_eval is the raw network (120 inputs, 2 outputs).
