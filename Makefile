@@ -17,7 +17,12 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(VENV)/bin/python -m snakeneat.hil_sim.chain
 
-test: $(STAMP)
+# the tests also cover the optional Ray executor, against a local Ray instance
+$(VENV)/.ray-installed: $(STAMP)
+	$(VENV)/bin/pip install --quiet -e '.[test,ray]'
+	touch $@
+
+test: $(STAMP) $(VENV)/.ray-installed
 	$(VENV)/bin/python -m pytest -q tests
 
 clean:

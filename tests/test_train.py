@@ -112,6 +112,7 @@ def test_ray_executor(small, tmp_path):
     r = train(small, tmp_path / "ray", "--executor", "ray", "--workers", "2", generations=2)
     assert r.returncode == 0, r.stderr
     local = train(small, tmp_path / "local", "--workers", "1", generations=2)
+    assert local.returncode == 0, local.stderr
     assert outcome(tmp_path / "ray") == outcome(tmp_path / "local")
 
 
