@@ -6,7 +6,3 @@ def frame_bits_worst_case(dlc: int) -> int:
     47 fixed bits + 8 dlc, plus one stuff bit per four of the 34 + 8 dlc stuffable bits."""
     return 8 * dlc + 47 + (34 + 8 * dlc - 1) // 4
 
-
-def load(frames_dlc: list[int], period_s: float, bitrate: float = 1e6) -> float:
-    """Fraction of the bus that one control period's frames take."""
-    return sum(frame_bits_worst_case(d) for d in frames_dlc) / (bitrate * period_s)

@@ -8,7 +8,6 @@ run code.
 
 from __future__ import annotations
 
-import hashlib
 import io
 import json
 import os
@@ -107,10 +106,6 @@ def save_controller(out_dir: Path, genome, neat_config_text: str, task: dict, ar
     write_atomic(out_dir / "best.pkl", pickle.dumps(rec, protocol=4))
     plain = dict(rec, genome=genome_to_dict(genome))
     write_atomic(out_dir / "best.json", json.dumps(plain, indent=1) + "\n")
-
-
-def sha256_text(text: str) -> str:
-    return hashlib.sha256(text.encode()).hexdigest()
 
 
 def load_controller(path: str | Path, neat_config_path: str | Path | None = None):
