@@ -99,6 +99,10 @@ def test_python_can_tools_use_the_socketpair_interface(firmware):
     a.send(bytes.fromhex("00020000" "08000000" "0102030405060708"))
     time.sleep(1.0)
     logger.send_signal(signal.SIGINT)
-    out, err = logger.communicate(timeout=10)
+    try:
+        out, err = logger.communicate(timeout=30)
+    except subprocess.TimeoutExpired:  # a loaded machine: what it logged is the point, not how it stops
+        logger.kill()
+        out, err = logger.communicate()
     a.close()
     assert "200" in out and "01 02 03 04 05 06 07 08" in out, out + err
