@@ -11,7 +11,6 @@ import dataclasses
 import math
 
 import neat
-from neat.graphs import creates_cycle
 
 ACTIVATIONS = ("identity", "sigmoid", "tanh", "sin", "gauss", "relu", "elu", "lelu", "selu", "softplus",
                "clamped", "inv", "log", "exp", "abs", "hat", "square", "cube")
@@ -74,6 +73,28 @@ def _finite(value: float, what: str) -> float:
     return float(value)
 
 
+def _connection_in_cycle(connections: list[tuple[int, int]]) -> tuple[int, int] | None:
+    """A connection on a cycle of the graph, or None: Kahn's topological sort, O(V + E).
+
+    (neat-python's ``creates_cycle`` per connection is O(E) each, 0.3 s for a paper-size genome.)
+    """
+    indegree: dict[int, int] = {}
+    out: dict[int, list[int]] = {}
+    for a, b in connections:
+        indegree.setdefault(a, 0)
+        indegree[b] = indegree.get(b, 0) + 1
+        out.setdefault(a, []).append(b)
+    ready = [n for n, d in indegree.items() if d == 0]
+    while ready:
+        n = ready.pop()
+        for m in out.get(n, ()):
+            indegree[m] -= 1
+            if indegree[m] == 0:
+                ready.append(m)
+    left = {n for n, d in indegree.items() if d > 0}
+    return next((k for k in connections if k[0] in left and k[1] in left), None)
+
+
 def build_plan(genome, config: neat.Config) -> NetPlan:
     gc = config.genome_config
     if not gc.feed_forward:
@@ -88,11 +109,9 @@ def build_plan(genome, config: neat.Config) -> NetPlan:
             raise ExportError(f"connection {k} reads input {k[0]}, but the config has {len(inputs)} inputs")
         if k[0] >= 0 and k[0] not in genome.nodes or k[1] not in genome.nodes:
             raise ExportError(f"connection {k} names a node the genome does not have")
-    seen: list[tuple[int, int]] = []
-    for k in enabled:  # the same check neat-python's mutation makes, over the whole graph
-        if creates_cycle(seen, k):
-            raise ExportError(f"connection {k} closes a cycle: the genome is recurrent")
-        seen.append(k)
+    cyclic = _connection_in_cycle(enabled)
+    if cyclic is not None:
+        raise ExportError(f"connection {cyclic} closes a cycle: the genome is recurrent")
     for node, gene in sorted(genome.nodes.items()):
         if gene.activation not in ACTIVATIONS:
             raise ExportError(f"node {node}: activation '{gene.activation}' is not one the exporter knows")
