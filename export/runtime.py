@@ -19,12 +19,12 @@ import numpy as np
 
 from snakeneat import contract
 from snakeneat.export.generate import generate
-from snakeneat.export.plan import NetPlan, build_plan, fold_affine
+from snakeneat.export.plan import NetPlan, fold_affine
 
 
 class FoldedNet:
-    def __init__(self, genome, neat_config):
-        folded = fold_affine(build_plan(genome, neat_config))
+    def __init__(self, plan: NetPlan):
+        folded = fold_affine(plan)
         self.A = np.array(folded.A, dtype=np.float64).astype(np.float32)
         self.c = np.array(folded.c, dtype=np.float64).astype(np.float32)
         self._buf = np.empty((self.A.shape[0], self.A.shape[1] + 1), dtype=np.float32)

@@ -66,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
         metrics = harness.run()
     except FirmwareLost as e:
         code, reason = 1, str(e)
-        metrics = harness.metrics(None, 0.0)
+        metrics = harness.metrics(None)
         metrics["error"] = reason
     finally:
         can_bus.shutdown()

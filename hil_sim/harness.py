@@ -20,6 +20,7 @@ from snakeneat import bus as busdef
 from snakeneat import contract
 from snakeneat.hil_sim.busload import frame_bits_worst_case
 from snakeneat.train.env import SnakeEnv
+from snakeneat.train.episode import episode_metrics, run_episode
 
 
 class FirmwareLost(RuntimeError):
@@ -70,7 +71,6 @@ class Harness:
         self.cost: list[int] = []
         self.round_trip_s: list[float] = []
         self.status: dict | None = None
-        self.commands: list[list[int]] = []
         self.trace_xy: list[tuple[float, float]] = []
         self._sim_t0 = time.time()
 
@@ -152,54 +152,51 @@ class Harness:
             else:
                 self.c.garbage_in += 1
 
-    # -- the episode ---------------------------------------------------------------------------
-    def run(self) -> dict:
-        env = self.env
-        obs, info = env.reset()
-        last = [0] * contract.NUM_JOINTS
-        path = 0.0
-        prev = env.state.centroid_xy
-        while True:
-            seq = env.steps % 256
-            if self.faults.delay_ms:
-                time.sleep(self.faults.delay_ms / 1000)
-                self.c.delayed_scans += 1
-            t0 = time.perf_counter()
-            self._send_scan(seq, obs["scan_mm"], int(obs["heading"][0]), first=env.steps == 0)
-            counts = self._await_commands(seq)
-            if counts is None:
-                self.c.deadline_misses += 1
-                counts = last
-            else:
-                self.round_trip_s.append(time.perf_counter() - t0)
-            if any(abs(v) > contract.SERVO_LIMIT_COUNTS for v in counts):
-                self.c.out_of_limit_commands += 1
-                counts = [max(-contract.SERVO_LIMIT_COUNTS, min(contract.SERVO_LIMIT_COUNTS, v)) for v in counts]
-            last = counts
-            self.commands.append(counts)
-            obs, _r, terminated, truncated, info = env.step_servo_counts(counts)
-            c = env.state.centroid_xy
-            path += math.hypot(c[0] - prev[0], c[1] - prev[1])
-            prev = c
-            self.trace_xy.append(env.state.head_xy)
-            if self.progress and env.steps % 100 == 0:
-                self.progress(env.steps, env.goal_distance_m(), info["collisions"])
-            if terminated or truncated:
-                break
-        return self.metrics(info, path)
+    # -- the episode: the harness is the episode's controller, its commands come over the bus --
+    name = "firmware"
 
-    def metrics(self, info: dict | None, path_m: float) -> dict:
+    def reset(self) -> None:
+        self._last = [0] * contract.NUM_JOINTS
+
+    @property
+    def telemetry(self) -> tuple[None, None]:
+        return None, None  # omega and phi0 stay inside the firmware
+
+    def step_counts(self, scan_mm, heading_counts: int) -> list[int]:
+        env = self.env
+        seq = env.steps % 256
+        if self.faults.delay_ms:
+            time.sleep(self.faults.delay_ms / 1000)
+            self.c.delayed_scans += 1
+        self.trace_xy.append(env.state.head_xy)
+        if self.progress and env.steps and env.steps % 100 == 0:
+            self.progress(env.steps, env.goal_distance_m(), env.collisions.count)
+        t0 = time.perf_counter()
+        self._send_scan(seq, scan_mm, heading_counts, first=env.steps == 0)
+        counts = self._await_commands(seq)
+        if counts is None:
+            self.c.deadline_misses += 1
+            counts = self._last
+        else:
+            self.round_trip_s.append(time.perf_counter() - t0)
+        if any(abs(v) > contract.SERVO_LIMIT_COUNTS for v in counts):
+            self.c.out_of_limit_commands += 1
+            counts = [max(-contract.SERVO_LIMIT_COUNTS, min(contract.SERVO_LIMIT_COUNTS, v)) for v in counts]
+        self._last = counts
+        return counts
+
+    def run(self) -> dict:
+        """The whole episode; on FirmwareLost, ``metrics(None)`` gives what was reached."""
+        m, _ = run_episode(self.env, self)
+        return self.metrics(m)
+
+    def metrics(self, episode: dict | None) -> dict:
+        """The episode's metrics (partial ones when ``episode`` is None) plus the bus's."""
         env, c = self.env, self.c
-        ph = env.task.physics
-        hx, hy, yaw = info["head_pose"] if info else (*env.state.head_xy, env.state.head_yaw_rad)
-        sim_s = max(env.steps, 1) * ph.control_period_s
+        sim_s = max(env.steps, 1) * env.task.physics.control_period_s
         firmware = dict(self.status) if self.status else {}
         return {
-            "controller": "firmware", "arena": env.layout.name,
-            "reached_goal": bool(info and info["reached_goal"]), "steps": env.steps,
-            "sim_time_s": env.steps * ph.control_period_s, "routing_time_10ms_s": env.steps * ph.routing_step_s,
-            "collisions": info["collisions"] if info else env.collisions.count, "fitness": env.fitness,
-            "final_distance_m": env.goal_distance_m(), "path_length_m": path_m, "final_head_pose": [hx, hy, yaw],
+            **(episode or episode_metrics(env, self.name, None, 0.0)),
             "bus": {"frames_to_controller": c.frames_out, "bytes_to_controller": c.bytes_out,
                     "frames_from_controller": c.frames_in, "bytes_from_controller": c.bytes_in,
                     "load_1mbit_worst_case": c.bits_worst_case / (1e6 * sim_s)},

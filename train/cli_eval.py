@@ -8,6 +8,7 @@ import statistics
 import sys
 from pathlib import Path
 
+from snakeneat import contract
 from snakeneat.export.twin_loader import TwinController
 from snakeneat.train import arena as arena_mod
 from snakeneat.train import config as task_mod
@@ -75,8 +76,9 @@ def main(argv: list[str] | None = None) -> int:
             genome, neat_config, _text, task_dict, _arena = genome_io.load_controller(args.genome, args.config)
             task = task_mod.resolve_task(args.task, task_dict, args.genome)
             gc = neat_config.genome_config
-            if gc.num_inputs != 120 or gc.num_outputs != 2:
-                raise genome_io.GenomeFileError(f"{args.genome}: config has {gc.num_inputs} inputs and {gc.num_outputs} outputs; the controller needs 120 and 2")
+            if gc.num_inputs != contract.LIDAR_USED_RAYS or gc.num_outputs != 2:
+                raise genome_io.GenomeFileError(f"{args.genome}: config has {gc.num_inputs} inputs and {gc.num_outputs} outputs; "
+                                                f"the controller needs {contract.LIDAR_USED_RAYS} and 2")
             controller = NeatController(genome, neat_config, task)
             size = genome_io.controller_size(genome, neat_config)
             name = "neat"

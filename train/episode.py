@@ -64,22 +64,26 @@ def run_episode(env: SnakeEnv, controller: Controller, seed: int | None = None, 
                 trace.frames.append((env.world.t_s, env.world.render()))
         if terminated or truncated:
             break
-    hx, hy, yaw = info["head_pose"]
+    return episode_metrics(env, controller.name, info, path_m), trace
+
+
+def episode_metrics(env: SnakeEnv, name: str, info: dict | None, path_m: float) -> dict:
+    """The paper's metrics of the episode ``env`` has run so far (``info`` of its last step)."""
+    hx, hy, yaw = info["head_pose"] if info else (*env.state.head_xy, env.state.head_yaw_rad)
     ph = env.task.physics
-    metrics = {
-        "controller": controller.name,
+    return {
+        "controller": name,
         "arena": env.layout.name,
-        "reached_goal": bool(info["reached_goal"]),
+        "reached_goal": bool(info and info["reached_goal"]),
         "steps": env.steps,
         "sim_time_s": env.steps * ph.control_period_s,
         "routing_time_10ms_s": env.steps * ph.routing_step_s,
-        "collisions": info["collisions"],
+        "collisions": env.collisions.count,
         "fitness": env.fitness,
         "final_distance_m": env.goal_distance_m(),
         "path_length_m": path_m,
         "final_head_pose": [hx, hy, yaw],
     }
-    return metrics, trace
 
 
 def _record(trace: Trace, env: SnakeEnv, info: dict) -> None:

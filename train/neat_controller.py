@@ -14,6 +14,7 @@ import numpy as np
 import neat
 
 from snakeneat import contract
+from snakeneat.export.plan import build_plan
 from snakeneat.export.runtime import FoldedNet, controller_layer
 from snakeneat.train.config import TaskConfig
 from snakeneat.train.fastnet import FastNet
@@ -23,9 +24,13 @@ class NeatController:
     name = "neat"
 
     def __init__(self, genome, neat_config: neat.Config, task: TaskConfig):
-        fast = FastNet(genome, neat_config)
-        self.bit_exact = fast.affine
-        self.net = FoldedNet(genome, neat_config) if fast.affine else (lambda x: [float(v) for v in fast.activate(x)])
+        plan = build_plan(genome, neat_config)
+        self.bit_exact = plan.affine
+        if plan.affine:
+            self.net = FoldedNet(plan)
+        else:
+            fast = FastNet(genome, neat_config)
+            self.net = lambda x: [float(v) for v in fast.activate(x)]
         self.layer = controller_layer(json.dumps(task.to_dict(), sort_keys=True))
         self.max_range_mm = task.lidar.max_range_mm
         self.reset()
