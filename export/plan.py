@@ -11,6 +11,7 @@ import dataclasses
 import math
 
 import neat
+import numpy as np
 
 ACTIVATIONS = ("identity", "sigmoid", "tanh", "sin", "gauss", "relu", "elu", "lelu", "selu", "softplus",
                "clamped", "inv", "log", "exp", "abs", "hat", "square", "cube")
@@ -139,15 +140,18 @@ def fold_affine(plan: NetPlan) -> AffinePlan:
         raise ExportError(f"--fold-affine needs identity activation and sum aggregation on every node; "
                           f"node {bad.key} is {bad.activation}/{bad.aggregation}")
     n_in = plan.num_inputs
-    rows = [([1.0 if j == i else 0.0 for j in range(n_in)], 0.0) for i in range(n_in)]
+    # Row i holds (weights over the inputs, constant) of value i; numpy's elementwise float64
+    # multiply and add round exactly as the scalar loop they replace, in the same order.
+    weights = [np.eye(1, n_in, i)[0] for i in range(n_in)]
+    consts = [0.0] * n_in
     for node in plan.nodes:
-        w = [0.0] * n_in
+        w = np.zeros(n_in)
         b = 0.0
         for src, weight in zip(node.sources, node.weights):
-            sw, sb = rows[src]
-            w = [a + weight * x for a, x in zip(w, sw)]
-            b += weight * sb
-        rows.append(([node.response * a for a in w], node.bias + node.response * b))
-    zero = ([0.0] * n_in, 0.0)
-    out = [rows[i] if i >= 0 else zero for i in plan.outputs]
-    return AffinePlan(n_in, plan.num_outputs, tuple(tuple(r[0]) for r in out), tuple(r[1] for r in out))
+            w = w + weight * weights[src]
+            b += weight * consts[src]
+        weights.append(node.response * w)
+        consts.append(node.bias + node.response * b)
+    out_w = [tuple(float(v) for v in weights[i]) if i >= 0 else (0.0,) * n_in for i in plan.outputs]
+    out_c = [consts[i] if i >= 0 else 0.0 for i in plan.outputs]
+    return AffinePlan(n_in, plan.num_outputs, tuple(out_w), tuple(out_c))

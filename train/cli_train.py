@@ -21,7 +21,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--task", default="paper", help="task preset name (paper, steer) or a task TOML file (default: paper)")
     ap.add_argument("--arena", default="paper", help="layout(s): paper, random:SEED, a file, or a comma list like paper,random:101-104")
     ap.add_argument("--starts", type=int, default=1,
-                    help="episodes per layout: the layout's start plus fixed offsets within +-2 cm, +-2 deg (default: 1)")
+                    help="episodes per layout: the layout's start, then K-1 fixed offsets within +-2 cm, +-2 deg "
+                         "for genomes that reach the goal from it (default: 1)")
     ap.add_argument("--generations", type=int, default=100, help="generations to run at most (default: 100)")
     ap.add_argument("--seed", type=int, default=1, help="random seed of the evolution (default: 1)")
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="worker processes (default: all cores); 1 = in this process")

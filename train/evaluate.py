@@ -4,6 +4,14 @@ Start 0 is the layout's own start; starts 1.. are fixed offsets of up to the eva
 jitter (+-2 cm, +-2 degrees), drawn once from ``STARTS_SEED``, the same for every genome
 and generation, so a controller is selected for not depending on one exact start.
 
+The jittered starts are run only for a genome that reaches the goal from the layout's own
+start; a genome that does not is scored on that one episode. Most of a population never
+reaches the goal, so this costs little more than one start. The ranking stays the one that
+matters: a genome that reaches the goal from the nominal start carries at least the goal
+bonus over ``starts`` (667 of the paper's 2000 at three starts) on top of its progress,
+more than the path's whole progress credit (about 370), and among those genomes the mean
+over all starts ranks how robust they are.
+
 Each worker process builds its environments once (``init_worker``) and reuses them for
 every genome it is handed; ``evaluate`` is a module-level function so that
 multiprocessing and Ray can ship it.
@@ -56,10 +64,14 @@ def evaluate(genome) -> GenomeResult:
     total, steps, collisions, reached = 0.0, 0, 0, 0
     starts = _WORKER["starts"]
     for env in envs:
-        for offset in starts:
+        layout_total = 0.0
+        for i, offset in enumerate(starts):
             m, _ = run_episode(env, controller, start_offset=offset)
-            total += m["fitness"]
+            layout_total += m["fitness"]
             steps += m["steps"]
             collisions += m["collisions"]
             reached += int(m["reached_goal"])
-    return GenomeResult(total / (len(envs) * len(starts)), steps, collisions, reached)
+            if i == 0 and not m["reached_goal"]:
+                break
+        total += layout_total / (i + 1)
+    return GenomeResult(total / len(envs), steps, collisions, reached)

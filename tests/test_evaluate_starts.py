@@ -1,0 +1,36 @@
+"""The trainer's fitness over jittered starts: the extra starts run only after the nominal one reaches the goal."""
+
+import neat
+
+from snakeneat.train import arena as arena_mod
+from snakeneat.train import config as task_mod
+from snakeneat.train import evaluate as ev
+from snakeneat.train.neat_setup import PAPER_CONFIG, load_neat_config
+
+
+def _genome(cfg):
+    pop = neat.Population(cfg, seed=3)
+    return next(iter(pop.population.values()))
+
+
+def _result(task, starts):
+    cfg = load_neat_config(PAPER_CONFIG)
+    ev.init_worker(arena_mod.parse_arena_list("paper"), task, cfg, starts)
+    return ev.evaluate(_genome(cfg))
+
+
+def test_non_reaching_genome_is_scored_on_the_nominal_start_only():
+    task = task_mod.load_preset("steer").replace(episode={"max_steps": 40})
+    one, three = _result(task, 1), _result(task, 3)
+    assert one.reached == 0
+    assert three == one
+
+
+def test_reaching_genome_runs_every_start_and_is_scored_on_their_mean():
+    # a goal radius larger than the arena: every episode reaches the goal on its first step
+    task = task_mod.load_preset("steer").replace(episode={"max_steps": 40, "goal_radius_train_m": 30.0})
+    one, three = _result(task, 1), _result(task, 3)
+    assert one.reached == 1 and three.reached == 3
+    assert three.steps == 3 * one.steps
+    assert three.fitness != one.fitness  # the jittered starts score differently, and count
+    assert abs(three.fitness - one.fitness) < 0.05 * abs(one.fitness)
