@@ -23,7 +23,10 @@ def main(argv: list[str] | None = None) -> int:
     fold.add_argument("--arena", default="paper", help="layout of the episode (default: paper)")
     sil = sub.add_parser("sil", help="snake-sil against the twin in the simulator: steps per second, bus round trip")
     sil.add_argument("--steps", type=int, default=300, help="control steps of each run (default: 300)")
-    for p in (sim, mcu, fold, sil):
+    breed = sub.add_parser("breed", help="breeding with neat-python's crossover against the fixed one: time and equality")
+    breed.add_argument("--generations", type=int, default=3, help="generations bred by each (default: 3)")
+    breed.add_argument("--seed", type=int, default=1, help="seed of both populations (default: 1)")
+    for p in (sim, mcu, fold, sil, breed):
         p.add_argument("--json", action="store_true", help="one JSON object on stdout, progress on stderr")
     args = ap.parse_args(argv)
     log = (lambda s: print(s, file=sys.stderr, flush=True))
@@ -33,6 +36,12 @@ def main(argv: list[str] | None = None) -> int:
             return 2
         from snakeneat.bench import sim as bench_sim
         result = bench_sim.run(steps=args.steps, seed=args.seed, repeats=args.repeats, log=log)
+    elif args.what == "breed":
+        if args.generations < 1:
+            print("snake-bench: error: --generations must be at least 1", file=sys.stderr)
+            return 2
+        from snakeneat.bench import breed as bench_breed
+        result = bench_breed.run(generations=args.generations, seed=args.seed, log=log)
     elif args.what == "sil":
         from snakeneat.bench import sil as bench_sil
         try:
