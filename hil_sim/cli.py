@@ -20,7 +20,8 @@ DEFAULT_FIRMWARE = Path("firmware/build/host/snake_ctrl")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="snake-sil", description=__doc__)
+    ap = argparse.ArgumentParser(prog="snake-sil", description=__doc__,
+                                 epilog="snake-sil loss-sweep --help: success rate under LiDAR frame loss over seeds")
     ap.add_argument("--can", default="auto", help="auto (vcan0 if it exists, else socketpair), socketpair, or a SocketCAN interface")
     ap.add_argument("--firmware", default=str(DEFAULT_FIRMWARE), help=f"host firmware binary (default: {DEFAULT_FIRMWARE}; make -C firmware)")
     ap.add_argument("--arena", default="paper", help="paper, random:SEED or a layout file")
@@ -37,22 +38,41 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["loss-sweep"]:
+        from snakeneat.hil_sim.loss_sweep import main as sweep
+        return sweep(argv[1:])
     args = build_parser().parse_args(argv)
     err = lambda s: print(s, file=sys.stderr, flush=True)  # noqa: E731
+    code, metrics = run(args, err)
+    if metrics is None:
+        return code
+    if args.json:
+        print(json.dumps(metrics))
+    else:
+        for k, v in metrics.items():
+            err(f"{k:22s} {v}")
+    if "error" in metrics:
+        err(f"snake-sil: error: {metrics['error']}")
+    return code
+
+
+def run(args: argparse.Namespace, err) -> tuple[int, dict | None]:
+    """One episode over the bus: (exit code, metrics); metrics is None when nothing ran."""
     for name in ("drop_rate", "corrupt_rate"):
         if not 0.0 <= getattr(args, name) <= 1.0:
             err(f"snake-sil: error: --{name.replace('_', '-')} must be in [0, 1]")
-            return 2
+            return 2, None
     if args.delay_ms < 0 or args.deadline_ms <= 0:
         err("snake-sil: error: --delay-ms must be >= 0 and --deadline-ms > 0")
-        return 2
+        return 2, None
     try:
         layout = arena_mod.load_layout(args.arena)
         task = task_mod.load_task(args.task)
         proc, can_bus, transport = open_link(args.can, args.firmware, log=err)
     except (ValueError, OSError, TransportError) as e:
         err(f"snake-sil: error: {e}")
-        return 2
+        return 2, None
     args.log.parent.mkdir(parents=True, exist_ok=True)
     logger = can.Logger(str(args.log))
     env = SnakeEnv(layout, task, goal_radius="eval")
@@ -61,13 +81,13 @@ def main(argv: list[str] | None = None) -> int:
                       progress=lambda steps, d, coll: err(f"  step {steps}: {d:.2f} m to the goal, {coll} collisions"),
                       channel=transport.split()[-1])
     err(f"snake-sil: {args.firmware} on {transport}, arena {layout.name}")
-    code, reason = 0, None
+    code = 0
     try:
         metrics = harness.run()
     except FirmwareLost as e:
-        code, reason = 1, str(e)
+        code = 1
         metrics = harness.metrics(None)
-        metrics["error"] = reason
+        metrics["error"] = str(e)
     finally:
         can_bus.shutdown()
         logger.stop()
@@ -82,14 +102,7 @@ def main(argv: list[str] | None = None) -> int:
     metrics["log"] = str(args.log)
     plots.trajectory(layout, {"firmware over CAN": harness.trace_xy}, args.plot, title=f"snake-sil in {layout.name}")
     metrics["trajectory_png"] = str(args.plot)
-    if args.json:
-        print(json.dumps(metrics))
-    else:
-        for k, v in metrics.items():
-            err(f"{k:22s} {v}")
-    if reason:
-        err(f"snake-sil: error: {reason}")
-    return code
+    return code, metrics
 
 
 if __name__ == "__main__":

@@ -43,6 +43,7 @@ class Counters:
     bytes_in: int = 0
     bits_worst_case: int = 0
     dropped: int = 0
+    scans_with_drops: int = 0  # what the firmware should count as scan faults in a drop-only run
     corrupted: int = 0
     delayed_scans: int = 0
     deadline_misses: int = 0
@@ -86,11 +87,12 @@ class Harness:
             msg.is_rx = not sent
             self.logger(msg)
 
-    def _send(self, msg: can.Message) -> None:
+    def _send(self, msg: can.Message) -> bool:
+        """False when the fault injection dropped it."""
         if msg.arbitration_id == busdef.LIDAR_SEG:
             if self.faults.drop_rate and self.rng.random() < self.faults.drop_rate:
                 self.c.dropped += 1
-                return
+                return False
             if self.faults.corrupt_rate and self.rng.random() < self.faults.corrupt_rate:
                 data = bytearray(msg.data)
                 data[self.rng.randrange(len(data))] ^= 1 << self.rng.randrange(8)
@@ -104,11 +106,15 @@ class Harness:
         self.c.bytes_out += len(msg.data)
         self.c.bits_worst_case += frame_bits_worst_case(len(msg.data))
         self._log(msg, sent=True)
+        return True
 
     def _send_scan(self, seq: int, scan_mm, heading: int, first: bool) -> None:
+        complete = True
         for k in range(busdef.SEGMENTS):
             r = scan_mm[3 * k: 3 * k + 3]
-            self._send(self._msg("LIDAR_SEG", seg_idx=k, range0=int(r[0]), range1=int(r[1]), range2=int(r[2]), scan_seq=seq))
+            complete &= self._send(self._msg("LIDAR_SEG", seg_idx=k, range0=int(r[0]), range1=int(r[1]), range2=int(r[2]),
+                                             scan_seq=seq))
+        self.c.scans_with_drops += not complete
         self._send(self._msg("BODY_HEADING", heading=int(heading), scan_seq=seq))
         t_us = round(self.env.world.t_s * 1e6) & 0xFFFFFFFF
         self._send(self._msg("SIM_TICK", sim_time_us=t_us, scan_seq=seq, flags=busdef.TICK_FLAG_EPISODE_START if first else 0))

@@ -48,21 +48,51 @@ def run_good(b, seq, ranges, first=False):
     return replies(b)
 
 
-def test_missing_segment_holds_then_stops_straight(firmware):
+def test_missing_segment_is_filled_from_the_last_scans(firmware):
+    _p, b = firmware
+    twin = load_twin(FIRMWARE / "generated" / "controller_twin.py").Controller()
+    rng = random.Random(4)
+    first = random_scan(rng)
+    assert run_good(b, 0, first, first=True)[0] == twin.step(first, 0)
+    for seq in (1, 2):  # segment 7 lost twice in a row: its ranges of scan 0 are at most 2 scans old
+        ranges = random_scan(rng)
+        send_all(b, scan_frames(seq, ranges, skip={7}))
+        b.send(tick(seq))
+        counts, status = replies(b)
+        seen = ranges[:21] + first[21:24] + ranges[24:]
+        assert counts == twin.step(seen, 0), seq
+        assert status["state"] == bus.STATE_RUNNING and status["scan_faults"] == seq and status["holds"] == 0
+
+
+def test_missing_segment_too_old_holds_then_stops_straight(firmware):
     _p, b = firmware
     ranges = [1500] * 120
     good, _ = run_good(b, 0, ranges, first=True)
-    send_all(b, scan_frames(1, ranges, skip={7}))
-    b.send(tick(1))
+    for seq in (1, 2):
+        send_all(b, scan_frames(seq, ranges, skip={7}))
+        b.send(tick(seq))
+        last, status = replies(b)
+    send_all(b, scan_frames(3, ranges, skip={7}))  # now 3 scans old
+    b.send(tick(3))
     held, status = replies(b)
-    assert held == good and status["state"] == bus.STATE_HOLDING and status["holds"] == 1
-    send_all(b, scan_frames(2, ranges, skip={0, 39}))
-    b.send(tick(2))
+    assert held == last and status["state"] == bus.STATE_HOLDING and status["holds"] == 1
+    send_all(b, scan_frames(4, ranges, skip={7, 39}))
+    b.send(tick(4))
     stopped, status = replies(b)
     assert stopped == [0] * 8 and status["state"] == bus.STATE_SAFE_STOP and status["safe_stops"] == 1
-    assert status["scan_faults"] == 2
-    resumed, status = run_good(b, 3, ranges)
+    assert status["scan_faults"] == 4
+    resumed, status = run_good(b, 5, ranges)
     assert status["state"] == bus.STATE_RUNNING and any(resumed)
+
+
+def test_first_scan_of_an_episode_is_never_filled(firmware):
+    _p, b = firmware
+    ranges = [1500] * 120
+    run_good(b, 0, ranges, first=True)
+    send_all(b, scan_frames(1, ranges, skip={3}))  # a new episode: scan 0's ranges belong to the last one
+    b.send(tick(1, first=True))
+    held, status = replies(b)
+    assert held == [0] * 8 and status["state"] == bus.STATE_HOLDING and status["holds"] == 1
 
 
 def test_tick_for_a_stale_scan_and_a_skipped_seq(firmware):

@@ -40,6 +40,18 @@ def test_sil_equals_twin_in_the_simulator(tmp_path, firmware, arena):
     assert len(frames) == a["bus"]["frames_to_controller"] + a["bus"]["frames_from_controller"]
 
 
+def test_lidar_loss_counted_alike_on_both_sides(tmp_path, firmware):
+    r = run_cli("snake-sil", "--can", "socketpair", "--firmware", firmware, "--task", "steer", "--drop-rate", "0.05",
+                "--seed", "5", "--json", "--log", str(tmp_path / "d.log"), "--plot", str(tmp_path / "d.png"))
+    assert r.returncode == 0, r.stderr
+    m = json.loads(r.stdout)
+    h, fw = m["faults_harness"], m["faults_firmware"]
+    assert h["dropped"] > 0 and h["scans_with_drops"] > 0
+    # every scan that lost a frame is a scan fault of the firmware; at 5% most are filled, not held
+    assert fw["scan_faults"] == min(255, h["scans_with_drops"])
+    assert fw["holds"] < h["scans_with_drops"] / 4 and fw["frame_faults"] == 0
+
+
 def test_lidar_loss_is_survived_and_counted(tmp_path, firmware):
     r = run_cli("snake-sil", "--can", "socketpair", "--firmware", firmware, "--task", "steer", "--drop-rate", "0.05",
                 "--corrupt-rate", "0.02", "--seed", "3", "--json", "--log", str(tmp_path / "b.log"), "--plot", str(tmp_path / "p.png"))
@@ -57,14 +69,17 @@ def test_firmware_killed_mid_run(tmp_path, firmware):
            "--can", "socketpair", "--firmware", firmware, "--task", "steer", "--json", "--deadline-ms", "300",
            "--log", str(tmp_path / "k.log"), "--plot", str(tmp_path / "k.png")]
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(1.5)
+    seen = []
+    deadline = time.monotonic() + 120
+    while not any("step 100:" in line for line in seen) and time.monotonic() < deadline:  # mid-run, however loaded
+        seen.append(proc.stderr.readline())
     fw = subprocess.run(["pgrep", "-f", f"{firmware} --can fd:"], capture_output=True, text=True).stdout.split()
     assert fw, "the firmware process was not found"
     for pid in fw:
         subprocess.run(["kill", "-9", pid])
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 1
-    last = err.strip().splitlines()[-1]
+    last = ("".join(seen) + err).strip().splitlines()[-1]
     assert last.startswith("snake-sil: error:") and "firmware" in last
     m = json.loads(out)
     assert m["steps"] > 0 and "error" in m

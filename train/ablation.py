@@ -3,7 +3,8 @@
 One evolution per maximum head angle, each with the same seed and budget; each row is the
 best genome of its run, evaluated from the nominal start (0.5 m goal rule): collisions,
 steps to the goal (or "-"), and its final training fitness. The table and the exact command
-go to OUT/ablation.md, every run's files to OUT/head-DEG/.
+go to OUT/ablation.md, every run's files (checkpoints included) to RUNS/head-DEG/; an
+interrupted ablation continues where it stopped when run again.
 """
 
 from __future__ import annotations
@@ -35,7 +36,8 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--generations", type=int, default=20, help="budget of each run (default: 20)")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
-    ap.add_argument("--out", type=Path, default=Path("docs/results"))
+    ap.add_argument("--out", type=Path, default=Path("docs/results"), help="folder of ablation.md (default: docs/results)")
+    ap.add_argument("--runs-dir", type=Path, default=Path("runs/ablation"), help="folder of the runs (default: runs/ablation)")
     args = ap.parse_args(argv)
     try:
         angles = [float(a) for a in args.head_angles.split(",")]
@@ -49,7 +51,7 @@ def main(argv: list[str]) -> int:
     rows = []
     for angle in angles:
         task = base.replace(head_angle={"max_deg": angle})
-        out = args.out / f"head-{angle:g}"
+        out = args.runs_dir / f"head-{angle:g}"
         print(f"snake-train ablate: max head angle {angle:g} deg -> {out}", file=sys.stderr)
         executor = SerialExecutor(arenas, task, neat_config) if args.workers == 1 else PoolExecutor(arenas, task, neat_config, args.workers)
         try:

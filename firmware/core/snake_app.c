@@ -80,6 +80,32 @@ static void snake_send_commands(snake_app_t *app, const int16_t cmd[SNAKE_JOINTS
 
 static const int16_t snake_straight[SNAKE_JOINTS] = { 0 };
 
+/* A new scan opens (an unfinished one is abandoned); the segments of the last ones are remembered. */
+static void snake_open_scan(snake_app_t *app, uint8_t seq)
+{
+    uint8_t k;
+    for (k = (uint8_t)(SNAKE_APP_MAX_SEGMENT_AGE - 1u); k > 0u; k--) {
+        app->had[k] = app->had[k - 1u];
+    }
+    app->had[0] = app->have;
+    app->open = 1u;
+    app->seq = seq;
+    app->have = 0u;
+    app->heading_ok = 0u;
+}
+
+/* Whether every segment missing from the open scan came in one of the MAX_SEGMENT_AGE scans
+ * before it: ``ranges`` still holds those, the newest of each. */
+static int snake_scan_fillable(const snake_app_t *app)
+{
+    uint64_t seen = app->have;
+    uint8_t k;
+    for (k = 0u; k < SNAKE_APP_MAX_SEGMENT_AGE; k++) {
+        seen |= app->had[k];
+    }
+    return seen == SNAKE_ALL_SEGMENTS;
+}
+
 static snake_result_t snake_on_segment(snake_app_t *app, const uint8_t *data)
 {
     struct snake_bus_lidar_seg_t m;
@@ -91,10 +117,7 @@ static snake_result_t snake_on_segment(snake_app_t *app, const uint8_t *data)
         return SNAKE_ERR_RANGE;
     }
     if (!app->open || m.scan_seq != app->seq) {
-        app->open = 1u;  /* a new scan opens; an unfinished one is abandoned */
-        app->seq = m.scan_seq;
-        app->have = 0u;
-        app->heading_ok = 0u;
+        snake_open_scan(app, m.scan_seq);
     }
     bit = ((uint64_t)1) << m.seg_idx;
     if ((app->have & bit) != 0u) {
@@ -155,6 +178,9 @@ static snake_result_t snake_on_tick(snake_app_t *app, const uint8_t *data)
         for (i = 0u; i < SNAKE_JOINTS; i++) {
             app->last_cmd[i] = 0;
         }
+        for (i = 0u; i < SNAKE_APP_MAX_SEGMENT_AGE; i++) {
+            app->had[i] = 0u;  /* the ranges before belong to the last episode */
+        }
         if (app->state != (uint8_t)SNAKE_STATE_ESTOP) {
             app->state = (uint8_t)SNAKE_STATE_RUNNING;
         }
@@ -170,9 +196,12 @@ static snake_result_t snake_on_tick(snake_app_t *app, const uint8_t *data)
     }
     if (app->have != SNAKE_ALL_SEGMENTS || !app->heading_ok) {
         app->faults.incomplete_tick++;
-        app->open = 0u;
-        snake_fault_tick(app, m.scan_seq);
-        return SNAKE_ERR_INCOMPLETE_SCAN;
+        if (!app->heading_ok || !snake_scan_fillable(app)) {
+            app->open = 0u;
+            snake_fault_tick(app, m.scan_seq);
+            return SNAKE_ERR_INCOMPLETE_SCAN;
+        }
+        app->faults.filled_ticks++;
     }
     if (app->computed_any && m.scan_seq != (uint8_t)(app->last_seq + 1u)) {
         app->faults.skipped_scans++;

@@ -11,7 +11,11 @@
  *   unknown identifier, wrong length, segment index > 39     ignored, frame fault
  *   duplicate segment                                         first one kept, frame fault
  *   heading or segment of another scan than the one open      ignored, frame fault
- *   tick for an incomplete or stale scan                      hold the last command for
+ *   tick for a scan missing segments, each of them            computed, the missing segments
+ *     received in one of the last SNAKE_APP_MAX_SEGMENT_AGE   keep their last ranges (the
+ *     scans of this episode                                   body moves under 5 cm in two
+ *                                                             scans), scan fault
+ *   tick for an incomplete scan otherwise, or a stale scan    hold the last command for
  *                                                             SNAKE_APP_HOLD_TICKS ticks, then
  *                                                             a safe stop (all joints 0: a
  *                                                             straight body), scan fault
@@ -29,6 +33,7 @@
 #define SNAKE_APP_SEGMENTS 40u
 #define SNAKE_APP_RANGES_PER_SEGMENT 3u
 #define SNAKE_APP_HOLD_TICKS 1u
+#define SNAKE_APP_MAX_SEGMENT_AGE 2u   /* scans a missing segment's last ranges stay usable */
 
 #if SNAKE_APP_SEGMENTS * SNAKE_APP_RANGES_PER_SEGMENT != SNAKE_RANGES
 #error "40 LIDAR_SEG frames of 3 ranges must carry exactly the controller's inputs"
@@ -75,7 +80,8 @@ typedef struct {
     uint32_t bad_value;
     uint32_t duplicate_segment;
     uint32_t stale_frame;
-    uint32_t incomplete_tick;
+    uint32_t incomplete_tick;  /* ticks of scans missing a segment or the heading */
+    uint32_t filled_ticks;     /* those computed with older ranges of the missing segments */
     uint32_t stale_tick;
     uint32_t skipped_scans;
     uint32_t holds;
@@ -90,6 +96,7 @@ typedef struct {
     snake_ctrl_t ctrl;
     uint16_t ranges[SNAKE_RANGES];
     uint64_t have;           /* bit k: segment k of the open scan received */
+    uint64_t had[SNAKE_APP_MAX_SEGMENT_AGE]; /* `have` of the scans before, newest first */
     uint8_t open;            /* a scan is being assembled */
     uint8_t seq;             /* its scan_seq */
     uint8_t heading_ok;
