@@ -36,7 +36,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--plot", type=Path, default=None, help="trajectory PNG (default: out/trajectory-CONTROLLER-ARENA.png)")
     ap.add_argument("--figures", type=Path, default=None,
                     help="folder for the paper's figures (path, dynamics, torques, snapshots) and results.md, "
-                         "which adds the straight and reactive baselines measured on the same starts")
+                         "which adds the straight and reactive baselines measured on the same starts; with a list "
+                         "of layouts: layouts.png (every layout's path) and layouts.json")
     ap.add_argument("--json", action="store_true", help="one JSON object on stdout, human output on stderr")
     return ap
 
@@ -116,17 +117,25 @@ def main(argv: list[str] | None = None) -> int:
 
 def _over_layouts(layouts, task, controller, name, args, jitter) -> int:
     """Each layout in turn: success per layout, and over all of them."""
-    rows = []
+    rows, mosaic = [], []
     for layout in layouts:
         env = SnakeEnv(layout, task, goal_radius="eval", start_jitter=jitter if args.runs > 1 else (0.0, 0.0))
         print(f"{layout.name}:", file=sys.stderr)
-        runs, _traces = _runs(env, controller, name, args, render_first=False)
+        runs, traces = _runs(env, controller, name, args, render_first=False)
         env.close()
+        mosaic.append((layout, traces[0].head_xy, bool(runs[0]["reached_goal"])))
         rows.append({"arena": layout.name, "reached": sum(r["reached_goal"] for r in runs), "runs": len(runs),
                      "steps_mean": statistics.fmean(r["steps"] for r in runs),
                      "collisions_mean": statistics.fmean(r["collisions"] for r in runs)})
     total = sum(r["runs"] for r in rows)
     result = {"controller": name, "arenas": rows, "success_rate": sum(r["reached"] for r in rows) / total}
+    if args.figures:
+        source = args.genome or args.controller
+        plots.layouts_mosaic(mosaic, args.figures / "layouts.png",
+                             f"{source}: goal in {sum(r['reached'] for r in rows)} of {total} episodes")
+        genome_io.write_atomic(args.figures / "layouts.json", json.dumps(
+            {"command": "snake-eval " + " ".join(sys.argv[1:]), **result}, indent=1) + "\n")
+        result["figures"] = str(args.figures)
     if args.json:
         print(json.dumps(result))
     else:

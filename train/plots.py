@@ -116,3 +116,26 @@ def snapshots(frames: list, path: Path, count: int = 4) -> None:
         ax.axis("off")
     fig.tight_layout()
     _save(fig, path)
+
+
+def layouts_mosaic(results: list[tuple[Layout, list[tuple[float, float]], bool]], path: Path, title: str) -> None:
+    """One small arena per layout with the head path, titled by its outcome (generalisation)."""
+    n = len(results)
+    cols = min(10, n)
+    rows = (n + cols - 1) // cols
+    fig, axes = plt.subplots(rows, cols, figsize=(1.5 * cols, 4.2 * rows), squeeze=False)
+    for ax in axes.flat[n:]:
+        ax.axis("off")
+    for ax, (layout, xy, reached) in zip(axes.flat, results):
+        draw_arena(ax, layout)
+        if xy:
+            xs, ys = zip(*xy)
+            ax.plot(xs, ys, lw=0.9, color="tab:red" if not reached else "black", zorder=3)
+        ax.set_title(f"{layout.name}\n{'goal' if reached else 'no goal'}", fontsize=7,
+                     color="black" if reached else "tab:red")
+        ax.set_xticks([])
+        ax.set_yticks([])
+        ax.set_xlabel("")
+        ax.set_ylabel("")
+    fig.suptitle(title, fontsize=9)
+    _save(fig, path)
