@@ -123,3 +123,19 @@ def test_ablation_writes_its_table(small, tmp_path):
     table = (tmp_path / "ablation.md").read_text()
     assert "| 30 |" in table and "| 90 |" in table and "4 / 1523 / 2145.6" in table
     assert (tmp_path / "head-30" / "best.pkl").exists() and (tmp_path / "head-90" / "run.json").exists()
+
+
+def test_init_from_seeds_generation_zero_with_the_genome(small, tmp_path):
+    first = tmp_path / "first"
+    assert train(small, first, "--workers", "1", generations=2).returncode == 0
+    seed_fitness = json.loads((first / "run.json").read_text())["best"]["fitness"]
+    tuned = tmp_path / "tuned"
+    r = train(small, tuned, "--workers", "1", "--init-from", str(first / "best.pkl"), generations=1)
+    assert r.returncode == 0, r.stderr
+    run = json.loads((tuned / "run.json").read_text())
+    assert run["init_from"]["path"] == str(first / "best.pkl") and len(run["init_from"]["sha256"]) == 64
+    assert run["init_from"]["trained_by"][0] == "snake-train"
+    assert run["best"]["fitness"] >= seed_fitness  # the seed genome itself is in generation 0, unchanged
+    other = run_cli("snake-train", "--task", str(small / "task.toml"), "--generations", "1", "--out", str(tmp_path / "x"),
+                    "--init-from", str(first / "best.pkl"))  # the paper's config, not the one it was trained with
+    assert other.returncode == 2 and "another NEAT config" in other.stderr

@@ -32,8 +32,27 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--resume", action="store_true", help="continue from the checkpoint in --out")
     ap.add_argument("--keep-going", action="store_true",
                     help="run all --generations even after the config's fitness_threshold is reached (the best genome is kept)")
+    ap.add_argument("--init-from", type=Path, default=None,
+                    help="seed generation 0 with this trained controller (best.pkl or best.json) and mutated copies of it; "
+                         "its NEAT config must equal --config")
     ap.add_argument("--checkpoint-every", type=int, default=5, help="generations between checkpoints (default: 5)")
     return ap
+
+
+def _init_from(path: Path, neat_text: str):
+    """The seed genome and what run.json records of it (file hash, the run that trained it)."""
+    import hashlib
+    import json
+
+    from snakeneat.train.genome_io import load_controller
+    genome, _cfg, seed_text, _task, _arena = load_controller(path)
+    if seed_text.strip() != neat_text.strip():
+        raise ValueError(f"--init-from {path}: it was trained with another NEAT config than --config")
+    info = {"path": str(path), "sha256": hashlib.sha256(path.read_bytes()).hexdigest()}
+    run_json = path.parent / "run.json"
+    if run_json.is_file():
+        info["trained_by"] = json.loads(run_json.read_text()).get("command")
+    return genome, {"init_from": info}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -51,6 +70,7 @@ def main(argv: list[str] | None = None) -> int:
             neat_config.no_fitness_termination = True
         task = task_mod.load_task(args.task)
         arenas = arena_mod.parse_arena_list(args.arena)
+        init_genome, run_info = _init_from(args.init_from, neat_text) if args.init_from else (None, None)
     except (ValueError, OSError) as e:
         print(f"snake-train: error: {e}", file=sys.stderr)
         return 2
@@ -68,7 +88,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         state = train(neat_config=neat_config, neat_config_text=neat_text, task=task, arena_spec=args.arena,
                       executor=executor, generations=args.generations, seed=args.seed, out_dir=args.out,
-                      resume=args.resume, checkpoint_every=args.checkpoint_every, command=command)
+                      resume=args.resume, checkpoint_every=args.checkpoint_every, command=command,
+                      init_from=init_genome, run_info=run_info)
     except Interrupted:
         return 130
     finally:

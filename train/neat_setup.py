@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import configparser
 import contextlib
+import copy
 import functools
+from itertools import count
 from pathlib import Path
 
 import neat
@@ -87,3 +89,27 @@ def fast_crossover(config: neat.Config):
         yield
     finally:
         neat.DefaultGenome.configure_crossover = original
+
+
+def seed_population(pop: neat.Population, genome, config: neat.Config) -> None:
+    """Generation 0 from one genome: the genome itself and ``pop_size - 1`` mutated copies.
+
+    Fine-tuning a trained controller under a changed task (for example a new gait or goal
+    rule) starts from what it already does instead of from random weights. The innovation
+    counter and the node indexer move past the genome's own numbers, so the genes that
+    evolution adds next never collide with the ones it brought.
+    """
+    gc = config.genome_config
+    tracker = pop.reproduction.innovation_tracker
+    tracker.global_counter = max(tracker.global_counter, max((c.innovation for c in genome.connections.values()), default=0))
+    gc.node_indexer = count(max(max(genome.nodes, default=0), *(max(g.nodes) for g in pop.population.values())) + 1)
+    seeded = {}
+    for k, gid in enumerate(sorted(pop.population)):
+        child = copy.deepcopy(genome)
+        child.key, child.fitness = gid, None
+        if k:
+            child.mutate(gc)
+        seeded[gid] = child
+    pop.population = seeded
+    pop.species = config.species_set_type(config.species_set_config, pop.reporters)
+    pop.species.speciate(config, pop.population, pop.generation)

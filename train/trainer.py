@@ -27,7 +27,7 @@ import neat
 from snakeneat import __version__
 from snakeneat.train import genome_io
 from snakeneat.train.evaluate import GenomeResult
-from snakeneat.train.neat_setup import fast_crossover
+from snakeneat.train.neat_setup import fast_crossover, seed_population
 
 CHECKPOINT = "checkpoint.pkl.gz"
 STATS_FIELDS = ["generation", "best_fitness", "mean_fitness", "stdev_fitness", "species", "best_steps",
@@ -98,7 +98,9 @@ def _fmt_eta(s: float) -> str:
 
 def train(*, neat_config: neat.Config, neat_config_text: str, task, arena_spec: str, executor, generations: int,
           seed: int, out_dir: Path, resume: bool, checkpoint_every: int, command: list[str],
+          init_from=None, run_info: dict | None = None,
           log=lambda s: print(s, file=sys.stderr, flush=True)) -> RunState:
+    """Evolve; ``init_from`` (a genome) seeds generation 0 of a new run, ``run_info`` goes into run.json."""
     out_dir.mkdir(parents=True, exist_ok=True)
     if resume and (out_dir / CHECKPOINT).is_file():
         state = load_checkpoint(out_dir)
@@ -110,6 +112,8 @@ def train(*, neat_config: neat.Config, neat_config_text: str, task, arena_spec: 
         if resume:
             log(f"no checkpoint in {out_dir}: starting a new run")
         state = RunState(neat.Population(neat_config, seed=seed), None, [], None, 0.0, None)
+        if init_from is not None:
+            seed_population(state.population, init_from, neat_config)
     pop = state.population
     results: dict[int, GenomeResult] = {}
 
@@ -157,7 +161,7 @@ def train(*, neat_config: neat.Config, neat_config_text: str, task, arena_spec: 
                 log(f"gen {gen:4d}  best {best.fitness:9.1f}  mean {mean:8.1f}  species {row['species']:2d}  "
                     f"best: {best.steps} steps {best.collisions} coll {'GOAL' if best.reached else ''}  "
                     f"{dt:5.1f} s/gen  ETA {_fmt_eta(eta)}")
-                _write_outputs(state, neat_config_text, task, arena_spec, seed, command, out_dir, generations)
+                _write_outputs(state, neat_config_text, task, arena_spec, seed, command, out_dir, generations, run_info)
                 if gen == pop.generation:  # neat stopped: fitness_threshold reached
                     log(f"fitness threshold {neat_config.fitness_threshold} reached at generation {gen}")
                     break
@@ -171,7 +175,8 @@ def train(*, neat_config: neat.Config, neat_config_text: str, task, arena_spec: 
     return state
 
 
-def _write_outputs(state: RunState, neat_config_text, task, arena_spec, seed, command, out_dir: Path, generations):
+def _write_outputs(state: RunState, neat_config_text, task, arena_spec, seed, command, out_dir: Path, generations,
+                   run_info: dict | None):
     pop = state.population
     if pop.best_genome is not None:
         genome_io.save_controller(out_dir, pop.best_genome, neat_config_text, task.to_dict(), arena_spec)
@@ -196,6 +201,7 @@ def _write_outputs(state: RunState, neat_config_text, task, arena_spec, seed, co
         "versions": {"snake-neat": __version__, "python": platform.python_version(), "neat-python": _version("neat-python"),
                      "pybullet": _version("pybullet"), "numpy": numpy.__version__},
         "machine": {"cpus": __import__("os").cpu_count(), "platform": platform.platform()},
+        **(run_info or {}),
     }
     genome_io.write_atomic(out_dir / "run.json", json.dumps(run, indent=1) + "\n")
     from snakeneat.train.plots import fitness_curve
