@@ -58,3 +58,18 @@ def test_bad_configs_one_line(tmp_path, old, new, message):
 def test_missing_file(tmp_path):
     with pytest.raises(NeatConfigError, match="no such NEAT config"):
         load_neat_config(tmp_path / "none.ini")
+
+
+def test_finetune_config_is_the_paper_one_with_gentle_mutation():
+    import configparser
+
+    from snakeneat.train.neat_setup import CONFIGS_DIR
+    paper, tune = configparser.ConfigParser(), configparser.ConfigParser()
+    paper.read(PAPER_CONFIG)
+    tune.read(CONFIGS_DIR / "finetune.ini")
+    load_neat_config(CONFIGS_DIR / "finetune.ini")
+    changed = {k for s in paper.sections() for k in paper[s] if paper[s][k] != tune[s][k]}
+    assert changed == {"bias_mutate_power", "bias_mutate_rate", "bias_replace_rate", "weight_mutate_power",
+                       "weight_mutate_rate", "weight_replace_rate", "conn_add_prob", "conn_delete_prob",
+                       "node_add_prob", "node_delete_prob"}
+    assert float(tune["DefaultGenome"]["weight_mutate_power"]) < float(paper["DefaultGenome"]["weight_mutate_power"])

@@ -136,6 +136,9 @@ def test_init_from_seeds_generation_zero_with_the_genome(small, tmp_path):
     assert run["init_from"]["path"] == str(first / "best.pkl") and len(run["init_from"]["sha256"]) == 64
     assert run["init_from"]["trained_by"][0] == "snake-train"
     assert run["best"]["fitness"] >= seed_fitness  # the seed genome itself is in generation 0, unchanged
-    other = run_cli("snake-train", "--task", str(small / "task.toml"), "--generations", "1", "--out", str(tmp_path / "x"),
-                    "--init-from", str(first / "best.pkl"))  # the paper's config, not the one it was trained with
-    assert other.returncode == 2 and "another NEAT config" in other.stderr
+    sigmoid = tmp_path / "sigmoid.ini"  # a config whose networks cannot hold the genome's identity nodes
+    sigmoid.write_text((small / "neat.ini").read_text().replace("activation_default      = identity", "activation_default      = sigmoid")
+                       .replace("activation_options      = identity", "activation_options      = sigmoid"))
+    other = run_cli("snake-train", "--config", str(sigmoid), "--task", str(small / "task.toml"), "--generations", "1",
+                    "--out", str(tmp_path / "x"), "--init-from", str(first / "best.pkl"))
+    assert other.returncode == 2 and "does not allow" in other.stderr and not (tmp_path / "x").exists()

@@ -34,20 +34,24 @@ def build_parser() -> argparse.ArgumentParser:
                     help="run all --generations even after the config's fitness_threshold is reached (the best genome is kept)")
     ap.add_argument("--init-from", type=Path, default=None,
                     help="seed generation 0 with this trained controller (best.pkl or best.json) and mutated copies of it; "
-                         "its NEAT config must equal --config")
+                         "with --config train/configs/finetune.ini to fine-tune it")
     ap.add_argument("--checkpoint-every", type=int, default=5, help="generations between checkpoints (default: 5)")
     return ap
 
 
-def _init_from(path: Path, neat_text: str):
+def _init_from(path: Path, neat_config):
     """The seed genome and what run.json records of it (file hash, the run that trained it)."""
     import hashlib
     import json
 
     from snakeneat.train.genome_io import load_controller
-    genome, _cfg, seed_text, _task, _arena = load_controller(path)
-    if seed_text.strip() != neat_text.strip():
-        raise ValueError(f"--init-from {path}: it was trained with another NEAT config than --config")
+    genome, _cfg, _seed_text, _task, _arena = load_controller(path)
+    options = neat_config.genome_config
+    odd = next((n for n in genome.nodes.values() if n.activation not in options.activation_options
+                or n.aggregation not in options.aggregation_options), None)
+    if odd is not None:
+        raise ValueError(f"--init-from {path}: node {odd.key} is {odd.activation}/{odd.aggregation}, "
+                         f"which --config does not allow")
     info = {"path": str(path), "sha256": hashlib.sha256(path.read_bytes()).hexdigest()}
     run_json = path.parent / "run.json"
     if run_json.is_file():
@@ -70,7 +74,7 @@ def main(argv: list[str] | None = None) -> int:
             neat_config.no_fitness_termination = True
         task = task_mod.load_task(args.task)
         arenas = arena_mod.parse_arena_list(args.arena)
-        init_genome, run_info = _init_from(args.init_from, neat_text) if args.init_from else (None, None)
+        init_genome, run_info = _init_from(args.init_from, neat_config) if args.init_from else (None, None)
     except (ValueError, OSError) as e:
         print(f"snake-train: error: {e}", file=sys.stderr)
         return 2
