@@ -118,11 +118,15 @@ def test_ray_executor(small, tmp_path):
 
 def test_ablation_writes_its_table(small, tmp_path):
     r = run_cli("snake-train", "ablate", "--head-angles", "30,90", "--config", str(small / "neat.ini"),
-                "--task", str(small / "task.toml"), "--generations", "1", "--workers", "1", "--out", str(tmp_path))
+                "--task", str(small / "task.toml"), "--generations", "1", "--workers", "1", "--out", str(tmp_path),
+                "--runs-dir", str(tmp_path / "runs"))
     assert r.returncode == 0, r.stderr
     table = (tmp_path / "ablation.md").read_text()
     assert "| 30 |" in table and "| 90 |" in table and "4 / 1523 / 2145.6" in table
-    assert (tmp_path / "head-30" / "best.pkl").exists() and (tmp_path / "head-90" / "run.json").exists()
+    assert "evolved from random genomes" in table
+    runs = tmp_path / "runs"
+    assert (runs / "head-30" / "best.pkl").exists() and (runs / "head-90" / "run.json").exists()
+    assert json.loads((runs / "head-30" / "best.json").read_text())["task"]["head_angle"]["max_deg"] == 30
 
 
 def test_init_from_seeds_generation_zero_with_the_genome(small, tmp_path):

@@ -35,13 +35,20 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--arena", default="paper")
     ap.add_argument("--generations", type=int, default=20, help="budget of each run (default: 20)")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--starts", type=int, default=1, help="episodes per genome, as snake-train --starts (default: 1)")
+    ap.add_argument("--init-from", type=Path, default=None,
+                    help="fine-tune this controller for each angle instead of evolving from random genomes "
+                         "(as snake-train --init-from; use --config train/configs/finetune.ini)")
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--out", type=Path, default=Path("docs/results"), help="folder of ablation.md (default: docs/results)")
     ap.add_argument("--runs-dir", type=Path, default=Path("runs/ablation"), help="folder of the runs (default: runs/ablation)")
     args = ap.parse_args(argv)
     try:
         angles = [float(a) for a in args.head_angles.split(",")]
+        if min(args.generations, args.workers, args.starts) < 1:
+            raise ValueError("--generations, --workers and --starts must be at least 1")
         neat_config = neat_setup.load_neat_config(args.config)
+        init_genome, run_info = neat_setup.load_seed_genome(args.init_from, neat_config) if args.init_from else (None, None)
         base = task_mod.load_task(args.task)
         arenas = arena_mod.parse_arena_list(args.arena)
     except (ValueError, OSError) as e:
@@ -53,11 +60,13 @@ def main(argv: list[str]) -> int:
         task = base.replace(head_angle={"max_deg": angle})
         out = args.runs_dir / f"head-{angle:g}"
         print(f"snake-train ablate: max head angle {angle:g} deg -> {out}", file=sys.stderr)
-        executor = SerialExecutor(arenas, task, neat_config) if args.workers == 1 else PoolExecutor(arenas, task, neat_config, args.workers)
+        executor = (SerialExecutor(arenas, task, neat_config, args.starts) if args.workers == 1
+                    else PoolExecutor(arenas, task, neat_config, args.workers, args.starts))
         try:
             state = train(neat_config=neat_config, neat_config_text=Path(args.config).read_text(), task=task,
                           arena_spec=args.arena, executor=executor, generations=args.generations, seed=args.seed,
-                          out_dir=out, resume=True, checkpoint_every=5, command=["snake-train", "ablate", *argv])
+                          out_dir=out, resume=True, checkpoint_every=1, command=["snake-train", "ablate", *argv],
+                          init_from=init_genome, run_info=run_info)
         except Interrupted:
             return 130
         finally:
@@ -67,10 +76,13 @@ def main(argv: list[str]) -> int:
         m, _ = run_episode(env, NeatController(best, neat_config, task))
         env.close()
         rows.append((angle, m["collisions"], m["steps"] if m["reached_goal"] else None, best.fitness))
+    origin = (f"fine-tuned from `{args.init_from}` (generation 0: it and mutated copies)" if args.init_from
+              else "evolved from random genomes")
     lines = [f"# Head-angle ablation in `{args.arena}`", "",
-             f"Made by `snake-train ablate {' '.join(argv)}`: each run {args.generations} generations of the paper's "
-             f"NEAT config, seed {args.seed}, task `{args.task}`; the best genome of each run from the nominal start "
-             "(0.5 m goal rule). A reduced budget: the paper does not give its own.", "",
+             f"Made by `snake-train ablate {' '.join(argv)}`: each run {args.generations} generations of "
+             f"`{args.config}`, {origin}, seed {args.seed}, task `{args.task}`, {args.starts} start(s) per genome; "
+             "the best genome of each run from the nominal start (0.5 m goal rule). A reduced budget: the paper "
+             "trains each angle from scratch and does not give its budget.", "",
              "| max head angle (deg) | collisions | steps to goal | final fitness | paper: collisions / steps / fitness |",
              "| --- | --- | --- | --- | --- |"]
     for angle, coll, steps, fit in rows:

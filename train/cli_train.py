@@ -39,26 +39,6 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
-def _init_from(path: Path, neat_config):
-    """The seed genome and what run.json records of it (file hash, the run that trained it)."""
-    import hashlib
-    import json
-
-    from snakeneat.train.genome_io import load_controller
-    genome, _cfg, _seed_text, _task, _arena = load_controller(path)
-    options = neat_config.genome_config
-    odd = next((n for n in genome.nodes.values() if n.activation not in options.activation_options
-                or n.aggregation not in options.aggregation_options), None)
-    if odd is not None:
-        raise ValueError(f"--init-from {path}: node {odd.key} is {odd.activation}/{odd.aggregation}, "
-                         f"which --config does not allow")
-    info = {"path": str(path), "sha256": hashlib.sha256(path.read_bytes()).hexdigest()}
-    run_json = path.parent / "run.json"
-    if run_json.is_file():
-        info["trained_by"] = json.loads(run_json.read_text()).get("command")
-    return genome, {"init_from": info}
-
-
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if argv[:1] == ["ablate"]:
@@ -74,7 +54,7 @@ def main(argv: list[str] | None = None) -> int:
             neat_config.no_fitness_termination = True
         task = task_mod.load_task(args.task)
         arenas = arena_mod.parse_arena_list(args.arena)
-        init_genome, run_info = _init_from(args.init_from, neat_config) if args.init_from else (None, None)
+        init_genome, run_info = neat_setup.load_seed_genome(args.init_from, neat_config) if args.init_from else (None, None)
     except (ValueError, OSError) as e:
         print(f"snake-train: error: {e}", file=sys.stderr)
         return 2

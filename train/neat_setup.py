@@ -8,6 +8,8 @@ neat-python does not read, and a shape that does not match the sensor contract.
 from __future__ import annotations
 
 import configparser
+import hashlib
+import json
 import contextlib
 import copy
 import functools
@@ -113,3 +115,21 @@ def seed_population(pop: neat.Population, genome, config: neat.Config) -> None:
     pop.population = seeded
     pop.species = config.species_set_type(config.species_set_config, pop.reporters)
     pop.species.speciate(config, pop.population, pop.generation)
+
+
+def load_seed_genome(path: Path, neat_config: neat.Config):
+    """The seed genome and what run.json records of it (file hash, the run that trained it)."""
+    from snakeneat.train.genome_io import load_controller
+
+    genome, _cfg, _seed_text, _task, _arena = load_controller(path)
+    options = neat_config.genome_config
+    odd = next((n for n in genome.nodes.values() if n.activation not in options.activation_options
+                or n.aggregation not in options.aggregation_options), None)
+    if odd is not None:
+        raise ValueError(f"--init-from {path}: node {odd.key} is {odd.activation}/{odd.aggregation}, "
+                         f"which --config does not allow")
+    info = {"path": str(path), "sha256": hashlib.sha256(path.read_bytes()).hexdigest()}
+    run_json = path.parent / "run.json"
+    if run_json.is_file():
+        info["trained_by"] = json.loads(run_json.read_text()).get("command")
+    return genome, {"init_from": info}
