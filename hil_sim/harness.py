@@ -35,6 +35,9 @@ class Faults:
     seed: int = 0
 
 
+ROLLING_COUNTERS = ("scan_faults", "frame_faults", "holds", "safe_stops")  # 8-bit, rolling, in CTRL_STATUS
+
+
 @dataclasses.dataclass
 class Counters:
     frames_out: int = 0
@@ -73,6 +76,7 @@ class Harness:
         self.cost: list[int] = []
         self.round_trip_s: list[float] = []
         self.status: dict | None = None
+        self.firmware_totals = dict.fromkeys(ROLLING_COUNTERS, 0)  # unrolled from CTRL_STATUS
         self.trace_xy: list[tuple[float, float]] = []
         self._sim_t0 = time.time()
 
@@ -156,6 +160,8 @@ class Harness:
                 if a is not None:
                     counts = a + [decoded[f"joint{i}"] for i in range(4, 8)]
             elif msg.arbitration_id == busdef.CTRL_STATUS:
+                for k in ROLLING_COUNTERS:
+                    self.firmware_totals[k] += (decoded[k] - (self.status or {}).get(k, 0)) & 0xFF
                 self.status = decoded
                 if decoded["scan_seq"] == seq and counts is not None:
                     self.cost.append(decoded["compute_cost"])
@@ -205,7 +211,7 @@ class Harness:
         """The episode's metrics (partial ones when ``episode`` is None) plus the bus's."""
         env, c = self.env, self.c
         sim_s = max(env.steps, 1) * env.task.physics.control_period_s
-        firmware = dict(self.status) if self.status else {}
+        firmware = {**self.status, **self.firmware_totals} if self.status else {}
         return {
             **(episode or episode_metrics(env, self.name, None, 0.0)),
             "bus": {"frames_to_controller": c.frames_out, "bytes_to_controller": c.bytes_out,

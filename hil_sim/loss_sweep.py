@@ -30,7 +30,8 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--drop-rates", default="0,0.01,0.05,0.2", help="fractions of LIDAR_SEG frames dropped (default: 0,0.01,0.05,0.2)")
     ap.add_argument("--seeds", type=int, default=5, help="fault seeds per rate, 1..N (default: 5)")
     ap.add_argument("--arena", default="paper")
-    ap.add_argument("--task", default="paper", help="task preset or TOML of the simulator side (default: paper)")
+    ap.add_argument("--task", default="steer",
+                    help="task preset or TOML of the simulator side (default: steer, the shipped controller's)")
     ap.add_argument("--firmware", default=str(sil_cli.DEFAULT_FIRMWARE))
     ap.add_argument("--can", default="auto")
     ap.add_argument("--out", type=Path, default=Path("out/loss-sweep"), help="folder: every episode's log and trajectory, and loss-sweep.md")
@@ -67,7 +68,10 @@ def main(argv: list[str]) -> int:
             "steps_mean": statistics.fmean(m["steps"] for m in episodes),
             "collisions_mean": statistics.fmean(m["collisions"] for m in episodes),
             "dropped_by_harness": sum(m["faults_harness"]["dropped"] for m in episodes),
-            "missing_segments_seen_by_firmware": sum(m["faults_firmware"].get("missing_segments", 0) for m in episodes),
+            "scans_with_drops_harness": sum(m["faults_harness"]["scans_with_drops"] for m in episodes),
+            "scan_faults_firmware": sum(m["faults_firmware"].get("scan_faults", 0) for m in episodes),
+            "holds_firmware": sum(m["faults_firmware"].get("holds", 0) for m in episodes),
+            "safe_stops_firmware": sum(m["faults_firmware"].get("safe_stops", 0) for m in episodes),
             "out_of_limit_commands": sum(m["faults_harness"]["out_of_limit_commands"] for m in episodes),
         })
     command = "snake-sil loss-sweep " + " ".join(argv)
@@ -82,11 +86,15 @@ def main(argv: list[str]) -> int:
 
 def render(rows: list[dict], arena: str, command: str) -> str:
     lines = [f"# LiDAR frame loss, firmware over CAN, `{arena}`", "", f"Made by `{command}`.", "",
-             "| LIDAR_SEG drop rate | goal reached | mean steps | mean collisions | frames dropped (harness) | "
-             "segments missed (firmware) | commands outside the joint limits |",
-             "| --- | --- | --- | --- | --- | --- | --- |"]
+             "| LIDAR_SEG drop rate | goal reached | mean steps | mean collisions | frames dropped | scans that lost a frame "
+             "(harness) | scan faults (firmware) | holds / safe stops (firmware) | commands outside the joint limits |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         lines.append(f"| {100 * r['drop_rate']:g}% | {r['reached']}/{r['episodes']} | {r['steps_mean']:.0f} | "
-                     f"{r['collisions_mean']:.1f} | {r['dropped_by_harness']} | {r['missing_segments_seen_by_firmware']} | "
+                     f"{r['collisions_mean']:.1f} | {r['dropped_by_harness']} | {r['scans_with_drops_harness']} | "
+                     f"{r['scan_faults_firmware']} | {r['holds_firmware']} / {r['safe_stops_firmware']} | "
                      f"{r['out_of_limit_commands']} |")
+    lines += ["", "A scan that lost frames is computed when each lost segment came in one of the two scans before "
+              "(firmware/core/snake_app.h), else the last command is held once, then the body is stopped straight. "
+              "The firmware's counters are 8-bit on the bus and saturate at 255 per episode."]
     return "\n".join(lines) + "\n"

@@ -48,7 +48,7 @@ def test_lidar_loss_counted_alike_on_both_sides(tmp_path, firmware):
     h, fw = m["faults_harness"], m["faults_firmware"]
     assert h["dropped"] > 0 and h["scans_with_drops"] > 0
     # every scan that lost a frame is a scan fault of the firmware; at 5% most are filled, not held
-    assert fw["scan_faults"] == min(255, h["scans_with_drops"])
+    assert fw["scan_faults"] == h["scans_with_drops"] > 255  # the rolling 8-bit counter, summed up
     assert fw["holds"] < h["scans_with_drops"] / 4 and fw["frame_faults"] == 0
 
 

@@ -21,9 +21,11 @@ const char *snake_result_name(snake_result_t result)
     return (unsigned)result < (unsigned)SNAKE_RESULT_COUNT ? snake_result_names[result] : "?";
 }
 
-static uint8_t snake_sat8(uint32_t v)
+/* CTRL_STATUS carries the low 8 bits of each 32-bit counter: rolling, so a receiver that
+ * adds up the differences modulo 256 (at most one fault a tick) keeps the exact totals. */
+static uint8_t snake_low8(uint32_t v)
 {
-    return v > 255u ? (uint8_t)255u : (uint8_t)v;
+    return (uint8_t)(v & 0xFFu);
 }
 
 void snake_app_init(snake_app_t *app, const snake_port_t *port)
@@ -71,10 +73,10 @@ static void snake_send_commands(snake_app_t *app, const int16_t cmd[SNAKE_JOINTS
     s.scan_seq = seq;
     s.state = app->state;
     s.compute_cost = app->last_cost > 65535u ? (uint16_t)65535u : (uint16_t)app->last_cost;
-    s.scan_faults = snake_sat8(f->incomplete_tick + f->stale_tick + f->skipped_scans);
-    s.frame_faults = snake_sat8(f->unknown_id + f->bad_length + f->bad_value + f->duplicate_segment + f->stale_frame);
-    s.holds = snake_sat8(f->holds);
-    s.safe_stops = snake_sat8(f->safe_stops);
+    s.scan_faults = snake_low8(f->incomplete_tick + f->stale_tick + f->skipped_scans);
+    s.frame_faults = snake_low8(f->unknown_id + f->bad_length + f->bad_value + f->duplicate_segment + f->stale_frame);
+    s.holds = snake_low8(f->holds);
+    s.safe_stops = snake_low8(f->safe_stops);
     snake_send(app, SNAKE_BUS_CTRL_STATUS_FRAME_ID, buf, snake_bus_ctrl_status_pack(buf, &s, sizeof(buf)));
 }
 
@@ -148,6 +150,7 @@ static snake_result_t snake_on_heading(snake_app_t *app, const uint8_t *data)
 /* A tick that cannot be computed: hold the last command, then stop straight. */
 static void snake_fault_tick(snake_app_t *app, uint8_t seq)
 {
+    app->last_seq = seq;  /* counted here: the next scan is not a skip as well */
     if (app->bad_ticks < 255u) {
         app->bad_ticks++;
     }

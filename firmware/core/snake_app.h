@@ -102,7 +102,7 @@ typedef struct {
     uint8_t heading_ok;
     int16_t heading;
     uint8_t computed_any;
-    uint8_t last_seq;        /* scan_seq of the last computed scan */
+    uint8_t last_seq;        /* scan_seq of the last tick */
     uint8_t bad_ticks;       /* consecutive faulty ticks */
     uint8_t state;           /* snake_state_t */
     int16_t last_cmd[SNAKE_JOINTS];

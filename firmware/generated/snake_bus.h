@@ -264,7 +264,7 @@ struct snake_bus_servo_cmd_b_t {
 /**
  * Signals in message CTRL_STATUS.
  *
- * Sent after SERVO_CMD_B: the scan it answers, the controller's state and cost, its fault counters (saturating).
+ * Sent after SERVO_CMD_B: the scan it answers, the controller's state and cost, its fault counters (rolling: the low 8 bits of 32-bit counters; sum the differences modulo 256).
  *
  * All signal values are as on the CAN bus.
  */
