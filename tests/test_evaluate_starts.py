@@ -34,3 +34,19 @@ def test_reaching_genome_runs_every_start_and_is_scored_on_their_mean():
     assert three.steps == 3 * one.steps
     assert three.fitness != one.fitness  # the jittered starts score differently, and count
     assert abs(three.fitness - one.fitness) < 0.05 * abs(one.fitness)
+
+
+def test_resampled_starts_change_with_the_generation_only():
+    assert ev.start_offsets(3, 4) == ev.start_offsets(3, 4)
+    assert ev.start_offsets(3, 4) != ev.start_offsets(3, 5) != ev.start_offsets(3)
+    assert all(o[0] == (0.0, 0.0, 0.0) for o in (ev.start_offsets(3), ev.start_offsets(3, 5)))
+    for dx, dy, dyaw in ev.start_offsets(6, 9)[1:]:
+        assert abs(dx) <= 0.02 and abs(dy) <= 0.02 and abs(dyaw) <= 2.0
+    task = task_mod.load_preset("steer").replace(episode={"max_steps": 40, "goal_radius_train_m": 30.0})
+    cfg = load_neat_config(PAPER_CONFIG)
+    genome = _genome(cfg)
+    ev.init_worker(arena_mod.parse_arena_list("paper"), task, cfg, 3, resample=True)
+    g4, g4_again, g5 = ev.evaluate(genome, 4), ev.evaluate(genome, 4), ev.evaluate(genome, 5)
+    assert g4 == g4_again and g4.fitness != g5.fitness
+    ev.init_worker(arena_mod.parse_arena_list("paper"), task, cfg, 3, resample=False)
+    assert ev.evaluate(genome, 4) == ev.evaluate(genome, 5)

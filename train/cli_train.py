@@ -23,6 +23,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--starts", type=int, default=1,
                     help="episodes per layout: the layout's start, then K-1 fixed offsets within +-2 cm, +-2 deg "
                          "for genomes that reach the goal from it (default: 1)")
+    ap.add_argument("--resample-starts", action="store_true",
+                    help="draw the jittered starts anew each generation (seeded by it) instead of fixing them for the run")
     ap.add_argument("--generations", type=int, default=100, help="generations to run at most (default: 100)")
     ap.add_argument("--seed", type=int, default=1, help="random seed of the evolution (default: 1)")
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="worker processes (default: all cores); 1 = in this process")
@@ -60,14 +62,15 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if args.executor == "ray":
         try:
-            executor = RayExecutor(arenas, task, neat_config, args.workers, args.address, args.starts)
+            executor = RayExecutor(arenas, task, neat_config, args.workers, args.address, args.starts,
+                                   args.resample_starts)
         except RuntimeError as e:
             print(f"snake-train: error: {e}", file=sys.stderr)
             return 2
     elif args.workers == 1:
-        executor = SerialExecutor(arenas, task, neat_config, args.starts)
+        executor = SerialExecutor(arenas, task, neat_config, args.starts, args.resample_starts)
     else:
-        executor = PoolExecutor(arenas, task, neat_config, args.workers, args.starts)
+        executor = PoolExecutor(arenas, task, neat_config, args.workers, args.starts, args.resample_starts)
     command = ["snake-train", *argv]
     try:
         state = train(neat_config=neat_config, neat_config_text=neat_text, task=task, arena_spec=args.arena,

@@ -4,6 +4,12 @@ Start 0 is the layout's own start; starts 1.. are fixed offsets of up to the eva
 jitter (+-2 cm, +-2 degrees), drawn once from ``STARTS_SEED``, the same for every genome
 and generation, so a controller is selected for not depending on one exact start.
 
+With ``resample`` the jittered starts are drawn anew for every generation (from
+``STARTS_SEED`` and the generation number, so a run stays reproducible and resumable): a
+genome cannot be selected for a few lucky starts, and an elite is judged again on new ones
+in each generation it survives. In this chaotic contact physics a genome that reached the
+goal from 3 of 5 fixed starts reached it from 1 of 10 others.
+
 The jittered starts are run only for a genome that reaches the goal from the layout's own
 start; a genome that does not is scored on that one episode. Most of a population never
 reaches the goal, so this costs little more than one start. The ranking stays the one that
@@ -44,25 +50,27 @@ START_JITTER = (0.02, 2.0)  # metres, degrees: the same bounds snake-eval jitter
 _WORKER: dict = {}
 
 
-def start_offsets(count: int) -> list[tuple[float, float, float]]:
-    rng = np.random.default_rng(STARTS_SEED)
+def start_offsets(count: int, generation: int | None = None) -> list[tuple[float, float, float]]:
+    """The nominal start and ``count - 1`` jittered ones: fixed, or those of ``generation``."""
+    rng = np.random.default_rng(STARTS_SEED if generation is None else [STARTS_SEED, generation])
     m, deg = START_JITTER
     return [(0.0, 0.0, 0.0)] + [(float(rng.uniform(-m, m)), float(rng.uniform(-m, m)), float(rng.uniform(-deg, deg)))
                                 for _ in range(count - 1)]
 
 
-def init_worker(arenas: list, task: TaskConfig, neat_config: neat.Config, starts: int = 1) -> None:
+def init_worker(arenas: list, task: TaskConfig, neat_config: neat.Config, starts: int = 1, resample: bool = False) -> None:
     _WORKER["envs"] = [SnakeEnv(a, task, goal_radius="train") for a in arenas]
-    _WORKER["starts"] = start_offsets(starts)
+    _WORKER["starts"] = starts
+    _WORKER["resample"] = resample
     _WORKER["task"] = task
     _WORKER["neat_config"] = neat_config
 
 
-def evaluate(genome) -> GenomeResult:
+def evaluate(genome, generation: int = 0) -> GenomeResult:
     envs, task, cfg = _WORKER["envs"], _WORKER["task"], _WORKER["neat_config"]
     controller = NeatController(genome, cfg, task)
     total, steps, collisions, reached = 0.0, 0, 0, 0
-    starts = _WORKER["starts"]
+    starts = start_offsets(_WORKER["starts"], generation if _WORKER["resample"] else None)
     for env in envs:
         layout_total = 0.0
         for i, offset in enumerate(starts):

@@ -7,17 +7,18 @@ same bit for bit whichever one evaluates it.
 from __future__ import annotations
 
 import multiprocessing as mp
+from functools import partial
 
 from snakeneat.train import evaluate as ev
 
 
 class SerialExecutor:
-    def __init__(self, arenas, task, neat_config, starts: int = 1):
-        ev.init_worker(arenas, task, neat_config, starts)
+    def __init__(self, arenas, task, neat_config, starts: int = 1, resample: bool = False):
+        ev.init_worker(arenas, task, neat_config, starts, resample)
 
-    def map(self, genomes):
+    def map(self, genomes, generation: int = 0):
         for g in genomes:
-            yield ev.evaluate(g)
+            yield ev.evaluate(g, generation)
 
     def close(self):
         for env in ev._WORKER.get("envs", []):
@@ -27,12 +28,12 @@ class SerialExecutor:
 class PoolExecutor:
     """``workers`` spawned processes, each with its own PyBullet worlds built once."""
 
-    def __init__(self, arenas, task, neat_config, workers: int, starts: int = 1):
+    def __init__(self, arenas, task, neat_config, workers: int, starts: int = 1, resample: bool = False):
         ctx = mp.get_context("spawn")
-        self.pool = ctx.Pool(workers, initializer=ev.init_worker, initargs=(arenas, task, neat_config, starts))
+        self.pool = ctx.Pool(workers, initializer=ev.init_worker, initargs=(arenas, task, neat_config, starts, resample))
 
-    def map(self, genomes):
-        return self.pool.imap(ev.evaluate, genomes, chunksize=1)
+    def map(self, genomes, generation: int = 0):
+        return self.pool.imap(partial(ev.evaluate, generation=generation), genomes, chunksize=1)
 
     def close(self):
         self.pool.terminate()
@@ -42,7 +43,8 @@ class PoolExecutor:
 class RayExecutor:
     """One Ray actor per worker, each holding its worlds; genomes go out round-robin."""
 
-    def __init__(self, arenas, task, neat_config, workers: int, address: str | None, starts: int = 1):
+    def __init__(self, arenas, task, neat_config, workers: int, address: str | None, starts: int = 1,
+                 resample: bool = False):
         try:
             import ray
         except ImportError:
@@ -53,15 +55,15 @@ class RayExecutor:
         @ray.remote
         class Worker:
             def __init__(self):
-                ev.init_worker(arenas, task, neat_config, starts)
+                ev.init_worker(arenas, task, neat_config, starts, resample)
 
-            def evaluate(self, genome):
-                return ev.evaluate(genome)
+            def evaluate(self, genome, generation):
+                return ev.evaluate(genome, generation)
 
         self.actors = [Worker.remote() for _ in range(workers)]
 
-    def map(self, genomes):
-        refs = [self.actors[i % len(self.actors)].evaluate.remote(g) for i, g in enumerate(genomes)]
+    def map(self, genomes, generation: int = 0):
+        refs = [self.actors[i % len(self.actors)].evaluate.remote(g, generation) for i, g in enumerate(genomes)]
         for ref in refs:
             yield self.ray.get(ref)
 

@@ -120,7 +120,7 @@ def train(*, neat_config: neat.Config, neat_config_text: str, task, arena_spec: 
     def fitness_fn(genomes, _config):
         results.clear()
         t0 = time.perf_counter()
-        for k, ((gid, g), r) in enumerate(zip(genomes, executor.map([g for _, g in genomes]))):
+        for k, ((gid, g), r) in enumerate(zip(genomes, executor.map([g for _, g in genomes], pop.generation))):
             g.fitness = r.fitness
             results[gid] = r
             if sys.stderr.isatty():
