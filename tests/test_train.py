@@ -146,3 +146,18 @@ def test_init_from_seeds_generation_zero_with_the_genome(small, tmp_path):
     other = run_cli("snake-train", "--config", str(sigmoid), "--task", str(small / "task.toml"), "--generations", "1",
                     "--out", str(tmp_path / "x"), "--init-from", str(first / "best.pkl"))
     assert other.returncode == 2 and "does not allow" in other.stderr and not (tmp_path / "x").exists()
+
+
+def test_pick_ranks_candidates_on_the_same_held_out_starts(small, tmp_path):
+    a, b = tmp_path / "a", tmp_path / "b"
+    assert train(small, a, "--workers", "1", generations=1).returncode == 0
+    assert train(small, b, "--workers", "1", "--seed", "8", generations=1).returncode == 0
+    r = run_cli("snake-train", "pick", str(a / "best.pkl"), str(b / "best.json"), "--runs", "2", "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert {row["candidate"] for row in out["ranking"]} == {str(a / "best.pkl"), str(b / "best.json")}
+    assert out["seeds"] == [100, 101] and out["command"].startswith("snake-train pick")
+    keys = [(-row["reached"], row["collisions_mean"], row["steps_mean"]) for row in out["ranking"]]
+    assert keys == sorted(keys)
+    bad = run_cli("snake-train", "pick", str(tmp_path / "none.pkl"))
+    assert bad.returncode == 2 and "no such file" in bad.stderr

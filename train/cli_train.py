@@ -16,7 +16,8 @@ from snakeneat.train.trainer import Interrupted, train
 
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="snake-train", description=__doc__,
-                                 epilog="snake-train ablate --help: the head-angle ablation (one run per angle)")
+                                 epilog="snake-train ablate --help: the head-angle ablation (one run per angle); "
+                                        "snake-train pick --help: rank trained controllers on held-out starts")
     ap.add_argument("--config", default=str(neat_setup.PAPER_CONFIG), help="NEAT config (default: the paper's, train/configs/paper.ini)")
     ap.add_argument("--task", default="paper", help="task preset name (paper, steer) or a task TOML file (default: paper)")
     ap.add_argument("--arena", default="paper", help="layout(s): paper, random:SEED, a file, or a comma list like paper,random:101-104")
@@ -46,6 +47,9 @@ def main(argv: list[str] | None = None) -> int:
     if argv[:1] == ["ablate"]:
         from snakeneat.train.ablation import main as ablate
         return ablate(argv[1:])
+    if argv[:1] == ["pick"]:
+        from snakeneat.train.pick import main as pick
+        return pick(argv[1:])
     args = build_parser().parse_args(argv)
     try:
         if min(args.generations, args.workers, args.checkpoint_every, args.starts) < 1:
