@@ -19,10 +19,11 @@ def _cell(v, fmt):
 
 def measured_row(label: str, runs: list[dict], size: dict | None) -> str:
     reached = sum(r["reached_goal"] for r in runs)
-    rt = [r["routing_time_10ms_s"] for r in runs]
+    rt = [r["routing_time_10ms_s"] for r in runs if r["reached_goal"]]  # a time to the goal needs the goal
     col = [r["collisions"] for r in runs]
     spread = lambda xs: f" +- {statistics.pstdev(xs):.2f}" if len(xs) > 1 else ""  # noqa: E731
-    return (f"| {label} | {statistics.fmean(rt):.2f}{spread(rt)} | {statistics.fmean(col):.1f}{spread(col)} | "
+    routing = f"{statistics.fmean(rt):.2f}{spread(rt)}" if rt else "- (not reached)"
+    return (f"| {label} | {routing} | {statistics.fmean(col):.1f}{spread(col)} | "
             f"{_cell(size and size['size_kb'], '{:.2f}')} | {_cell(size and size['parameters'], '{}')} | "
             f"{reached}/{len(runs)} | measured |")
 
@@ -32,7 +33,7 @@ def table(measured: list[tuple[str, list[dict], dict | None]], arena: str, runs:
         f"# Results in `{arena}`",
         "",
         f"Made by `{command}`. Measured rows: mean (+- population standard deviation) over {runs} run(s); "
-        "routing time is steps x 10 ms (the paper's normalisation); collisions are collision events "
+        "routing time is steps x 10 ms (the paper's normalisation), over the runs that reached the goal; collisions are collision events "
         "(docs/ARCHITECTURE.md); size counts enabled weights, biases and responses at 4 bytes.",
         "Rows marked *reported* are the paper's Table III, not measured here.",
         "",

@@ -1,8 +1,8 @@
 /*
  * controller.h: controller exported by snake-export 0.1.0.
- * genome sha256 ec8fc45d7f20e22e2c9148bafa8e4b550e1d2040545f9a89fb46c3c729b50c32 (key 826, 44 nodes, 4799 connections)
- * NEAT config sha256 a4dbc5610274931c7b8bee0c827ecc8401efe361bfdd87336be89a79537d5958
- * task config sha256 4047634e181bbcd987d26c4a9b8f454a2c0cce6e826aeff06ef33999fec17cbb
+ * genome sha256 a7b60e347a76c15dda3ed2eaf097a10eae507580ccf1e0482e324822315c08b1 (key 1703, 27 nodes, 1216 connections)
+ * NEAT config sha256 ed64338dbfdb651c66634379decd6ada19d227fb1cad1e900fe977606c2ed135
+ * task config sha256 67a8b826972b1bf7c9ac3ecf970028fb251d29538d263aeb7a303e39d34192ba
  * tool snake-export 0.1.0
  * command snake-export ../models/paper/best.pkl --fold-affine -o generated/controller.c
  *
