@@ -42,7 +42,7 @@ def run(model: Path, task: str, out: Path, log=print) -> dict:
     try:
         bench_mcu.require_tools()
         log("3. build the Cortex-M4F image and measure it under QEMU (snake-bench mcu)")
-        target = bench_mcu.measure(model, fold=False, log=log)
+        target = bench_mcu.measure(model, fold=True, log=log)  # the folded export, as firmware/generated ships it
     except bench_mcu.ToolMissing as e:
         log(f"3. skipped the target: {e}")
     log(f"4. one episode over the bus (snake-sil --task {task})")
@@ -73,8 +73,8 @@ def render(sil: dict, size: dict, target: dict | None) -> str:
     bus = sil["bus"]
     lines += ["", f"Routing time is steps x 10 ms (the paper's normalisation). Bus load {100 * bus['load_1mbit_worst_case']:.1f}% "
               f"of 1 Mbit/s with worst-case stuffing; controller compute p50 {sil['compute_cost_us']['p50']} us on the host; "
-              f"harness round trip p50 {sil['round_trip_ms']['p50']:.2f} ms. Target figures are instructions under QEMU, "
-              "not cycles."]
+              f"harness round trip p50 {sil['round_trip_ms']['p50']:.2f} ms. Target figures are the shipped (folded) "
+              "controller's flash and instructions per control step under QEMU, not cycles."]
     return "\n".join(lines) + "\n"
 
 
