@@ -96,5 +96,7 @@ def render(rows: list[dict], arena: str, command: str) -> str:
                      f"{r['out_of_limit_commands']} |")
     lines += ["", "A scan that lost frames is computed when each lost segment came in one of the two scans before "
               "(firmware/core/snake_app.h), else the last command is held once, then the body is stopped straight. "
-              "The firmware's counters are 8-bit on the bus and saturate at 255 per episode."]
+              "The firmware's counters are the totals of CTRL_STATUS's rolling 8-bit counters. The controller's "
+              "path is chaotic: a lost frame changes it as a start 2 cm away does, and the shipped controller "
+              "reaches the goal from 2 of 5 jittered starts."]
     return "\n".join(lines) + "\n"
