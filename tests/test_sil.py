@@ -38,6 +38,13 @@ def test_sil_equals_twin_in_the_simulator(tmp_path, firmware, arena):
     assert a["compute_cost_us"]["p50"] is not None
     frames = list(can.LogReader(str(tmp_path / "bus.log")))
     assert len(frames) == a["bus"]["frames_to_controller"] + a["bus"]["frames_from_controller"]
+    if arena == "paper":  # the shipped controller, as trained (firmware/generated is models/paper folded)
+        assert a["reached_goal"]
+        trained = run_cli("snake-eval", str(ROOT / "models" / "paper" / "best.pkl"), "--arena", arena, "--json",
+                          "--plot", str(tmp_path / "neat.png"))
+        assert trained.returncode == 0, trained.stderr
+        c = json.loads(trained.stdout)
+        assert (c["steps"], c["collisions"], c["final_head_pose"]) == (a["steps"], a["collisions"], a["final_head_pose"])
 
 
 def test_lidar_loss_counted_alike_on_both_sides(tmp_path, firmware):
