@@ -70,7 +70,6 @@ class Harness:
         self.logger = logger
         self.progress = progress
         self.db = busdef.database()
-        self._messages = {m.name: m for m in self.db.messages}
         self.rng = random.Random(faults.seed)
         self.c = Counters()
         self.cost: list[int] = []
@@ -86,7 +85,7 @@ class Harness:
         is in range by construction (ranges are the contract's u16 millimetres, indices and
         sequence numbers are counted modulo their width), and the check was a third of the
         harness's cost per scan (43 frames)."""
-        m = self._messages[name]
+        m = self.db.get_message_by_name(name)
         return can.Message(arbitration_id=m.frame_id, is_extended_id=False, data=m.encode(signals, scaling=False, strict=False))
 
     def _log(self, msg: can.Message, sent: bool) -> None:

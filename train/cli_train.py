@@ -10,7 +10,7 @@ from pathlib import Path
 from snakeneat.train import arena as arena_mod
 from snakeneat.train import config as task_mod
 from snakeneat.train import neat_setup
-from snakeneat.train.executors import PoolExecutor, RayExecutor, SerialExecutor
+from snakeneat.train.executors import RayExecutor, local_executor
 from snakeneat.train.trainer import Interrupted, train
 
 
@@ -71,10 +71,8 @@ def main(argv: list[str] | None = None) -> int:
         except RuntimeError as e:
             print(f"snake-train: error: {e}", file=sys.stderr)
             return 2
-    elif args.workers == 1:
-        executor = SerialExecutor(arenas, task, neat_config, args.starts, args.resample_starts)
     else:
-        executor = PoolExecutor(arenas, task, neat_config, args.workers, args.starts, args.resample_starts)
+        executor = local_executor(arenas, task, neat_config, args.workers, args.starts, args.resample_starts)
     command = ["snake-train", *argv]
     try:
         state = train(neat_config=neat_config, neat_config_text=neat_text, task=task, arena_spec=args.arena,

@@ -40,6 +40,13 @@ class PoolExecutor:
         self.pool.join()
 
 
+def local_executor(arenas, task, neat_config, workers: int, starts: int = 1, resample: bool = False):
+    """In this process for one worker, else a pool of ``workers`` processes."""
+    if workers == 1:
+        return SerialExecutor(arenas, task, neat_config, starts, resample)
+    return PoolExecutor(arenas, task, neat_config, workers, starts, resample)
+
+
 class RayExecutor:
     """One Ray actor per worker, each holding its worlds; genomes go out round-robin."""
 

@@ -8,11 +8,11 @@ neat-python does not read, and a shape that does not match the sensor contract.
 from __future__ import annotations
 
 import configparser
-import hashlib
-import json
 import contextlib
 import copy
 import functools
+import hashlib
+import json
 from itertools import count
 from pathlib import Path
 

@@ -21,6 +21,7 @@ from snakeneat.train import config as task_mod
 from snakeneat.train import genome_io
 from snakeneat.train.env import SnakeEnv
 from snakeneat.train.episode import run_episode
+from snakeneat.train.evaluate import START_JITTER
 from snakeneat.train.neat_controller import NeatController
 
 
@@ -43,7 +44,7 @@ def main(argv: list[str]) -> int:
     rows = []
     for path, genome, neat_config, _text, task_dict, _arena in loaded:
         task = task_mod.resolve_task(None, task_dict, str(path))
-        env = SnakeEnv(layout, task, goal_radius="eval", start_jitter=(0.02, 2.0))
+        env = SnakeEnv(layout, task, goal_radius="eval", start_jitter=START_JITTER)
         controller = NeatController(genome, neat_config, task)
         runs = [run_episode(env, controller, seed=args.seed + k)[0] for k in range(args.runs)]
         env.close()

@@ -204,7 +204,6 @@ static snake_result_t snake_on_tick(snake_app_t *app, const uint8_t *data)
             snake_fault_tick(app, m.scan_seq);
             return SNAKE_ERR_INCOMPLETE_SCAN;
         }
-        app->faults.filled_ticks++;
     }
     if (app->computed_any && m.scan_seq != (uint8_t)(app->last_seq + 1u)) {
         app->faults.skipped_scans++;

@@ -81,7 +81,6 @@ typedef struct {
     uint32_t duplicate_segment;
     uint32_t stale_frame;
     uint32_t incomplete_tick;  /* ticks of scans missing a segment or the heading */
-    uint32_t filled_ticks;     /* those computed with older ranges of the missing segments */
     uint32_t stale_tick;
     uint32_t skipped_scans;
     uint32_t holds;
