@@ -101,6 +101,7 @@ def test_crossover_fix_breeds_the_same_genomes():
     (["--generations", "0"], "at least 1"),
     (["--arena", "nowhere"], "no such layout"),
     (["--config", "nowhere.ini"], "no such NEAT config"),
+    (["--accumulate"], "needs --resample-starts"),
 ])
 def test_bad_arguments(tmp_path, args, message):
     r = run_cli("snake-train", "--out", str(tmp_path / "o"), *args)
@@ -161,3 +162,36 @@ def test_pick_ranks_candidates_on_the_same_held_out_starts(small, tmp_path):
     assert keys == sorted(keys)
     bad = run_cli("snake-train", "pick", str(tmp_path / "none.pkl"))
     assert bad.returncode == 2 and "no such file" in bad.stderr
+
+
+def test_accumulate_scores_a_survivor_on_the_mean_of_its_generations(small, tmp_path):
+    """An elite's fitness is the mean of its evaluations on each generation's resampled starts."""
+    from snakeneat.train import arena as arena_mod
+    from snakeneat.train import config as task_mod
+    from snakeneat.train import evaluate as ev
+    from snakeneat.train.executors import SerialExecutor
+    from snakeneat.train.trainer import train as run_training
+
+    cfg = load_neat_config(small / "neat.ini")
+    cfg.no_fitness_termination = True
+    # a goal radius larger than the arena: every start reaches the goal, so every start runs and scores differently
+    task = task_mod.load_preset("steer").replace(episode={"max_steps": 36, "goal_radius_train_m": 30.0})
+    arenas = arena_mod.parse_arena_list("paper")
+    executor = SerialExecutor(arenas, task, cfg, starts=3, resample=True)
+    try:
+        state = run_training(neat_config=cfg, neat_config_text=(small / "neat.ini").read_text(), task=task,
+                             arena_spec="paper", executor=executor, generations=4, seed=7, out_dir=tmp_path,
+                             resume=False, checkpoint_every=1, command=["test"], accumulate=True, log=lambda s: None)
+        champion = state.champion
+        n, mean = state.history[champion.key]
+        assert n >= 2, "the champion is a genome that survived, evaluated in more than one generation"
+        per_generation = [ev.evaluate(champion, g).fitness for g in range(4 - n, 4)]
+        assert len(set(per_generation)) == n  # new starts each generation
+        assert mean == pytest.approx(sum(per_generation) / n, rel=1e-12)
+        assert champion.fitness == mean
+    finally:
+        executor.close()
+    best = json.loads((tmp_path / "best.json").read_text())["genome"]
+    assert best["key"] == champion.key
+    run = json.loads((tmp_path / "run.json").read_text())
+    assert run["best"]["generations_evaluated"] == state.history[champion.key][0]

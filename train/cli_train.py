@@ -26,6 +26,9 @@ def build_parser() -> argparse.ArgumentParser:
                          "for genomes that reach the goal from it (default: 1)")
     ap.add_argument("--resample-starts", action="store_true",
                     help="draw the jittered starts anew each generation (seeded by it) instead of fixing them for the run")
+    ap.add_argument("--accumulate", action="store_true",
+                    help="with --resample-starts: a surviving genome's fitness is its mean over every generation it was "
+                         "evaluated in, and best.pkl is the fittest by that mean among genomes evaluated in 3 or more")
     ap.add_argument("--generations", type=int, default=100, help="generations to run at most (default: 100)")
     ap.add_argument("--seed", type=int, default=1, help="random seed of the evolution (default: 1)")
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="worker processes (default: all cores); 1 = in this process")
@@ -56,6 +59,8 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError("--generations, --workers, --starts and --checkpoint-every must be at least 1")
         neat_config = neat_setup.load_neat_config(args.config)
         neat_text = Path(args.config).read_text()
+        if args.accumulate and not args.resample_starts:
+            raise ValueError("--accumulate needs --resample-starts: on fixed starts every evaluation is the same")
         if args.keep_going:
             neat_config.no_fitness_termination = True
         task = task_mod.load_task(args.task)
@@ -78,12 +83,12 @@ def main(argv: list[str] | None = None) -> int:
         state = train(neat_config=neat_config, neat_config_text=neat_text, task=task, arena_spec=args.arena,
                       executor=executor, generations=args.generations, seed=args.seed, out_dir=args.out,
                       resume=args.resume, checkpoint_every=args.checkpoint_every, command=command,
-                      init_from=init_genome, run_info=run_info)
+                      init_from=init_genome, run_info=run_info, accumulate=args.accumulate)
     except Interrupted:
         return 130
     finally:
         executor.close()
-    best = state.population.best_genome
+    best = state.champion if state.champion is not None else state.population.best_genome
     print(f"snake-train: done, {len(state.stats)} generations, best fitness {best.fitness:.1f}; "
           f"first goal at generation {state.first_goal_generation}; wrote {args.out}/best.pkl", file=sys.stderr)
     return 0

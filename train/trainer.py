@@ -4,6 +4,13 @@ A checkpoint is the whole ``neat.Population`` (reporters detached) with the ``ra
 state, taken between generations, so a resumed run is the uninterrupted run, bit for bit.
 One is written every ``checkpoint_every`` generations and when the run is interrupted
 (Ctrl-C or SIGTERM): the state at the start of the generation that was cut short.
+
+With ``accumulate`` (for resampled starts) a genome that survives into the next generation
+(an elite) keeps the mean of its fitness over every generation it was evaluated in, so its
+score rests on more starts the longer it lives: a genome selected once for a few lucky
+starts no longer displaces a robust one, and the run's champion (best.pkl) is the fittest
+genome by that mean among those with at least ``PROVEN_GENERATIONS`` evaluations (or as
+many as the run has had), not the luckiest single evaluation.
 """
 
 from __future__ import annotations
@@ -30,6 +37,7 @@ from snakeneat.train.evaluate import GenomeResult
 from snakeneat.train.neat_setup import fast_crossover, seed_population
 
 CHECKPOINT = "checkpoint.pkl.gz"
+PROVEN_GENERATIONS = 3
 STATS_FIELDS = ["generation", "best_fitness", "mean_fitness", "stdev_fitness", "species", "best_steps",
                 "best_collisions", "best_reached", "genomes_reached", "generation_s"]
 
@@ -48,6 +56,9 @@ class RunState:
     first_goal_generation: int | None
     wall_s: float
     best_result: dict | None
+    # genome key -> (generations evaluated, mean fitness over them); with ``accumulate`` only
+    history: dict = dataclasses.field(default_factory=dict)
+    champion: object = None
 
 
 def _snapshot(state: RunState) -> bytes:
@@ -71,6 +82,8 @@ def save_checkpoint(out_dir: Path, snapshot: bytes) -> None:
 def load_checkpoint(out_dir: Path) -> RunState:
     with gzip.open(out_dir / CHECKPOINT, "rb") as fh:
         state = pickle.load(fh)  # our own file, written by save_checkpoint
+    for name, default in (("history", {}), ("champion", None)):  # checkpoints written before --accumulate
+        state.__dict__.setdefault(name, default)
     return state
 
 
@@ -98,7 +111,7 @@ def _fmt_eta(s: float) -> str:
 
 def train(*, neat_config: neat.Config, neat_config_text: str, task, arena_spec: str, executor, generations: int,
           seed: int, out_dir: Path, resume: bool, checkpoint_every: int, command: list[str],
-          init_from=None, run_info: dict | None = None,
+          init_from=None, run_info: dict | None = None, accumulate: bool = False,
           log=lambda s: print(s, file=sys.stderr, flush=True)) -> RunState:
     """Evolve; ``init_from`` (a genome) seeds generation 0 of a new run, ``run_info`` goes into run.json."""
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -116,12 +129,20 @@ def train(*, neat_config: neat.Config, neat_config_text: str, task, arena_spec: 
             seed_population(state.population, init_from, neat_config)
     pop = state.population
     results: dict[int, GenomeResult] = {}
+    evaluated: dict = {}  # this generation's genomes: after pop.run the population is the next one
 
     def fitness_fn(genomes, _config):
         results.clear()
+        evaluated.clear()
+        evaluated.update(genomes)
         t0 = time.perf_counter()
         for k, ((gid, g), r) in enumerate(zip(genomes, executor.map([g for _, g in genomes], pop.generation))):
             g.fitness = r.fitness
+            if accumulate:
+                n, mean = state.history.get(gid, (0, 0.0))
+                g.fitness = mean + (r.fitness - mean) / (n + 1)
+                state.history[gid] = (n + 1, g.fitness)
+                r = dataclasses.replace(r, fitness=g.fitness)
             results[gid] = r
             if sys.stderr.isatty():
                 print(f"\r  gen {pop.generation}: {k + 1}/{len(genomes)} genomes, {time.perf_counter() - t0:.0f} s",
@@ -155,12 +176,22 @@ def train(*, neat_config: neat.Config, neat_config_text: str, task, arena_spec: 
                        "best_collisions": best.collisions, "best_reached": best.reached,
                        "genomes_reached": reached, "generation_s": dt}
                 state.stats.append(row)
-                if state.best_result is None or best.fitness > state.best_result["fitness"]:
+                if accumulate:
+                    state.history = {gid: state.history[gid] for gid in results}
+                    proven = min(PROVEN_GENERATIONS, max(n for n, _ in state.history.values()))
+                    champ_id = max((gid for gid in results if state.history[gid][0] >= proven),
+                                   key=lambda gid: results[gid].fitness)
+                    state.champion = evaluated[champ_id]
+                    state.best_result = {**dataclasses.asdict(results[champ_id]),
+                                         "generations_evaluated": state.history[champ_id][0]}
+                elif state.best_result is None or best.fitness > state.best_result["fitness"]:
                     state.best_result = dataclasses.asdict(best)
                 eta = (generations - gen - 1) * state.wall_s / len(state.stats)
                 log(f"gen {gen:4d}  best {best.fitness:9.1f}  mean {mean:8.1f}  species {row['species']:2d}  "
                     f"best: {best.steps} steps {best.collisions} coll {'GOAL' if best.reached else ''}  "
-                    f"{dt:5.1f} s/gen  ETA {_fmt_eta(eta)}")
+                    f"{dt:5.1f} s/gen  ETA {_fmt_eta(eta)}"
+                    + (f"  champion {state.best_result['fitness']:.1f} over {state.best_result['generations_evaluated']} "
+                       f"generations" if accumulate else ""))
                 _write_outputs(state, neat_config_text, task, arena_spec, seed, command, out_dir, generations, run_info)
                 if gen == pop.generation:  # neat stopped: fitness_threshold reached
                     log(f"fitness threshold {neat_config.fitness_threshold} reached at generation {gen}")
@@ -177,9 +208,9 @@ def train(*, neat_config: neat.Config, neat_config_text: str, task, arena_spec: 
 
 def _write_outputs(state: RunState, neat_config_text, task, arena_spec, seed, command, out_dir: Path, generations,
                    run_info: dict | None):
-    pop = state.population
-    if pop.best_genome is not None:
-        genome_io.save_controller(out_dir, pop.best_genome, neat_config_text, task.to_dict(), arena_spec)
+    best = state.champion if state.champion is not None else state.population.best_genome
+    if best is not None:
+        genome_io.save_controller(out_dir, best, neat_config_text, task.to_dict(), arena_spec)
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=STATS_FIELDS, lineterminator="\n")
     w.writeheader()
