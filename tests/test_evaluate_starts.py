@@ -15,7 +15,7 @@ def _genome(cfg):
 
 def _result(task, starts):
     cfg = load_neat_config(PAPER_CONFIG)
-    ev.init_worker(arena_mod.parse_arena_list("paper"), task, cfg, starts)
+    ev.init_worker(arena_mod.parse_arena_list("paper"), task, cfg, ev.TrainRule(starts))
     return ev.evaluate(_genome(cfg))
 
 
@@ -45,8 +45,23 @@ def test_resampled_starts_change_with_the_generation_only():
     task = task_mod.load_preset("steer").replace(episode={"max_steps": 40, "goal_radius_train_m": 30.0})
     cfg = load_neat_config(PAPER_CONFIG)
     genome = _genome(cfg)
-    ev.init_worker(arena_mod.parse_arena_list("paper"), task, cfg, 3, resample=True)
+    ev.init_worker(arena_mod.parse_arena_list("paper"), task, cfg, ev.TrainRule(3, resample=True))
     g4, g4_again, g5 = ev.evaluate(genome, 4), ev.evaluate(genome, 4), ev.evaluate(genome, 5)
     assert g4 == g4_again and g4.fitness != g5.fitness
-    ev.init_worker(arena_mod.parse_arena_list("paper"), task, cfg, 3, resample=False)
+    ev.init_worker(arena_mod.parse_arena_list("paper"), task, cfg, ev.TrainRule(3, resample=False))
     assert ev.evaluate(genome, 4) == ev.evaluate(genome, 5)
+
+
+def test_training_collision_limit_ends_episodes_earlier_than_the_tasks():
+    from snakeneat.train.baselines import Straight
+    from snakeneat.train.env import SnakeEnv
+    from snakeneat.train.episode import run_episode
+
+    task = task_mod.load_preset("steer")
+    stock = run_episode(SnakeEnv("paper", task), Straight())[0]
+    strict = run_episode(SnakeEnv("paper", task, max_collisions=1), Straight())[0]
+    assert stock["collisions"] == task.episode.max_collisions + 1 and strict["collisions"] == 2
+    assert strict["steps"] < stock["steps"]
+    cfg = load_neat_config(PAPER_CONFIG)
+    ev.init_worker(arena_mod.parse_arena_list("paper"), task, cfg, ev.TrainRule(max_collisions=1))
+    assert ev._WORKER["envs"][0].max_collisions == 1

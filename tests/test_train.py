@@ -169,6 +169,7 @@ def test_accumulate_scores_a_survivor_on_the_mean_of_its_generations(small, tmp_
     from snakeneat.train import arena as arena_mod
     from snakeneat.train import config as task_mod
     from snakeneat.train import evaluate as ev
+    from snakeneat.train.evaluate import TrainRule
     from snakeneat.train.executors import SerialExecutor
     from snakeneat.train.trainer import train as run_training
 
@@ -177,7 +178,7 @@ def test_accumulate_scores_a_survivor_on_the_mean_of_its_generations(small, tmp_
     # a goal radius larger than the arena: every start reaches the goal, so every start runs and scores differently
     task = task_mod.load_preset("steer").replace(episode={"max_steps": 36, "goal_radius_train_m": 30.0})
     arenas = arena_mod.parse_arena_list("paper")
-    executor = SerialExecutor(arenas, task, cfg, starts=3, resample=True)
+    executor = SerialExecutor(arenas, task, cfg, TrainRule(3, resample=True))
     try:
         state = run_training(neat_config=cfg, neat_config_text=(small / "neat.ini").read_text(), task=task,
                              arena_spec="paper", executor=executor, generations=4, seed=7, out_dir=tmp_path,

@@ -19,6 +19,7 @@ from snakeneat.train import config as task_mod
 from snakeneat.train import neat_setup
 from snakeneat.train.env import SnakeEnv
 from snakeneat.train.episode import run_episode
+from snakeneat.train.evaluate import TrainRule
 from snakeneat.train.executors import local_executor
 from snakeneat.train.genome_io import write_atomic
 from snakeneat.train.neat_controller import NeatController
@@ -60,7 +61,7 @@ def main(argv: list[str]) -> int:
         task = base.replace(head_angle={"max_deg": angle})
         out = args.runs_dir / f"head-{angle:g}"
         print(f"snake-train ablate: max head angle {angle:g} deg -> {out}", file=sys.stderr)
-        executor = local_executor(arenas, task, neat_config, args.workers, args.starts)
+        executor = local_executor(arenas, task, neat_config, args.workers, TrainRule(args.starts))
         try:
             state = train(neat_config=neat_config, neat_config_text=Path(args.config).read_text(), task=task,
                           arena_spec=args.arena, executor=executor, generations=args.generations, seed=args.seed,

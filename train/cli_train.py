@@ -10,6 +10,7 @@ from pathlib import Path
 from snakeneat.train import arena as arena_mod
 from snakeneat.train import config as task_mod
 from snakeneat.train import neat_setup
+from snakeneat.train.evaluate import TrainRule
 from snakeneat.train.executors import RayExecutor, local_executor
 from snakeneat.train.trainer import Interrupted, train
 
@@ -26,6 +27,9 @@ def build_parser() -> argparse.ArgumentParser:
                          "for genomes that reach the goal from it (default: 1)")
     ap.add_argument("--resample-starts", action="store_true",
                     help="draw the jittered starts anew each generation (seeded by it) instead of fixing them for the run")
+    ap.add_argument("--max-collisions", type=int, default=None,
+                    help="end training episodes on this many collisions plus one, fewer than the task's limit (6), which "
+                         "evaluation keeps: select genomes that reach the goal with collisions to spare")
     ap.add_argument("--accumulate", action="store_true",
                     help="with --resample-starts: a surviving genome's fitness is its mean over every generation it was "
                          "evaluated in, and best.pkl is the fittest by that mean among genomes evaluated in 3 or more")
@@ -59,6 +63,8 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError("--generations, --workers, --starts and --checkpoint-every must be at least 1")
         neat_config = neat_setup.load_neat_config(args.config)
         neat_text = Path(args.config).read_text()
+        if args.max_collisions is not None and args.max_collisions < 0:
+            raise ValueError("--max-collisions must be 0 or more")
         if args.accumulate and not args.resample_starts:
             raise ValueError("--accumulate needs --resample-starts: on fixed starts every evaluation is the same")
         if args.keep_going:
@@ -69,15 +75,15 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, OSError) as e:
         print(f"snake-train: error: {e}", file=sys.stderr)
         return 2
+    rule = TrainRule(args.starts, args.resample_starts, args.max_collisions)
     if args.executor == "ray":
         try:
-            executor = RayExecutor(arenas, task, neat_config, args.workers, args.address, args.starts,
-                                   args.resample_starts)
+            executor = RayExecutor(arenas, task, neat_config, args.workers, args.address, rule)
         except RuntimeError as e:
             print(f"snake-train: error: {e}", file=sys.stderr)
             return 2
     else:
-        executor = local_executor(arenas, task, neat_config, args.workers, args.starts, args.resample_starts)
+        executor = local_executor(arenas, task, neat_config, args.workers, rule)
     command = ["snake-train", *argv]
     try:
         state = train(neat_config=neat_config, neat_config_text=neat_text, task=task, arena_spec=args.arena,

@@ -53,20 +53,22 @@ class SnakeEnv(gym.Env):
 
     ## Arguments
     ``arena`` (a layout name, ``random:SEED``, a file path, or a ``Layout``), ``task`` (a
-    ``TaskConfig`` or a preset name), ``goal_radius``, ``start_jitter``.
+    ``TaskConfig`` or a preset name), ``goal_radius``, ``start_jitter``, ``max_collisions``
+    (training's stricter limit; None: the task's).
     """
 
     metadata = {"render_modes": [], "render_fps": 12}
 
     def __init__(self, arena: str | arena_mod.Layout = "paper", task: str | config_mod.TaskConfig = "paper",
                  goal_radius: str | float = "train", start_jitter: tuple[float, float] = (0.0, 0.0),
-                 visuals: bool = False):
+                 visuals: bool = False, max_collisions: int | None = None):
         self.layout = arena if isinstance(arena, arena_mod.Layout) else arena_mod.load_layout(arena)
         self.task = task if isinstance(task, config_mod.TaskConfig) else config_mod.load_preset(task)
         ep = self.task.episode
         self.goal_radius_m = {"train": ep.goal_radius_train_m, "eval": ep.goal_radius_eval_m}.get(goal_radius, goal_radius)
         if not isinstance(self.goal_radius_m, (int, float)):
             raise ValueError(f"goal_radius must be 'train', 'eval' or metres, not {goal_radius!r}")
+        self.max_collisions = ep.max_collisions if max_collisions is None else max_collisions
         self.start_jitter = start_jitter
         self.world = World(self.layout, self.task, visuals=visuals)
         self.gait = Serpenoid(self.task.gait, self.world.robot.num_joints, self.task.physics.control_period_s)
@@ -133,7 +135,7 @@ class SnakeEnv(gym.Env):
             reward += self.task.fitness.goal_bonus
         self.fitness += reward
         ep = self.task.episode
-        terminated = reached or self.collisions.count > ep.max_collisions
+        terminated = reached or self.collisions.count > self.max_collisions
         self._y_history.append(self.state.centroid_xy[1])
         truncated = self.steps >= ep.max_steps
         w = ep.no_progress_window_steps

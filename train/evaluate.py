@@ -18,6 +18,11 @@ bonus over ``starts`` (667 of the paper's 2000 at three starts) on top of its pr
 more than the path's whole progress credit (about 370), and among those genomes the mean
 over all starts ranks how robust they are.
 
+``max_collisions`` (``snake-train --max-collisions``) ends training episodes earlier than
+the task's limit, which evaluation keeps (the paper's 6): a genome is then selected for
+reaching the goal with collisions to spare, as the goal radius of training can be stricter
+than evaluation's.
+
 Each worker process builds its environments once (``init_worker``) and reuses them for
 every genome it is handed; ``evaluate`` is a module-level function so that
 multiprocessing and Ray can ship it.
@@ -34,6 +39,15 @@ from snakeneat.train.config import TaskConfig
 from snakeneat.train.env import SnakeEnv
 from snakeneat.train.episode import run_episode
 from snakeneat.train.neat_controller import NeatController
+
+
+@dataclasses.dataclass(frozen=True)
+class TrainRule:
+    """How a genome's episodes are run in training, beyond the task itself."""
+
+    starts: int = 1  # the nominal start, then starts - 1 jittered ones
+    resample: bool = False  # jittered starts drawn anew each generation
+    max_collisions: int | None = None  # None: the task's own limit
 
 
 @dataclasses.dataclass(frozen=True)
@@ -58,10 +72,9 @@ def start_offsets(count: int, generation: int | None = None) -> list[tuple[float
                                 for _ in range(count - 1)]
 
 
-def init_worker(arenas: list, task: TaskConfig, neat_config: neat.Config, starts: int = 1, resample: bool = False) -> None:
-    _WORKER["envs"] = [SnakeEnv(a, task, goal_radius="train") for a in arenas]
-    _WORKER["starts"] = starts
-    _WORKER["resample"] = resample
+def init_worker(arenas: list, task: TaskConfig, neat_config: neat.Config, rule: TrainRule = TrainRule()) -> None:
+    _WORKER["envs"] = [SnakeEnv(a, task, goal_radius="train", max_collisions=rule.max_collisions) for a in arenas]
+    _WORKER["rule"] = rule
     _WORKER["task"] = task
     _WORKER["neat_config"] = neat_config
 
@@ -70,7 +83,8 @@ def evaluate(genome, generation: int = 0) -> GenomeResult:
     envs, task, cfg = _WORKER["envs"], _WORKER["task"], _WORKER["neat_config"]
     controller = NeatController(genome, cfg, task)
     total, steps, collisions, reached = 0.0, 0, 0, 0
-    starts = start_offsets(_WORKER["starts"], generation if _WORKER["resample"] else None)
+    rule = _WORKER["rule"]
+    starts = start_offsets(rule.starts, generation if rule.resample else None)
     for env in envs:
         layout_total = 0.0
         for i, offset in enumerate(starts):

@@ -13,8 +13,8 @@ from snakeneat.train import evaluate as ev
 
 
 class SerialExecutor:
-    def __init__(self, arenas, task, neat_config, starts: int = 1, resample: bool = False):
-        ev.init_worker(arenas, task, neat_config, starts, resample)
+    def __init__(self, arenas, task, neat_config, rule: ev.TrainRule = ev.TrainRule()):
+        ev.init_worker(arenas, task, neat_config, rule)
 
     def map(self, genomes, generation: int = 0):
         for g in genomes:
@@ -28,9 +28,9 @@ class SerialExecutor:
 class PoolExecutor:
     """``workers`` spawned processes, each with its own PyBullet worlds built once."""
 
-    def __init__(self, arenas, task, neat_config, workers: int, starts: int = 1, resample: bool = False):
+    def __init__(self, arenas, task, neat_config, workers: int, rule: ev.TrainRule = ev.TrainRule()):
         ctx = mp.get_context("spawn")
-        self.pool = ctx.Pool(workers, initializer=ev.init_worker, initargs=(arenas, task, neat_config, starts, resample))
+        self.pool = ctx.Pool(workers, initializer=ev.init_worker, initargs=(arenas, task, neat_config, rule))
 
     def map(self, genomes, generation: int = 0):
         return self.pool.imap(partial(ev.evaluate, generation=generation), genomes, chunksize=1)
@@ -40,18 +40,18 @@ class PoolExecutor:
         self.pool.join()
 
 
-def local_executor(arenas, task, neat_config, workers: int, starts: int = 1, resample: bool = False):
+def local_executor(arenas, task, neat_config, workers: int, rule: ev.TrainRule = ev.TrainRule()):
     """In this process for one worker, else a pool of ``workers`` processes."""
     if workers == 1:
-        return SerialExecutor(arenas, task, neat_config, starts, resample)
-    return PoolExecutor(arenas, task, neat_config, workers, starts, resample)
+        return SerialExecutor(arenas, task, neat_config, rule)
+    return PoolExecutor(arenas, task, neat_config, workers, rule)
 
 
 class RayExecutor:
     """One Ray actor per worker, each holding its worlds; genomes go out round-robin."""
 
-    def __init__(self, arenas, task, neat_config, workers: int, address: str | None, starts: int = 1,
-                 resample: bool = False):
+    def __init__(self, arenas, task, neat_config, workers: int, address: str | None,
+                 rule: ev.TrainRule = ev.TrainRule()):
         try:
             import ray
         except ImportError:
@@ -62,7 +62,7 @@ class RayExecutor:
         @ray.remote
         class Worker:
             def __init__(self):
-                ev.init_worker(arenas, task, neat_config, starts, resample)
+                ev.init_worker(arenas, task, neat_config, rule)
 
             def evaluate(self, genome, generation):
                 return ev.evaluate(genome, generation)
