@@ -42,6 +42,9 @@ def test_resampled_starts_change_with_the_generation_only():
     assert all(o[0] == (0.0, 0.0, 0.0) for o in (ev.start_offsets(3), ev.start_offsets(3, 5)))
     for dx, dy, dyaw in ev.start_offsets(6, 9)[1:]:
         assert abs(dx) <= 0.02 and abs(dy) <= 0.02 and abs(dyaw) <= 2.0
+    every = ev.start_offsets(3, 9, nominal=False)  # --resample-starts all: the gate is jittered too
+    assert len(every) == 3 and (0.0, 0.0, 0.0) not in every and every != ev.start_offsets(3, 10, nominal=False)
+    assert all(abs(dx) <= 0.02 and abs(dy) <= 0.02 and abs(dyaw) <= 2.0 for dx, dy, dyaw in every)
     task = task_mod.load_preset("steer").replace(episode={"max_steps": 40, "goal_radius_train_m": 30.0})
     cfg = load_neat_config(PAPER_CONFIG)
     genome = _genome(cfg)
@@ -50,6 +53,8 @@ def test_resampled_starts_change_with_the_generation_only():
     assert g4 == g4_again and g4.fitness != g5.fitness
     ev.init_worker(arena_mod.parse_arena_list("paper"), task, cfg, ev.TrainRule(3, resample=False))
     assert ev.evaluate(genome, 4) == ev.evaluate(genome, 5)
+    ev.init_worker(arena_mod.parse_arena_list("paper"), task, cfg, ev.TrainRule(3, resample=True, nominal=False))
+    assert ev.evaluate(genome, 4) != g4 and ev.evaluate(genome, 4).reached == 3
 
 
 def test_training_collision_limit_ends_episodes_earlier_than_the_tasks():

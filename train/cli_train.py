@@ -25,8 +25,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--starts", type=int, default=1,
                     help="episodes per layout: the layout's start, then K-1 fixed offsets within +-2 cm, +-2 deg "
                          "for genomes that reach the goal from it (default: 1)")
-    ap.add_argument("--resample-starts", action="store_true",
-                    help="draw the jittered starts anew each generation (seeded by it) instead of fixing them for the run")
+    ap.add_argument("--resample-starts", nargs="?", const="jittered", choices=["jittered", "all"], default=None,
+                    help="draw the jittered starts anew each generation (seeded by it) instead of fixing them for the run; "
+                         "'all': the first start too, so no start is seen twice")
     ap.add_argument("--max-collisions", type=int, default=None,
                     help="end training episodes on this many collisions plus one, fewer than the task's limit (6), which "
                          "evaluation keeps: select genomes that reach the goal with collisions to spare")
@@ -75,7 +76,8 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, OSError) as e:
         print(f"snake-train: error: {e}", file=sys.stderr)
         return 2
-    rule = TrainRule(args.starts, args.resample_starts, args.max_collisions)
+    rule = TrainRule(args.starts, resample=args.resample_starts is not None, nominal=args.resample_starts != "all",
+                     max_collisions=args.max_collisions)
     if args.executor == "ray":
         try:
             executor = RayExecutor(arenas, task, neat_config, args.workers, args.address, rule)

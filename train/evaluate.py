@@ -10,6 +10,12 @@ genome cannot be selected for a few lucky starts, and an elite is judged again o
 in each generation it survives. In this chaotic contact physics a genome that reached the
 goal from 3 of 5 fixed starts reached it from 1 of 10 others.
 
+With ``nominal=False`` (``--resample-starts all``) the first start, the gate, is drawn
+anew each generation as well. The layout's own start is otherwise the one start every
+generation repeats, and it carries 1/K of the fitness with its goal bonus: measured, a
+champion fine-tuned that way (18 generations) reached the goal from 5% of the new starts
+it was scored on and 1 of 10 held-out ones, but always from the layout's own.
+
 The jittered starts are run only for a genome that reaches the goal from the layout's own
 start; a genome that does not is scored on that one episode. Most of a population never
 reaches the goal, so this costs little more than one start. The ranking stays the one that
@@ -47,6 +53,7 @@ class TrainRule:
 
     starts: int = 1  # the nominal start, then starts - 1 jittered ones
     resample: bool = False  # jittered starts drawn anew each generation
+    nominal: bool = True  # the first start is the layout's own; False: jittered too (with resample)
     max_collisions: int | None = None  # None: the task's own limit
 
 
@@ -64,12 +71,13 @@ START_JITTER = (0.02, 2.0)  # metres, degrees: the same bounds snake-eval jitter
 _WORKER: dict = {}
 
 
-def start_offsets(count: int, generation: int | None = None) -> list[tuple[float, float, float]]:
-    """The nominal start and ``count - 1`` jittered ones: fixed, or those of ``generation``."""
+def start_offsets(count: int, generation: int | None = None, nominal: bool = True) -> list[tuple[float, float, float]]:
+    """The nominal start (unless not ``nominal``) and jittered ones up to ``count``: fixed, or ``generation``'s."""
     rng = np.random.default_rng(STARTS_SEED if generation is None else [STARTS_SEED, generation])
     m, deg = START_JITTER
-    return [(0.0, 0.0, 0.0)] + [(float(rng.uniform(-m, m)), float(rng.uniform(-m, m)), float(rng.uniform(-deg, deg)))
-                                for _ in range(count - 1)]
+    jittered = [(float(rng.uniform(-m, m)), float(rng.uniform(-m, m)), float(rng.uniform(-deg, deg)))
+                for _ in range(count - int(nominal))]
+    return [(0.0, 0.0, 0.0)] * int(nominal) + jittered
 
 
 def init_worker(arenas: list, task: TaskConfig, neat_config: neat.Config, rule: TrainRule = TrainRule()) -> None:
@@ -84,7 +92,7 @@ def evaluate(genome, generation: int = 0) -> GenomeResult:
     controller = NeatController(genome, cfg, task)
     total, steps, collisions, reached = 0.0, 0, 0, 0
     rule = _WORKER["rule"]
-    starts = start_offsets(rule.starts, generation if rule.resample else None)
+    starts = start_offsets(rule.starts, generation if rule.resample else None, rule.nominal)
     for env in envs:
         layout_total = 0.0
         for i, offset in enumerate(starts):
@@ -93,7 +101,7 @@ def evaluate(genome, generation: int = 0) -> GenomeResult:
             steps += m["steps"]
             collisions += m["collisions"]
             reached += int(m["reached_goal"])
-            if i == 0 and not m["reached_goal"]:
+            if i == 0 and not m["reached_goal"]:  # the gate
                 break
         total += layout_total / (i + 1)
     return GenomeResult(total / len(envs), steps, collisions, reached)
