@@ -102,6 +102,7 @@ def test_crossover_fix_breeds_the_same_genomes():
     (["--arena", "nowhere"], "no such layout"),
     (["--config", "nowhere.ini"], "no such NEAT config"),
     (["--accumulate"], "needs --resample-starts"),
+    (["--pop-size", "1"], "at least 2"),
 ])
 def test_bad_arguments(tmp_path, args, message):
     r = run_cli("snake-train", "--out", str(tmp_path / "o"), *args)
@@ -196,3 +197,18 @@ def test_accumulate_scores_a_survivor_on_the_mean_of_its_generations(small, tmp_
     assert best["key"] == champion.key
     run = json.loads((tmp_path / "run.json").read_text())
     assert run["best"]["generations_evaluated"] == state.history[champion.key][0]
+
+
+def test_pop_size_and_every_start(small, tmp_path):
+    """--pop-size overrides the config; --every-start runs all starts for a genome that never reaches the goal."""
+    import gzip
+    import pickle
+
+    gated, every = tmp_path / "gated", tmp_path / "every"
+    assert train(small, gated, "--workers", "1", "--starts", "3", "--pop-size", "5", generations=1).returncode == 0
+    assert train(small, every, "--workers", "1", "--starts", "3", "--pop-size", "5", "--every-start",
+                 generations=1).returncode == 0
+    with gzip.open(every / "checkpoint.pkl.gz", "rb") as fh:
+        assert len(pickle.load(fh).population.population) == 5
+    steps = [int(line.split(",")[5]) for out in (gated, every) for line in (out / "statistics.csv").read_text().splitlines()[1:]]
+    assert steps == [36, 3 * 36]  # no genome reaches the goal in 36 steps: the gate stops at one episode

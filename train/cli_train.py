@@ -28,6 +28,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--resample-starts", nargs="?", const="jittered", choices=["jittered", "all"], default=None,
                     help="draw the jittered starts anew each generation (seeded by it) instead of fixing them for the run; "
                          "'all': the first start too, so no start is seen twice")
+    ap.add_argument("--every-start", action="store_true",
+                    help="run all K starts for every genome, not only for those that reach the goal from the first")
+    ap.add_argument("--pop-size", type=int, default=None, help="genomes per generation, instead of the config's pop_size")
     ap.add_argument("--max-collisions", type=int, default=None,
                     help="end training episodes on this many collisions plus one, fewer than the task's limit (6), which "
                          "evaluation keeps: select genomes that reach the goal with collisions to spare")
@@ -68,6 +71,10 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError("--max-collisions must be 0 or more")
         if args.accumulate and not args.resample_starts:
             raise ValueError("--accumulate needs --resample-starts: on fixed starts every evaluation is the same")
+        if args.pop_size is not None:
+            if args.pop_size < 2:
+                raise ValueError("--pop-size must be at least 2")
+            neat_config.pop_size = args.pop_size
         if args.keep_going:
             neat_config.no_fitness_termination = True
         task = task_mod.load_task(args.task)
@@ -77,7 +84,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"snake-train: error: {e}", file=sys.stderr)
         return 2
     rule = TrainRule(args.starts, resample=args.resample_starts is not None, nominal=args.resample_starts != "all",
-                     max_collisions=args.max_collisions)
+                     gate=not args.every_start, max_collisions=args.max_collisions)
     if args.executor == "ray":
         try:
             executor = RayExecutor(arenas, task, neat_config, args.workers, args.address, rule)

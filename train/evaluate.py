@@ -17,7 +17,8 @@ champion fine-tuned that way (18 generations) reached the goal from 5% of the ne
 it was scored on and 1 of 10 held-out ones, but always from the layout's own.
 
 The jittered starts are run only for a genome that reaches the goal from the layout's own
-start; a genome that does not is scored on that one episode. Most of a population never
+start (the gate; ``gate=False``, ``--every-start``: always); a genome that does not is
+scored on that one episode. Most of a population never
 reaches the goal, so this costs little more than one start. The ranking stays the one that
 matters: a genome that reaches the goal from the nominal start carries at least the goal
 bonus over ``starts`` (667 of the paper's 2000 at three starts) on top of its progress,
@@ -54,6 +55,7 @@ class TrainRule:
     starts: int = 1  # the nominal start, then starts - 1 jittered ones
     resample: bool = False  # jittered starts drawn anew each generation
     nominal: bool = True  # the first start is the layout's own; False: jittered too (with resample)
+    gate: bool = True  # the other starts only after the first reaches the goal; False: every start always
     max_collisions: int | None = None  # None: the task's own limit
 
 
@@ -101,7 +103,7 @@ def evaluate(genome, generation: int = 0) -> GenomeResult:
             steps += m["steps"]
             collisions += m["collisions"]
             reached += int(m["reached_goal"])
-            if i == 0 and not m["reached_goal"]:  # the gate
+            if rule.gate and i == 0 and not m["reached_goal"]:
                 break
         total += layout_total / (i + 1)
     return GenomeResult(total / len(envs), steps, collisions, reached)
