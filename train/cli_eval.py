@@ -15,7 +15,7 @@ from snakeneat.train import config as task_mod
 from snakeneat.train import genome_io, plots, results
 from snakeneat.train.baselines import BASELINES
 from snakeneat.train.env import SnakeEnv
-from snakeneat.train.episode import run_episode
+from snakeneat.train.episode import outcome, run_episode
 from snakeneat.train.neat_controller import NeatController
 
 SUMMARY_KEYS = ("steps", "routing_time_10ms_s", "collisions", "fitness", "final_distance_m", "path_length_m")
@@ -124,9 +124,7 @@ def _over_layouts(layouts, task, controller, name, args, jitter) -> int:
         runs, traces = _runs(env, controller, name, args, render_first=False)
         env.close()
         mosaic.append((layout, traces[0].head_xy, bool(runs[0]["reached_goal"])))
-        rows.append({"arena": layout.name, "reached": sum(r["reached_goal"] for r in runs), "runs": len(runs),
-                     "steps_mean": statistics.fmean(r["steps"] for r in runs),
-                     "collisions_mean": statistics.fmean(r["collisions"] for r in runs)})
+        rows.append({"arena": layout.name, **outcome(runs)})
     total = sum(r["runs"] for r in rows)
     result = {"controller": name, "arenas": rows, "success_rate": sum(r["reached"] for r in rows) / total}
     if args.figures:

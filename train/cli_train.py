@@ -103,7 +103,7 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     finally:
         executor.close()
-    best = state.champion if state.champion is not None else state.population.best_genome
+    best = state.best_genome
     print(f"snake-train: done, {len(state.stats)} generations, best fitness {best.fitness:.1f}; "
           f"first goal at generation {state.first_goal_generation}; wrote {args.out}/best.pkl", file=sys.stderr)
     return 0

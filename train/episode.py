@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import statistics
 from typing import Protocol
 
 import numpy as np
@@ -84,6 +85,13 @@ def episode_metrics(env: SnakeEnv, name: str, info: dict | None, path_m: float) 
         "path_length_m": path_m,
         "final_head_pose": [hx, hy, yaw],
     }
+
+
+def outcome(runs: list[dict]) -> dict:
+    """Goals reached over episodes of one controller, with their mean steps and collisions."""
+    return {"reached": sum(r["reached_goal"] for r in runs), "runs": len(runs),
+            "steps_mean": statistics.fmean(r["steps"] for r in runs),
+            "collisions_mean": statistics.fmean(r["collisions"] for r in runs)}
 
 
 def _record(trace: Trace, env: SnakeEnv, info: dict) -> None:

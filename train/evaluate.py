@@ -51,7 +51,7 @@ from snakeneat.train.neat_controller import NeatController
 class TrainRule:
     """How a genome's episodes are run in training, beyond the task itself."""
 
-    starts: int = 1  # the nominal start, then starts - 1 jittered ones
+    starts: int = 1  # episodes per layout: the first (the nominal start unless not nominal), then jittered ones
     resample: bool = False  # jittered starts drawn anew each generation
     nominal: bool = True  # the first start is the layout's own; False: jittered too (with resample)
     gate: bool = True  # the other starts only after the first reaches the goal; False: every start always

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import statistics
 import sys
 from pathlib import Path
 
@@ -20,7 +19,7 @@ from snakeneat.train import arena as arena_mod
 from snakeneat.train import config as task_mod
 from snakeneat.train import genome_io
 from snakeneat.train.env import SnakeEnv
-from snakeneat.train.episode import run_episode
+from snakeneat.train.episode import outcome, run_episode
 from snakeneat.train.evaluate import START_JITTER
 from snakeneat.train.neat_controller import NeatController
 
@@ -48,9 +47,7 @@ def main(argv: list[str]) -> int:
         controller = NeatController(genome, neat_config, task)
         runs = [run_episode(env, controller, seed=args.seed + k)[0] for k in range(args.runs)]
         env.close()
-        rows.append({"candidate": str(path), "reached": sum(r["reached_goal"] for r in runs), "runs": args.runs,
-                     "collisions_mean": statistics.fmean(r["collisions"] for r in runs),
-                     "steps_mean": statistics.fmean(r["steps"] for r in runs)})
+        rows.append({"candidate": str(path), **outcome(runs)})
         print(f"{path}: goal in {rows[-1]['reached']}/{args.runs}", file=sys.stderr)
     rows.sort(key=lambda r: (-r["reached"], r["collisions_mean"], r["steps_mean"]))
     command = "snake-train pick " + " ".join(argv)

@@ -60,6 +60,11 @@ class RunState:
     history: dict = dataclasses.field(default_factory=dict)
     champion: object = None
 
+    @property
+    def best_genome(self):
+        """The genome best.pkl holds: the proven champion with ``accumulate``, else neat's best."""
+        return self.champion if self.champion is not None else self.population.best_genome
+
 
 def _snapshot(state: RunState) -> bytes:
     reporters = state.population.reporters
@@ -137,12 +142,11 @@ def train(*, neat_config: neat.Config, neat_config_text: str, task, arena_spec: 
         evaluated.update(genomes)
         t0 = time.perf_counter()
         for k, ((gid, g), r) in enumerate(zip(genomes, executor.map([g for _, g in genomes], pop.generation))):
-            g.fitness = r.fitness
             if accumulate:
                 n, mean = state.history.get(gid, (0, 0.0))
-                g.fitness = mean + (r.fitness - mean) / (n + 1)
-                state.history[gid] = (n + 1, g.fitness)
-                r = dataclasses.replace(r, fitness=g.fitness)
+                r = dataclasses.replace(r, fitness=mean + (r.fitness - mean) / (n + 1))
+                state.history[gid] = (n + 1, r.fitness)
+            g.fitness = r.fitness
             results[gid] = r
             if sys.stderr.isatty():
                 print(f"\r  gen {pop.generation}: {k + 1}/{len(genomes)} genomes, {time.perf_counter() - t0:.0f} s",
@@ -208,7 +212,7 @@ def train(*, neat_config: neat.Config, neat_config_text: str, task, arena_spec: 
 
 def _write_outputs(state: RunState, neat_config_text, task, arena_spec, seed, command, out_dir: Path, generations,
                    run_info: dict | None):
-    best = state.champion if state.champion is not None else state.population.best_genome
+    best = state.best_genome
     if best is not None:
         genome_io.save_controller(out_dir, best, neat_config_text, task.to_dict(), arena_spec)
     buf = io.StringIO()
