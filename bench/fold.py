@@ -23,9 +23,9 @@ class _Recording(TwinController):
         super().__init__(path)
         self.inputs: list[list[float]] = []
 
-    def step_counts(self, scan_mm, heading_counts):
-        self.inputs.append(self.module.inputs_from_ranges([int(v) for v in scan_mm]))
-        return super().step_counts(scan_mm, heading_counts)
+    def step_counts(self, scan_mm, heading_counts, goal=None):
+        self.inputs.append(self.module.inputs_from_sensors([int(v) for v in scan_mm], goal))
+        return super().step_counts(scan_mm, heading_counts, goal)
 
 
 def run(model: Path, arena: str = "paper", log=print) -> dict:

@@ -77,8 +77,10 @@ def count_instructions(elf: Path, workdir: Path) -> dict:
     nm = subprocess.run(["arm-none-eabi-nm", str(elf)], capture_output=True, text=True, check=True).stdout
     mark = next(int(line.split()[0], 16) for line in nm.splitlines() if line.endswith(" snake_mark"))
     log = workdir / "exec.log"
-    subprocess.run(["qemu-system-arm", *QEMU_ARGS, "-kernel", str(elf), "-singlestep", "-d", "exec,nochain", "-D", str(log)],
-                   capture_output=True, text=True, timeout=300, check=True)
+    run = subprocess.run(["qemu-system-arm", *QEMU_ARGS, "-kernel", str(elf), "-singlestep", "-d", "exec,nochain", "-D", str(log)],
+                         capture_output=True, text=True, timeout=300, check=True)
+    if "1 scan computed through the core" not in run.stdout:  # else region 3 counted a scan that was refused
+        raise RuntimeError(f"the measured scan was not computed by the core: {run.stdout.strip()!r}")
     pat = re.compile(r"\[[0-9a-f]+/([0-9a-f]+)/")
     hits, n = [], 0
     with open(log) as fh:

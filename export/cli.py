@@ -79,10 +79,12 @@ def main(argv: list[str] | None = None) -> int:
         plan = build_plan(genome, neat_config)
         if args.fold_affine:
             fold_affine(plan)  # refuses a network that is not affine
-        if not args.net_only and (plan.num_inputs != contract.LIDAR_USED_RAYS or plan.num_outputs != 2):
-            raise ExportError(f"a controller needs {contract.LIDAR_USED_RAYS} inputs and 2 outputs (the sensor contract); "
-                              f"this genome has {plan.num_inputs} and {plan.num_outputs}: use --net-only")
         task = task_mod.resolve_task(args.task, task_dict, args.genome)
+        if not args.net_only and (plan.num_inputs != task.num_inputs or plan.num_outputs != 2):
+            raise ExportError(f"a controller of input set {task.inputs.set} needs {task.num_inputs} inputs and 2 outputs; "
+                              f"this genome has {plan.num_inputs} and {plan.num_outputs}"
+                              + ("" if task_dict else " (no task is stored with it: give --task)")
+                              + ": or use --net-only")
     except (ValueError, OSError) as e:
         print(f"snake-export: error: {e}", file=sys.stderr)
         return 2

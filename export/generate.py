@@ -5,6 +5,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 import struct
 from pathlib import Path
@@ -112,7 +113,7 @@ def generate(plan: NetPlan, *, c_name: str, header_name: str, twin_name: str, pr
         "median_max": max([len(n.sources) for n in plan.nodes if n.aggregation == "median"] or [1]),
         "c": {k: c_float(v) for k, v in MATH_CONSTANTS.items()},
         "guard": guard, "joints": contract.NUM_JOINTS, "servo_limit": contract.SERVO_LIMIT_COUNTS,
-        "stride": contract.LIDAR_USED_STRIDE, "rays": contract.LIDAR_RAYS,
+        "stride": contract.LIDAR_USED_STRIDE, "rays": contract.LIDAR_RAYS, "rays_used": contract.LIDAR_USED_RAYS,
     }
     constants = dict(MATH_CONSTANTS)
     if folded:
@@ -132,6 +133,20 @@ def generate(plan: NetPlan, *, c_name: str, header_name: str, twin_name: str, pr
             "HEAD_OVERRIDE": h["override_phi0"], "ALPHA": g["alpha_rad"], "DT": ph["control_period_s"],
             "TWO_PI": 2 * math.pi, "OFFSET_SCALE": g["offset_scale"], "SERVO_PER_RAD": 1 / contract.SERVO_LSB_RAD,
         }
+        inputs = task.get("inputs") or {"set": "paper"}
+        nav = inputs["set"] == "nav"
+        head_rule = h["max_deg"] < 180.0  # 180 degrees: the rule is off
+        slew = m.get("phi0_slew", 0.0) > 0.0
+        if nav:
+            goal_mm = round(inputs["goal_range_m"] * 1000)
+            ctrl.update({"YAW_TO_RAYS": contract.HEADING_LSB_RAD / (contract.LIDAR_STEP_RAD * contract.LIDAR_USED_STRIDE),
+                         "HALF_PI": math.pi / 2, "GOAL_SCALE": 1.0 / goal_mm})
+            ctx.update({"sectors": inputs["sectors"], "rays_per_sector": contract.LIDAR_USED_RAYS // inputs["sectors"],
+                        "goal_range_mm": goal_mm})
+        if slew:
+            ctrl["PHI0_SLEW"] = m["phi0_slew"]
+        ctx.update({"nav": nav, "head_rule": head_rule, "slew": slew, "input_set": inputs["set"],
+                    "task_json_py": repr(json.dumps(task, sort_keys=True))})
         constants.update(ctrl)
         phases = [i * g["delta_rad"] for i in range(contract.NUM_JOINTS)]
         ctx.update({

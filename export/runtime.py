@@ -39,9 +39,12 @@ class FoldedNet:
 
 @cache
 def _layer_source(task_json: str) -> str:
-    empty = NetPlan(contract.LIDAR_USED_RAYS, 2, (), (-1, -1))
+    task = json.loads(task_json)
+    inputs = task.get("inputs") or {"set": "paper"}
+    n_in = inputs["sectors"] + 3 if inputs["set"] == "nav" else contract.LIDAR_USED_RAYS
+    empty = NetPlan(n_in, 2, (), (-1, -1))
     files = generate(empty, c_name="controller.c", header_name="controller.h", twin_name="controller_twin.py",
-                     provenance=["controller layer for the trainer"], task=json.loads(task_json), net_only=False, folded=False)
+                     provenance=["controller layer for the trainer"], task=task, net_only=False, folded=False)
     return files["controller_twin.py"]
 
 

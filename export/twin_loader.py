@@ -1,7 +1,7 @@
 """Load an exported float32 twin (controller_twin.py) and drive the simulator with it.
 
-The twin takes the same quantised inputs the bus carries (the 120 used ranges in mm and the
-BODY_HEADING counts) and returns the same int16 servo counts the firmware sends, so
+The twin takes the same quantised inputs the bus carries (the 120 used ranges in mm, the
+BODY_HEADING counts and, for the nav input set, GOAL_VECTOR) and returns the same int16 servo counts the firmware sends, so
 ``snake-eval --controller twin:PATH`` is the software-in-the-loop run without the bus.
 """
 
@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import importlib.util
 import itertools
+import json
 from pathlib import Path
 
 _counter = itertools.count()
@@ -26,6 +27,13 @@ def load_twin_module(path: str | Path):
     return module
 
 
+def twin_task(module) -> dict:
+    """The task config (``to_dict`` form) the twin was exported for."""
+    if not hasattr(module, "TASK_JSON"):
+        raise ValueError(f"{module.__file__}: the twin does not record its task (exported by an older snake-export): re-export it")
+    return json.loads(module.TASK_JSON)
+
+
 class TwinController:
     """A controller whose output is servo counts, not (omega, phi0)."""
 
@@ -39,8 +47,8 @@ class TwinController:
     def reset(self) -> None:
         self.ctrl = self.module.Controller()
 
-    def step_counts(self, scan_mm, heading_counts: int) -> list[int]:
-        return self.ctrl.step([int(v) for v in scan_mm], int(heading_counts))
+    def step_counts(self, scan_mm, heading_counts: int, goal=None) -> list[int]:
+        return self.ctrl.step([int(v) for v in scan_mm], int(heading_counts), goal)
 
     @property
     def telemetry(self) -> tuple[float, float]:

@@ -1,7 +1,9 @@
 # make -C firmware          host binary for software-in-the-loop (build/host/snake_ctrl)
+#                           CTRL=DIR BUILD=DIR: another exported controller, built into another folder
 # make -C firmware asan     the same with AddressSanitizer and UBSan (build/asan/snake_ctrl)
 # make -C firmware mcu      Cortex-M4F image for QEMU mps2-an386 (build/mcu/snake_mcu.elf)
 # make -C firmware mcu-test the parity vectors on the target, under qemu-system-arm
+# make -C firmware check    unit tests of the application core through a fake port (ASan, UBSan)
 # make -C firmware generate re-export generated/ from the shipped model and the DBC
 CC ?= gcc
 PYTHON ?= ../.venv/bin/python
@@ -11,7 +13,7 @@ WARN := -std=c99 -Wall -Wextra -Werror -pedantic -Wdouble-promotion -Wconversion
 # BUILD: where images go. snake-bench mcu builds a folded export into its own BUILD.
 CTRL ?= generated
 BUILD ?= build
-INC := -Icore -Igenerated -I$(CTRL)
+INC := -Icore -I$(CTRL) -Igenerated
 CORE := core/snake_app.c $(CTRL)/controller.c generated/snake_bus.c
 HOST_CFLAGS := $(WARN) -O2 $(INC)
 
@@ -26,22 +28,29 @@ MCU_SRC := $(CORE) port/mcu/startup.c port/mcu/main_mcu.c port/mcu/libc_min.c
 QEMU_RUN := -M mps2-an386 -cpu cortex-m4 -display none -monitor none -serial none \
 	-chardev stdio,id=sh0 -semihosting-config enable=on,target=native,chardev=sh0
 
-.PHONY: all host asan mcu mcu-test generate check-arm clean
+.PHONY: all host asan check mcu mcu-test generate check-arm clean
 
 all: host
 
-host: build/host/snake_ctrl
+host: $(BUILD)/host/snake_ctrl
 
-build/host/snake_ctrl: $(CORE) port/host/main_host.c core/snake_app.h $(CTRL)/controller.h generated/snake_bus.h
+$(BUILD)/host/snake_ctrl: $(CORE) port/host/main_host.c core/snake_app.h $(CTRL)/controller.h generated/snake_bus.h
 	@mkdir -p $(@D)
 	$(CC) $(HOST_CFLAGS) -o $@ $(CORE) port/host/main_host.c
 
-asan: build/asan/snake_ctrl
+asan: $(BUILD)/asan/snake_ctrl
 
-build/asan/snake_ctrl: $(CORE) port/host/main_host.c core/snake_app.h
+$(BUILD)/asan/snake_ctrl: $(CORE) port/host/main_host.c core/snake_app.h
 	@mkdir -p $(@D)
 	$(CC) $(WARN) -O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer $(INC) \
 		-o $@ $(CORE) port/host/main_host.c
+
+check: $(BUILD)/check/test_snake_app
+	$(BUILD)/check/test_snake_app
+
+$(BUILD)/check/test_snake_app: $(CORE) tests/test_snake_app.c core/snake_app.h $(CTRL)/controller.h generated/snake_bus.h
+	@mkdir -p $(@D)
+	$(CC) $(WARN) -O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all $(INC) -o $@ $(CORE) tests/test_snake_app.c
 
 check-arm:
 	@command -v $(ARM_CC) >/dev/null || { echo "arm-none-eabi-gcc not found: apt-get install gcc-arm-none-eabi libnewlib-arm-none-eabi"; exit 1; }

@@ -1,18 +1,18 @@
 """The main job: the shipped controller through the whole chain, and the paper's table.
 
-export (make -C firmware generate) -> build (make -C firmware, and the Cortex-M4F image
-where the ARM toolchain exists) -> size and instructions on the target (snake-bench mcu)
--> one episode of snake-sil over the bus -> a Markdown table beside the paper's rows.
+export (snake-export --fold-affine into out/firmware/ctrl) -> build (make -C firmware host
+CTRL=..., and the Cortex-M4F image where the ARM toolchain exists) -> size and instructions on
+the target (snake-bench mcu) -> one episode of snake-sil over the bus with that firmware and
+the task it was exported for -> a Markdown table beside the paper's rows. Every step uses
+the one model given; firmware/generated (the committed export) is not touched.
 
-``python -m snakeneat.hil_sim.chain [--model M] [--task T] [--out DIR]``
+``python -m snakeneat.hil_sim.chain [--model M] [--out DIR]``: the model is exported, built,
+measured and run, all of it (the simulator runs the task it was exported with).
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
-import io
-import json
 import subprocess
 import sys
 from pathlib import Path
@@ -25,19 +25,30 @@ from snakeneat.train.results import PAPER_ROWS
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def export_and_build(model: Path, work: Path, log=print) -> tuple[Path, Path]:
+    """The model exported (folded, as the shipped firmware carries it) into ``work/ctrl`` and
+    the host firmware built from it into ``work/build``: (controller folder, binary)."""
+    from snakeneat.export.cli import main as export_main
+
+    ctrl, build = (work / "ctrl").resolve(), (work / "build").resolve()
+    log(f"1. export {model} (snake-export --fold-affine -o {ctrl}/controller.c)")
+    if export_main([str(model), "--fold-affine", "-o", str(ctrl / "controller.c")]) != 0:
+        raise RuntimeError(f"snake-export {model} failed")
+    log(f"2. build the host firmware from it (make -C firmware host CTRL={ctrl} BUILD={build})")
+    _make("host", f"CTRL={ctrl}", f"BUILD={build}")
+    return ctrl, build / "host" / "snake_ctrl"
+
+
 def _make(*targets: str) -> None:
     r = subprocess.run(["make", "-C", str(ROOT / "firmware"), *targets], capture_output=True, text=True)
     if r.returncode:
         raise RuntimeError(f"make -C firmware {' '.join(targets)} failed:\n{r.stdout[-2000:]}{r.stderr[-2000:]}")
 
 
-def run(model: Path, task: str, out: Path, log=print) -> dict:
+def run(model: Path, out: Path, log=print) -> dict:
     genome, cfg, *_ = load_controller(model)
     size = controller_size(genome, cfg)
-    log(f"1. export {model} and the bus codec into firmware/generated (make -C firmware generate)")
-    _make("generate")
-    log("2. build the host firmware (make -C firmware)")
-    _make("host")
+    ctrl, binary = export_and_build(model, out / "firmware", log)
     target = None
     try:
         bench_mcu.require_tools()
@@ -45,13 +56,12 @@ def run(model: Path, task: str, out: Path, log=print) -> dict:
         target = bench_mcu.measure(model, fold=True, log=log)  # the folded export, as firmware/generated ships it
     except bench_mcu.ToolMissing as e:
         log(f"3. skipped the target: {e}")
-    log(f"4. one episode over the bus (snake-sil --task {task})")
-    buf = io.StringIO()
-    with contextlib.redirect_stdout(buf):
-        code = sil_cli.main(["--task", task, "--json", "--log", str(out / "sil.log"), "--plot", str(out / "sil-trajectory.png")])
-    sil = json.loads(buf.getvalue())
-    if code:
-        raise RuntimeError(f"snake-sil failed: {sil.get('error')}")
+    log("4. one episode over the bus (snake-sil: the task the firmware was exported for)")
+    args = sil_cli.build_parser().parse_args(["--firmware", str(binary), "--controller", str(ctrl),
+                                              "--log", str(out / "sil.log"), "--plot", str(out / "sil-trajectory.png")])
+    code, sil = sil_cli.run(args, log)
+    if sil is None or code:
+        raise RuntimeError(f"snake-sil failed: {(sil or {}).get('error', 'see above')}")
     table = render(sil, size, target)
     write_atomic(out / "results.md", table)
     print(table)
@@ -81,11 +91,10 @@ def render(sil: dict, size: dict, target: dict | None) -> str:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m snakeneat.hil_sim.chain", description=__doc__.splitlines()[0])
     ap.add_argument("--model", type=Path, default=ROOT / "models" / "paper" / "best.pkl")
-    ap.add_argument("--task", default="steer", help="the simulator's task preset (default: steer, the shipped model's)")
     ap.add_argument("--out", type=Path, default=Path("out"))
     args = ap.parse_args(argv)
     try:
-        run(args.model, args.task, args.out, log=lambda s: print(s, file=sys.stderr, flush=True))
+        run(args.model, args.out, log=lambda s: print(s, file=sys.stderr, flush=True))
     except (RuntimeError, ValueError, OSError) as e:
         print(f"chain: error: {e}", file=sys.stderr)
         return 1

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import can
 
+from snakeneat.export.twin_loader import load_twin_module, twin_task
 from snakeneat.hil_sim.harness import Faults, FirmwareLost, Harness
 from snakeneat.hil_sim.transport import TransportError, open_link
 from snakeneat.train import arena as arena_mod
@@ -17,6 +18,21 @@ from snakeneat.train import plots
 from snakeneat.train.env import SnakeEnv
 
 DEFAULT_FIRMWARE = Path("firmware/build/host/snake_ctrl")
+DEFAULT_CONTROLLER = Path("firmware/generated")
+
+
+def exported_task(controller_dir: Path, given: str | None) -> task_mod.TaskConfig:
+    """The task the controller in ``controller_dir`` was exported for; ``given`` must match it."""
+    exported = task_mod.from_dict(twin_task(load_twin_module(controller_dir / "controller_twin.py")),
+                                  f"{controller_dir}/controller_twin.py")
+    if given is not None:
+        wanted = task_mod.load_task(given)
+        if wanted != exported:
+            differ = sorted(k for k, v in wanted.to_dict().items() if exported.to_dict()[k] != v)
+            raise ValueError(f"--task {given} is not the task {controller_dir} was exported for "
+                             f"(input set {exported.inputs.set}; they differ in [{'], ['.join(differ)}]): "
+                             "leave --task out, or re-export the firmware for it")
+    return exported
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -25,12 +41,22 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--can", default="auto", help="auto (vcan0 if it exists, else socketpair), socketpair, or a SocketCAN interface")
     ap.add_argument("--firmware", default=str(DEFAULT_FIRMWARE), help=f"host firmware binary (default: {DEFAULT_FIRMWARE}; make -C firmware)")
     ap.add_argument("--arena", default="paper", help="paper, random:SEED or a layout file")
-    ap.add_argument("--task", default="paper", help="task preset or TOML of the simulator side (episode, physics; default: paper)")
+    ap.add_argument("--controller", type=Path, default=DEFAULT_CONTROLLER,
+                    help=f"the exported controller the firmware was built from (default: {DEFAULT_CONTROLLER}): "
+                         "the simulator runs its task and sends GOAL_VECTOR if its input set needs it")
+    ap.add_argument("--task", default=None,
+                    help="check that the firmware was exported for this task preset or TOML (default: use the exported one)")
     ap.add_argument("--deadline-ms", type=float, default=500.0, help="wait for SERVO_CMD_B at most this long per step (default: 500)")
     ap.add_argument("--drop-rate", type=float, default=0.0, help="fraction of LIDAR_SEG frames dropped (seeded)")
     ap.add_argument("--corrupt-rate", type=float, default=0.0, help="fraction of LIDAR_SEG frames with one bit flipped (seeded)")
-    ap.add_argument("--delay-ms", type=float, default=0.0, help="delay before each scan is sent")
-    ap.add_argument("--seed", type=int, default=0, help="seed of the fault injection")
+    ap.add_argument("--delay-ms", type=float, default=0.0,
+                    help="deliver SIM_TICK this late after its scan; past --deadline-ms it is a deadline miss and the tick "
+                         "arrives after the next scan (a stale tick to the firmware)")
+    ap.add_argument("--delay-rate", type=float, default=1.0, help="fraction of scans whose tick is delayed (default: 1, every one)")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the fault injection and of the range noise")
+    ap.add_argument("--start", default="0,0,0", metavar="DX,DY,DYAW",
+                    help="start pose offset from the layout's start: metres, metres, degrees (default: 0,0,0)")
+    ap.add_argument("--range-noise-mm", type=float, default=0.0, help="Gaussian LiDAR range noise in the simulator (mm)")
     ap.add_argument("--log", type=Path, default=Path("out/sil.log"), help="every frame, candump format (default: out/sil.log)")
     ap.add_argument("--plot", type=Path, default=Path("out/sil-trajectory.png"), help="trajectory PNG")
     ap.add_argument("--json", action="store_true", help="one JSON object on stdout, progress on stderr")
@@ -59,31 +85,38 @@ def main(argv: list[str] | None = None) -> int:
 
 def run(args: argparse.Namespace, err) -> tuple[int, dict | None]:
     """One episode over the bus: (exit code, metrics); metrics is None when nothing ran."""
-    for name in ("drop_rate", "corrupt_rate"):
+    for name in ("drop_rate", "corrupt_rate", "delay_rate"):
         if not 0.0 <= getattr(args, name) <= 1.0:
             err(f"snake-sil: error: --{name.replace('_', '-')} must be in [0, 1]")
             return 2, None
-    if args.delay_ms < 0 or args.deadline_ms <= 0:
-        err("snake-sil: error: --delay-ms must be >= 0 and --deadline-ms > 0")
+    if args.delay_ms < 0 or args.deadline_ms <= 0 or args.range_noise_mm < 0:
+        err("snake-sil: error: --delay-ms and --range-noise-mm must be >= 0 and --deadline-ms > 0")
+        return 2
+    try:
+        start = tuple(float(v) for v in args.start.split(","))
+        if len(start) != 3:
+            raise ValueError
+    except ValueError:
+        err(f"snake-sil: error: --start takes DX,DY,DYAW (metres, metres, degrees), not {args.start!r}")
         return 2, None
     try:
         layout = arena_mod.load_layout(args.arena)
-        task = task_mod.load_task(args.task)
+        task = exported_task(args.controller, args.task)
         proc, can_bus, transport = open_link(args.can, args.firmware, log=err)
     except (ValueError, OSError, TransportError) as e:
         err(f"snake-sil: error: {e}")
         return 2, None
     args.log.parent.mkdir(parents=True, exist_ok=True)
     logger = can.Logger(str(args.log))
-    env = SnakeEnv(layout, task, goal_radius="eval")
-    harness = Harness(env, can_bus, proc, Faults(args.drop_rate, args.corrupt_rate, args.delay_ms, args.seed),
+    env = SnakeEnv(layout, task, goal_radius="eval", range_noise_mm=args.range_noise_mm)
+    harness = Harness(env, can_bus, proc, Faults(args.drop_rate, args.corrupt_rate, args.delay_ms, args.seed, args.delay_rate),
                       args.deadline_ms / 1000, logger,
                       progress=lambda steps, d, coll: err(f"  step {steps}: {d:.2f} m to the goal, {coll} collisions"),
-                      channel=transport.split()[-1])
+                      channel=transport.split()[-1], goal_vector=task.inputs.set == "nav")
     err(f"snake-sil: {args.firmware} on {transport}, arena {layout.name}")
     code = 0
     try:
-        metrics = harness.run()
+        metrics = harness.run(start_offset=start, seed=args.seed)
     except FirmwareLost as e:
         code = 1
         metrics = harness.metrics(None)

@@ -1,10 +1,17 @@
 """One episode in lockstep: the simulated snake and the firmware, talking only CAN.
 
-Per control step the harness sends the scan (40 LIDAR_SEG), BODY_HEADING and SIM_TICK, then
-waits for SERVO_CMD_A, SERVO_CMD_B and CTRL_STATUS of that scan. Receiving B applies the
-eight commands and the simulator steps. No B before the deadline is a fault: the joints
-hold their last command for that step. Faults are injected, seeded, on the simulator-to-
-controller direction only: LiDAR frames dropped or corrupted, scans delayed.
+Per control step the harness sends the scan (40 LIDAR_SEG), BODY_HEADING, GOAL_VECTOR (for
+a controller of the nav input set) and SIM_TICK, then waits for SERVO_CMD_A, SERVO_CMD_B
+and CTRL_STATUS of that scan. Receiving B applies the eight commands and the simulator
+steps. No B before the deadline is a fault: the joints hold their last command for that
+step. Faults are injected, seeded, on the simulator-to-controller direction only: LiDAR
+frames dropped or corrupted, and ticks delayed.
+
+A delayed tick (``delay_ms``, on a ``delay_rate`` fraction of scans) goes out that long
+after the scan, inside the step's deadline window. A delay past the deadline is a deadline
+miss here, and the tick reaches the controller late, after the next scan's segments: the
+firmware counts it as a stale tick (a scan fault) and holds, and the harness discards the
+answer to it. Both sides count the same late scans.
 """
 
 from __future__ import annotations
@@ -33,6 +40,7 @@ class Faults:
     corrupt_rate: float = 0.0
     delay_ms: float = 0.0
     seed: int = 0
+    delay_rate: float = 1.0  # fraction of scans whose tick is delayed by delay_ms
 
 
 ROLLING_COUNTERS = ("scan_faults", "frame_faults", "holds", "safe_stops")  # 8-bit, rolling, in CTRL_STATUS
@@ -49,7 +57,9 @@ class Counters:
     scans_with_drops: int = 0  # what the firmware should count as scan faults in a drop-only run
     corrupted: int = 0
     delayed_scans: int = 0
+    late_ticks: int = 0  # ticks delivered after the deadline (after the next scan's segments)
     deadline_misses: int = 0
+    stale_replies: int = 0  # answers to an earlier scan (a late tick's hold), discarded
     garbage_in: int = 0  # frames from the firmware with an unknown id or a wrong length
     out_of_limit_commands: int = 0
 
@@ -63,8 +73,10 @@ def _percentile(values: list[float], q: float) -> float | None:
 
 class Harness:
     def __init__(self, env: SnakeEnv, can_bus: can.BusABC, proc, faults: Faults, deadline_s: float,
-                 logger: can.Listener | None, progress=None, channel: str = "can0"):
+                 logger: can.Listener | None, progress=None, channel: str = "can0", goal_vector: bool = False):
         self.channel = channel
+        self.goal_vector = goal_vector  # the controller reads GOAL_VECTOR (input set nav)
+        self._late_tick: can.Message | None = None
         self.env, self.bus, self.proc, self.faults = env, can_bus, proc, faults
         self.deadline_s = deadline_s
         self.logger = logger
@@ -116,21 +128,39 @@ class Harness:
         self._log(msg, sent=True)
         return True
 
-    def _send_scan(self, seq: int, scan_mm, heading: int, first: bool) -> None:
+    def _send_scan(self, seq: int, scan_mm, heading: int, goal, first: bool, deadline: float) -> None:
+        """The scan's frames, then its tick: at once, after a delay inside the deadline window,
+        or (delayed past the deadline) held back until the next scan's segments are out."""
         complete = True
+        n = busdef.RANGES_PER_SEGMENT
         for k in range(busdef.SEGMENTS):
-            r = scan_mm[3 * k: 3 * k + 3]
+            r = scan_mm[n * k: n * k + n]
             complete &= self._send(self._msg("LIDAR_SEG", seg_idx=k, range0=int(r[0]), range1=int(r[1]), range2=int(r[2]),
                                              scan_seq=seq))
         self.c.scans_with_drops += not complete
+        if self._late_tick is not None:  # the last scan's tick, arriving late
+            self._send(self._late_tick)
+            self._late_tick = None
+            self.c.late_ticks += 1
         self._send(self._msg("BODY_HEADING", heading=int(heading), scan_seq=seq))
+        if self.goal_vector:
+            bearing, distance, yaw = goal
+            self._send(self._msg("GOAL_VECTOR", bearing=int(bearing), distance=int(distance), head_yaw=int(yaw), scan_seq=seq))
         t_us = round(self.env.world.t_s * 1e6) & 0xFFFFFFFF
-        self._send(self._msg("SIM_TICK", sim_time_us=t_us, scan_seq=seq, flags=busdef.TICK_FLAG_EPISODE_START if first else 0))
+        tick = self._msg("SIM_TICK", sim_time_us=t_us, scan_seq=seq, flags=busdef.TICK_FLAG_EPISODE_START if first else 0)
+        f = self.faults
+        if f.delay_ms and self.rng.random() < f.delay_rate:
+            self.c.delayed_scans += 1
+            wait = min(f.delay_ms / 1000, max(0.0, deadline - time.monotonic()))
+            time.sleep(wait)
+            if time.monotonic() + 1e-4 >= deadline:
+                self._late_tick = tick
+                return
+        self._send(tick)
 
-    def _await_commands(self, seq: int) -> list[int] | None:
+    def _await_commands(self, seq: int, end: float) -> list[int] | None:
         """Servo counts of this scan's SERVO_CMD_A and B (then its CTRL_STATUS is read too),
-        or None when B has not come by the deadline."""
-        end = time.monotonic() + self.deadline_s
+        or None when B has not come by the deadline ``end`` (time.monotonic)."""
         a = counts = None
         while True:
             left = end - time.monotonic()
@@ -149,7 +179,7 @@ class Harness:
             self.c.bits_worst_case += frame_bits_worst_case(len(msg.data))
             self._log(msg, sent=False)
             try:
-                decoded = self.db.decode_message(msg.arbitration_id, msg.data, scaling=False)
+                decoded = self.db.decode_message(msg.arbitration_id, msg.data, scaling=False, decode_choices=False)
             except Exception:  # an unknown id or a wrong length from the firmware: counted, ignored
                 self.c.garbage_in += 1
                 continue
@@ -162,7 +192,10 @@ class Harness:
                 for k in ROLLING_COUNTERS:
                     self.firmware_totals[k] += (decoded[k] - (self.status or {}).get(k, 0)) & 0xFF
                 self.status = decoded
-                if decoded["scan_seq"] == seq and counts is not None:
+                if decoded["scan_seq"] != seq:  # the answer to an earlier scan's late tick
+                    self.c.stale_replies += 1
+                    a = counts = None
+                elif counts is not None:
                     self.cost.append(decoded["compute_cost"])
                     return counts
             else:
@@ -178,18 +211,16 @@ class Harness:
     def telemetry(self) -> tuple[None, None]:
         return None, None  # omega and phi0 stay inside the firmware
 
-    def step_counts(self, scan_mm, heading_counts: int) -> list[int]:
+    def step_counts(self, scan_mm, heading_counts: int, goal=None) -> list[int]:
         env = self.env
         seq = env.steps % 256
-        if self.faults.delay_ms:
-            time.sleep(self.faults.delay_ms / 1000)
-            self.c.delayed_scans += 1
         self.trace_xy.append(env.state.head_xy)
         if self.progress and env.steps and env.steps % 100 == 0:
             self.progress(env.steps, env.goal_distance_m(), env.collisions.count)
         t0 = time.perf_counter()
-        self._send_scan(seq, scan_mm, heading_counts, first=env.steps == 0)
-        counts = self._await_commands(seq)
+        deadline = time.monotonic() + self.deadline_s
+        self._send_scan(seq, scan_mm, heading_counts, goal, first=env.steps == 0, deadline=deadline)
+        counts = self._await_commands(seq, deadline)
         if counts is None:
             self.c.deadline_misses += 1
             counts = self._last
@@ -201,9 +232,11 @@ class Harness:
         self._last = counts
         return counts
 
-    def run(self) -> dict:
-        """The whole episode; on FirmwareLost, ``metrics(None)`` gives what was reached."""
-        m, _ = run_episode(self.env, self)
+    def run(self, start_offset: tuple[float, float, float] | None = None, seed: int | None = None) -> dict:
+        """The whole episode (from the layout's start moved by ``start_offset``: dx m, dy m,
+        dyaw deg; ``seed`` seeds the simulator's sensor noise); on FirmwareLost,
+        ``metrics(None)`` gives what was reached."""
+        m, _ = run_episode(self.env, self, seed=seed, start_offset=start_offset)
         return self.metrics(m)
 
     def metrics(self, episode: dict | None) -> dict:

@@ -30,8 +30,8 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--drop-rates", default="0,0.01,0.05,0.2", help="fractions of LIDAR_SEG frames dropped (default: 0,0.01,0.05,0.2)")
     ap.add_argument("--seeds", type=int, default=5, help="fault seeds per rate, 1..N (default: 5)")
     ap.add_argument("--arena", default="paper")
-    ap.add_argument("--task", default="steer",
-                    help="task preset or TOML of the simulator side (default: steer, the shipped controller's)")
+    ap.add_argument("--controller", type=Path, default=sil_cli.DEFAULT_CONTROLLER,
+                    help=f"the exported controller the firmware was built from (default: {sil_cli.DEFAULT_CONTROLLER})")
     ap.add_argument("--firmware", default=str(sil_cli.DEFAULT_FIRMWARE))
     ap.add_argument("--can", default="auto")
     ap.add_argument("--out", type=Path, default=Path("out/loss-sweep"), help="folder: every episode's log and trajectory, and loss-sweep.md")
@@ -51,7 +51,7 @@ def main(argv: list[str]) -> int:
         for seed in range(1, args.seeds + 1):
             tag = f"drop{rate:g}-seed{seed}"
             ns = sil_cli.build_parser().parse_args([
-                "--can", args.can, "--firmware", args.firmware, "--arena", args.arena, "--task", args.task,
+                "--can", args.can, "--firmware", args.firmware, "--arena", args.arena, "--controller", str(args.controller),
                 "--drop-rate", str(rate), "--seed", str(seed),
                 "--log", str(args.out / f"{tag}.log"), "--plot", str(args.out / f"{tag}.png")])
             code, m = sil_cli.run(ns, lambda s: None)

@@ -39,6 +39,10 @@ def _fd_from_channel(channel) -> int:
 
 
 def pack_frame(msg: can.Message) -> bytes:
+    """The 16-byte ``struct can_frame`` of a classic CAN frame; anything else is refused."""
+    if msg.is_fd or len(msg.data) > 8 or (msg.dlc is not None and not 0 <= msg.dlc <= 8):
+        raise can.CanOperationError(f"a classic CAN frame carries 0-8 bytes, not {len(msg.data)} (dlc {msg.dlc}): "
+                                    "the socketpair has no CAN FD")
     can_id = msg.arbitration_id | (CAN_EFF_FLAG if msg.is_extended_id else 0) | (CAN_RTR_FLAG if msg.is_remote_frame else 0)
     data = bytes(msg.data)
     return CAN_FRAME.pack(can_id, msg.dlc if msg.dlc is not None else len(data), data.ljust(8, b"\0"))
@@ -66,6 +70,9 @@ class SocketPairBus(can.BusABC):
                     sock = socket.socket(fileno=fd)
                 except OSError as e:
                     raise can.CanInitializationError(f"fd {fd} is not a socket: {e.strerror}") from e
+        if sock.type != socket.SOCK_SEQPACKET:
+            raise can.CanInitializationError(f"{channel or sock}: the socketpair bus needs a SOCK_SEQPACKET socket, "
+                                             f"not {socket.SocketKind(sock.type).name} (records, not a byte stream)")
         self._sock = sock
         self.channel_info = f"socketpair {channel or 'fd:%d' % sock.fileno()}"
         self._closed = False
@@ -88,12 +95,13 @@ class SocketPairBus(can.BusABC):
         return unpack_frame(record), False
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
+        record = pack_frame(msg)  # raises CanOperationError for a frame this bus cannot carry
         try:
             if timeout is not None:
                 _, ready, _ = select.select([], [self._sock], [], timeout)
                 if not ready:
                     raise can.CanOperationError("socketpair send timed out")
-            self._sock.send(pack_frame(msg))
+            self._sock.send(record)
         except OSError as e:
             raise can.CanOperationError(f"socketpair send failed: {e.strerror}", e.errno) from e
 

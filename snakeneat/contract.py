@@ -10,6 +10,11 @@ forward axis, counter-clockwise, each an unsigned 16-bit range in millimetres wi
 
 Heading: the body's heading about the goal axis, int16 counts of ``HEADING_LSB_RAD``.
 
+Goal vector (the ``nav`` input set, GOAL_VECTOR on the bus): the goal's bearing relative to
+the body heading and the head's yaw relative to the body heading, int16 counts of
+``HEADING_LSB_RAD``, anticlockwise positive; the goal's distance in uint16 millimetres,
+``GOAL_BEYOND`` past the largest.
+
 Actuators: ``NUM_JOINTS`` yaw servos, int16 counts of ``SERVO_LSB_RAD``, clipped to
 ``JOINT_LIMIT_RAD``.
 """
@@ -34,6 +39,8 @@ SERVO_LIMIT_COUNTS = int(JOINT_LIMIT_RAD / SERVO_LSB_RAD)  # 7853: floor keeps i
 
 HEADING_LSB_RAD = 1e-4
 HEADING_LIMIT_COUNTS = 32767
+
+GOAL_BEYOND = 0xFFFF  # goal distance past 65.534 m
 
 
 def ranges_to_mm(ranges_m: np.ndarray, max_range_m: float) -> np.ndarray:
@@ -69,6 +76,19 @@ def servo_counts(angles_rad) -> list[int]:
 def heading_counts(heading_rad: float) -> int:
     """Body heading in radians to the int16 BODY_HEADING value."""
     return angle_to_counts(heading_rad, HEADING_LSB_RAD, HEADING_LIMIT_COUNTS)
+
+
+def wrap_angle(a: float) -> float:
+    """An angle in radians to [-pi, pi)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def goal_vector_counts(bearing_rad: float, distance_m: float, head_yaw_rad: float) -> tuple[int, int, int]:
+    """GOAL_VECTOR's three values: bearing and head yaw (both relative to the body heading,
+    wrapped, int16 counts) and distance (uint16 mm, rounded, ``GOAL_BEYOND`` past 65.534 m)."""
+    mm = round(distance_m * 1000.0)
+    return (heading_counts(wrap_angle(bearing_rad)), mm if mm <= LIDAR_MAX_VALID_MM else GOAL_BEYOND,
+            heading_counts(wrap_angle(head_yaw_rad)))
 
 
 def input_scale(max_range_mm: int) -> np.float32:

@@ -24,7 +24,10 @@ def frame(name: str, strict: bool = True, **signals) -> can.Message:
     return can.Message(arbitration_id=m.frame_id, is_extended_id=False, data=m.encode(signals, scaling=False, strict=strict))
 
 
-def scan_frames(seq: int, ranges, heading: int = 0, skip=(), duplicate=()):
+GOAL = (1500, 4000, -800)  # a GOAL_VECTOR (bearing, distance mm, head yaw): read by nav controllers, ignored by paper ones
+
+
+def scan_frames(seq: int, ranges, heading: int = 0, skip=(), duplicate=(), goal=GOAL):
     frames = []
     for k in range(bus.SEGMENTS):
         if k in skip:
@@ -34,6 +37,7 @@ def scan_frames(seq: int, ranges, heading: int = 0, skip=(), duplicate=()):
         if k in duplicate:
             frames.append(f)
     frames.append(frame("BODY_HEADING", heading=heading, scan_seq=seq))
+    frames.append(frame("GOAL_VECTOR", bearing=goal[0], distance=goal[1], head_yaw=goal[2], scan_seq=seq))
     return frames
 
 
@@ -48,7 +52,7 @@ def replies(b, count: int = 3, timeout: float = 5.0):
     assert all(m is not None for m in got), "the firmware did not answer"
     ids = [m.arbitration_id for m in got]
     assert ids == [bus.SERVO_CMD_A, bus.SERVO_CMD_B, bus.CTRL_STATUS], [hex(i) for i in ids]
-    a = db.decode_message(bus.SERVO_CMD_A, got[0].data, scaling=False)
-    bb = db.decode_message(bus.SERVO_CMD_B, got[1].data, scaling=False)
-    status = db.decode_message(bus.CTRL_STATUS, got[2].data, scaling=False)
+    a = db.decode_message(bus.SERVO_CMD_A, got[0].data, scaling=False, decode_choices=False)
+    bb = db.decode_message(bus.SERVO_CMD_B, got[1].data, scaling=False, decode_choices=False)
+    status = db.decode_message(bus.CTRL_STATUS, got[2].data, scaling=False, decode_choices=False)
     return [a[f"joint{i}"] for i in range(4)] + [bb[f"joint{i}"] for i in range(4, 8)], status

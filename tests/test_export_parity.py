@@ -167,7 +167,7 @@ def test_gait_10000_steps_identical(tmp_path):
             scan = [rng.randrange(0, 5200) for _ in range(120)]
             heading = int(9000 * math.sin(step / 50.0))
             servo = (ctypes.c_int16 * 8)()
-            lib.snake_ctrl_step(ctypes.byref(state), (ctypes.c_uint16 * 120)(*scan), ctypes.c_int16(heading), servo)
+            lib.snake_ctrl_step(ctypes.byref(state), (ctypes.c_uint16 * 120)(*scan), ctypes.c_int16(heading), None, servo)
             expected = twin.step(scan, heading)
             assert list(servo) == expected, (placement, step)
             assert bits([state.theta, state.omega, state.phi0]) == bits([twin.theta, twin.omega, twin.phi0])
@@ -175,3 +175,51 @@ def test_gait_10000_steps_identical(tmp_path):
             omegas.add(round(twin.omega, 3))
             phis.add(round(twin.phi0, 3))
         assert len(omegas) > 20 and len(phis) > 20  # the inputs really moved both
+
+
+class Goal(ctypes.Structure):
+    _fields_ = [("bearing", ctypes.c_int16), ("distance_mm", ctypes.c_uint16), ("head_yaw", ctypes.c_int16)]
+
+
+def test_nav_controller_c_equals_twin_and_trainer(tmp_path):
+    """Input set nav: the C, the twin and the trainer's controller give the same servo counts
+    and state bits over 3,000 steps of random ranges and goal vectors (every head yaw, so
+    every ray rotation, and distances past the goal range), table-driven and folded."""
+    from snakeneat.train.config import load_preset
+    from snakeneat.train.neat_controller import NeatController
+
+    task = load_preset("nav")
+    from snakeneat.train.neat_setup import CONFIGS_DIR
+
+    ini = CONFIGS_DIR / "nav.ini"
+    cfg = load_neat_config(ini, num_inputs=task.num_inputs)
+    g = genomes(cfg, seed=43, count=1)[0]
+    f = save(tmp_path, g, ini, "nav.pkl", task=task.to_dict())
+    trained = NeatController(g, cfg, task)
+    assert trained.bit_exact
+    for mode in ((), ("--fold-affine",)):
+        code, c = export(tmp_path, f, *mode, out_dir="fold" if mode else "table")
+        assert code == 0
+        lib = build_shared(c)
+        twin = load_twin(c.with_name("controller_twin.py")).Controller()
+        state = CtrlState()
+        lib.snake_ctrl_init(ctypes.byref(state))
+        trained.reset()
+        rng = random.Random(9)
+        phis = set()
+        for step in range(3000):
+            scan = [rng.choice([rng.randrange(0, 6000), contract.LIDAR_NO_RETURN]) for _ in range(120)]
+            goal = (rng.randrange(-31416, 31417), rng.choice([rng.randrange(0, 9000), contract.GOAL_BEYOND]),
+                    rng.randrange(-31416, 31417))
+            servo = (ctypes.c_int16 * 8)()
+            lib.snake_ctrl_step(ctypes.byref(state), (ctypes.c_uint16 * 120)(*scan), ctypes.c_int16(0),
+                                ctypes.byref(Goal(*goal)), servo)
+            expected = twin.step(scan, 0, goal)
+            assert list(servo) == expected, (mode, step)
+            assert bits([state.theta, state.omega, state.phi0]) == bits([twin.theta, twin.omega, twin.phi0])
+            if mode:  # the trainer runs the folded form
+                assert trained.step_counts(np.array(scan, dtype=np.uint16), 0, goal) == expected, step
+            phis.add(round(twin.phi0, 2))
+        assert len(phis) > 20
+    with pytest.raises(ValueError, match="goal vector"):
+        twin.step(scan, 0)

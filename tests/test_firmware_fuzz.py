@@ -34,7 +34,7 @@ def drain(b, db):
             return
         TRIED["replies"] += 1
         if m.arbitration_id in (bus.SERVO_CMD_A, bus.SERVO_CMD_B):
-            for v in db.decode_message(m.arbitration_id, m.data, scaling=False).values():
+            for v in db.decode_message(m.arbitration_id, m.data, scaling=False, decode_choices=False).values():
                 assert abs(v) <= contract.SERVO_LIMIT_COUNTS
 
 

@@ -5,7 +5,7 @@ import random
 import can
 import pytest
 
-from firmware_harness import FIRMWARE, build, frame, replies, scan_frames, tick
+from firmware_harness import FIRMWARE, GOAL, build, frame, replies, scan_frames, tick
 from exporting import load_twin
 from snakeneat import bus, contract
 from snakeneat.hil_sim.socketpair_bus import spawn_firmware
@@ -37,7 +37,7 @@ def test_commands_equal_the_twin_over_an_episode(firmware):
         send_all(b, scan_frames(seq % 256, ranges, heading))
         b.send(tick(seq % 256, first=seq == 0))
         counts, status = replies(b)
-        assert counts == twin.step(ranges, heading), seq
+        assert counts == twin.step(ranges, heading, GOAL), seq
         assert status["scan_seq"] == seq % 256 and status["state"] == bus.STATE_RUNNING
     assert status["scan_faults"] == 0 and status["frame_faults"] == 0
 
@@ -53,14 +53,14 @@ def test_missing_segment_is_filled_from_the_last_scans(firmware):
     twin = load_twin(FIRMWARE / "generated" / "controller_twin.py").Controller()
     rng = random.Random(4)
     first = random_scan(rng)
-    assert run_good(b, 0, first, first=True)[0] == twin.step(first, 0)
+    assert run_good(b, 0, first, first=True)[0] == twin.step(first, 0, GOAL)
     for seq in (1, 2):  # segment 7 lost twice in a row: its ranges of scan 0 are at most 2 scans old
         ranges = random_scan(rng)
         send_all(b, scan_frames(seq, ranges, skip={7}))
         b.send(tick(seq))
         counts, status = replies(b)
         seen = ranges[:21] + first[21:24] + ranges[24:]
-        assert counts == twin.step(seen, 0), seq
+        assert counts == twin.step(seen, 0, GOAL), seq
         assert status["state"] == bus.STATE_RUNNING and status["scan_faults"] == seq and status["holds"] == 0
 
 
@@ -113,10 +113,11 @@ def test_duplicates_unknown_ids_bad_lengths_and_indices_are_counted(firmware):
     b.send(can.Message(arbitration_id=0x333, is_extended_id=False, data=b"\x01\x02"))
     b.send(can.Message(arbitration_id=bus.LIDAR_SEG, is_extended_id=False, data=b"\x01\x02\x03"))
     b.send(frame("LIDAR_SEG", strict=False, seg_idx=45, range0=0, range1=0, range2=0, scan_seq=5))
+    b.send(can.Message(arbitration_id=bus.GOAL_VECTOR, is_extended_id=False, data=b"\x01\x02\x03"))
     b.send(tick(5, first=True))
     counts, status = replies(b)
     assert status["state"] == bus.STATE_RUNNING  # the scan itself was complete
-    assert status["frame_faults"] == 5
+    assert status["frame_faults"] == 6
     assert all(abs(c) <= contract.SERVO_LIMIT_COUNTS for c in counts)
 
 

@@ -128,3 +128,50 @@ def test_python_can_tools_use_the_socketpair_interface(firmware):
         out, err = logger.communicate()
     a.close()
     assert "200" in out and "01 02 03 04 05 06 07 08" in out, out + err
+
+
+def test_task_comes_from_the_exported_controller(tmp_path, firmware):
+    """Plain snake-sil runs the task the firmware was exported for; a different one given by
+    hand is refused on one line, naming what differs."""
+    r = run_cli("snake-sil", "--can", "socketpair", "--firmware", firmware, "--task", "paper", "--json",
+                "--log", str(tmp_path / "t.log"), "--plot", str(tmp_path / "t.png"))
+    assert r.returncode == 2
+    last = r.stderr.strip().splitlines()[-1]
+    assert last.startswith("snake-sil: error: --task paper is not the task") and "[gait]" in last
+
+
+def test_late_ticks_are_deadline_misses_here_and_stale_ticks_there(tmp_path, firmware):
+    """--delay-ms past --deadline-ms: the tick reaches the firmware after the next scan's
+    segments, both sides count the same late scans, and the answers to them are discarded."""
+    r = run_cli("snake-sil", "--can", "socketpair", "--firmware", firmware, "--delay-ms", "60", "--deadline-ms", "40",
+                "--delay-rate", "0.05", "--seed", "2", "--json", "--log", str(tmp_path / "d.log"), "--plot", str(tmp_path / "d.png"))
+    assert r.returncode == 0, r.stderr
+    m = json.loads(r.stdout)
+    h, fw = m["faults_harness"], m["faults_firmware"]
+    assert h["delayed_scans"] > 5
+    late = h["late_ticks"]
+    assert h["deadline_misses"] in (late, late + 1)  # the episode's last late tick may never go out
+    assert late > 5 and fw["scan_faults"] == late and fw["holds"] + fw["safe_stops"] >= late // 2
+    assert h["stale_replies"] == late
+    ok = run_cli("snake-sil", "--can", "socketpair", "--firmware", firmware, "--delay-ms", "5", "--deadline-ms", "400",
+                 "--delay-rate", "0.05", "--json", "--log", str(tmp_path / "e.log"), "--plot", str(tmp_path / "e.png"))
+    m = json.loads(ok.stdout)
+    assert m["faults_harness"]["delayed_scans"] > 5 and m["faults_harness"]["deadline_misses"] == 0
+    assert m["faults_firmware"]["scan_faults"] == 0
+
+
+def test_socketpair_bus_refuses_what_it_cannot_carry():
+    import socket
+    a, b = socket.socketpair(socket.AF_UNIX, socket.SOCK_SEQPACKET)
+    bus = can.Bus(interface="socketpair", channel=f"fd:{b.detach()}")
+    with pytest.raises(can.CanError, match="0-8 bytes"):
+        bus.send(can.Message(arbitration_id=0x123, is_extended_id=False, data=bytes(12), is_fd=True))
+    with pytest.raises(can.CanError, match="0-8 bytes"):
+        bus.send(can.Message(arbitration_id=0x123, is_extended_id=False, data=bytes(8), dlc=12, check=False))
+    bus.shutdown()
+    a.close()
+    s1, s2 = socket.socketpair(socket.AF_UNIX, socket.SOCK_STREAM)
+    with pytest.raises(can.CanInitializationError, match="SOCK_SEQPACKET"):
+        can.Bus(interface="socketpair", channel=s2)
+    s1.close()
+    s2.close()

@@ -154,11 +154,13 @@ def test_pick_ranks_candidates_on_the_same_held_out_starts(small, tmp_path):
     a, b = tmp_path / "a", tmp_path / "b"
     assert train(small, a, "--workers", "1", generations=1).returncode == 0
     assert train(small, b, "--workers", "1", "--seed", "8", generations=1).returncode == 0
-    r = run_cli("snake-train", "pick", str(a / "best.pkl"), str(b / "best.json"), "--runs", "2", "--json")
+    r = run_cli("snake-train", "pick", str(a / "best.pkl"), str(b / "best.json"), "--starts", "1", "--layouts", "1",
+                "--workers", "1", "--json")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert {row["candidate"] for row in out["ranking"]} == {str(a / "best.pkl"), str(b / "best.json")}
-    assert out["seeds"] == [100, 101] and out["command"].startswith("snake-train pick")
+    assert "selection seeds: episodes 3,000,000 and up, layouts random:60000-60000" in out["seeds"]
+    assert out["command"].startswith("snake-train pick") and all(row["episodes"] == 6 for row in out["ranking"])
     keys = [(-row["reached"], row["collisions_mean"], row["steps_mean"]) for row in out["ranking"]]
     assert keys == sorted(keys)
     bad = run_cli("snake-train", "pick", str(tmp_path / "none.pkl"))
@@ -212,3 +214,53 @@ def test_pop_size_and_every_start(small, tmp_path):
         assert len(pickle.load(fh).population.population) == 5
     steps = [int(line.split(",")[5]) for out in (gated, every) for line in (out / "statistics.csv").read_text().splitlines()[1:]]
     assert steps == [36, 3 * 36]  # no genome reaches the goal in 36 steps: the gate stops at one episode
+
+
+NAV_SMALL = """
+[episode]
+max_steps = 30
+"""
+
+
+def test_nav_training_is_deterministic_and_keeps_each_generations_best(tmp_path):
+    """The nav input set with the robustness levers: every start for every genome, starts and
+    layouts drawn anew each generation, range noise, the goal score; serial equals parallel."""
+    from snakeneat.train.neat_setup import CONFIGS_DIR
+    task = tmp_path / "nav.toml"
+    task.write_text(NAV_SMALL)
+    runs = []
+    for workers, out in (("1", tmp_path / "serial"), ("2", tmp_path / "parallel")):
+        r = run_cli("snake-train", "--task", "nav", "--config", str(CONFIGS_DIR / "nav.ini"), "--pop-size", "4",
+                    "--generations", "2", "--score", "goal", "--every-start", "--resample-starts", "all", "--starts", "2",
+                    "--train-layouts", "1", "--jitter", "0.1,10", "--range-noise-mm", "10", "--workers", workers,
+                    "--out", str(out))
+        assert r.returncode == 0, r.stderr
+        runs.append(out)
+    assert outcome(runs[0]) == outcome(runs[1])
+    assert sorted(p.name for p in (runs[0] / "generations").iterdir()) == ["0000.json", "0001.json"]
+    run = json.loads((runs[0] / "run.json").read_text())
+    assert run["git"]["commit"] and any(p.startswith("neat-python==") for p in run["packages"])
+    bad = run_cli("snake-train", "--task", "nav", "--out", str(tmp_path / "x"))  # the paper config has 120 inputs
+    assert bad.returncode == 2 and "27 inputs" in bad.stderr
+
+
+def test_cma_learner_resumes_exactly(tmp_path):
+    args = ["--popsize", "4", "--starts", "1", "--workers", "1", "--task", str(_nav_small(tmp_path))]
+    whole = run_cli("snake-train", "cma", "--out", str(tmp_path / "whole"), "--generations", "2", *args)
+    assert whole.returncode == 0, whole.stderr
+    part = run_cli("snake-train", "cma", "--out", str(tmp_path / "part"), "--generations", "1", *args)
+    assert part.returncode == 0, part.stderr
+    rest = run_cli("snake-train", "cma", "--out", str(tmp_path / "part"), "--generations", "2", "--resume", *args)
+    assert rest.returncode == 0 and "resumed" in rest.stderr
+    for name in ("0000.json", "0001.json"):
+        a = json.loads((tmp_path / "whole" / "generations" / name).read_text())["genome"]
+        b = json.loads((tmp_path / "part" / "generations" / name).read_text())["genome"]
+        assert a == b
+    genome = json.loads((tmp_path / "whole" / "best.json").read_text())["genome"]
+    assert len([c for c in genome["connections"] if c["enabled"]]) == 2 * 27  # the fixed full linear topology
+
+
+def _nav_small(tmp_path):
+    path = tmp_path / "nav-small.toml"
+    path.write_text(NAV_SMALL + '\n[inputs]\nset = "nav"\n')
+    return path

@@ -8,8 +8,7 @@ import statistics
 import sys
 from pathlib import Path
 
-from snakeneat import contract
-from snakeneat.export.twin_loader import TwinController
+from snakeneat.export.twin_loader import TwinController, twin_task
 from snakeneat.train import arena as arena_mod
 from snakeneat.train import config as task_mod
 from snakeneat.train import genome_io, plots, results
@@ -22,7 +21,9 @@ SUMMARY_KEYS = ("steps", "routing_time_10ms_s", "collisions", "fitness", "final_
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="snake-eval", description=__doc__)
+    ap = argparse.ArgumentParser(prog="snake-eval", description=__doc__,
+                                 epilog="snake-eval protocol --help: the evaluation protocol (success rates with 95% "
+                                        "intervals over held-out starts, layouts, noise and frame loss)")
     ap.add_argument("genome", nargs="?", help="a trained controller: best.pkl or best.json (or a bare genome pickle with --config)")
     ap.add_argument("--controller", help="a baseline (straight, reactive) or twin:PATH, an exported controller_twin.py")
     ap.add_argument("--config", help="NEAT config for a bare pickled genome")
@@ -48,6 +49,10 @@ def _fail(msg: str) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["protocol"]:
+        from snakeneat.train.cli_protocol import main as protocol_main
+        return protocol_main(argv[1:])
     args = build_parser().parse_args(argv)
     if (args.genome is None) == (args.controller is None):
         return _fail("give either a genome file or --controller straight|reactive")
@@ -64,8 +69,8 @@ def main(argv: list[str] | None = None) -> int:
         layout = layouts[0]
         size = None
         if args.controller and args.controller.startswith("twin:"):
-            task = task_mod.load_task(args.task or "paper")  # the twin carries its own gait and mapping
             controller = TwinController(args.controller[5:])
+            task = task_mod.resolve_task(args.task, twin_task(controller.module), args.controller[5:])
             name = "twin"
         elif args.controller:
             if args.controller not in BASELINES:
@@ -77,9 +82,9 @@ def main(argv: list[str] | None = None) -> int:
             genome, neat_config, _text, task_dict, _arena = genome_io.load_controller(args.genome, args.config)
             task = task_mod.resolve_task(args.task, task_dict, args.genome)
             gc = neat_config.genome_config
-            if gc.num_inputs != contract.LIDAR_USED_RAYS or gc.num_outputs != 2:
+            if gc.num_inputs != task.num_inputs or gc.num_outputs != 2:
                 raise genome_io.GenomeFileError(f"{args.genome}: config has {gc.num_inputs} inputs and {gc.num_outputs} outputs; "
-                                                f"the controller needs {contract.LIDAR_USED_RAYS} and 2")
+                                                f"a controller of input set {task.inputs.set} needs {task.num_inputs} and 2")
             controller = NeatController(genome, neat_config, task)
             size = genome_io.controller_size(genome, neat_config)
             name = "neat"

@@ -18,7 +18,8 @@ from snakeneat.train.trainer import Interrupted, train
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="snake-train", description=__doc__,
                                  epilog="snake-train ablate --help: the head-angle ablation (one run per angle); "
-                                        "snake-train pick --help: rank trained controllers on held-out starts")
+                                        "snake-train pick --help: rank trained controllers on held-out starts; "
+                                        "snake-train cma --help: CMA-ES on a fixed linear topology")
     ap.add_argument("--config", default=str(neat_setup.PAPER_CONFIG), help="NEAT config (default: the paper's, train/configs/paper.ini)")
     ap.add_argument("--task", default="paper", help="task preset name (paper, steer) or a task TOML file (default: paper)")
     ap.add_argument("--arena", default="paper", help="layout(s): paper, random:SEED, a file, or a comma list like paper,random:101-104")
@@ -37,6 +38,18 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--accumulate", action="store_true",
                     help="with --resample-starts: a surviving genome's fitness is its mean over every generation it was "
                          "evaluated in, and best.pkl is the fittest by that mean among genomes evaluated in 3 or more")
+    ap.add_argument("--score", choices=["fitness", "goal"], default="fitness",
+                    help="per-episode score: the paper's fitness (default), or 'goal': 2 for the goal + fraction of the "
+                         "distance covered - 0.1 a collision - 0.1 per 1,000 steps of a successful run")
+    ap.add_argument("--collision-penalty", type=float, default=0.1,
+                    help="--score goal: subtracted per collision (default: 0.1)")
+    ap.add_argument("--train-layouts", type=int, default=0, metavar="N",
+                    help="also run every genome's starts in N random layouts drawn anew each generation "
+                         "(random:100000 and up, apart from the report's random:1-50)")
+    ap.add_argument("--jitter", default="0.02,2", metavar="M,DEG",
+                    help="bounds of the jittered starts: metres, degrees (default: 0.02,2, the evaluation's)")
+    ap.add_argument("--range-noise-mm", type=float, default=0.0,
+                    help="Gaussian LiDAR range noise of this standard deviation in every training episode")
     ap.add_argument("--generations", type=int, default=100, help="generations to run at most (default: 100)")
     ap.add_argument("--seed", type=int, default=1, help="random seed of the evolution (default: 1)")
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="worker processes (default: all cores); 1 = in this process")
@@ -53,11 +66,25 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+def parse_jitter(text: str) -> tuple[float, float]:
+    """``M,DEG`` to (metres, degrees), both >= 0."""
+    try:
+        m, deg = (float(v) for v in text.split(","))
+    except ValueError:
+        raise ValueError(f"--jitter takes metres,degrees (like 0.02,2), not {text!r}") from None
+    if m < 0 or deg < 0:
+        raise ValueError("--jitter bounds must be 0 or more")
+    return m, deg
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if argv[:1] == ["ablate"]:
         from snakeneat.train.ablation import main as ablate
         return ablate(argv[1:])
+    if argv[:1] == ["cma"]:
+        from snakeneat.train.cma_learner import main as cma_main
+        return cma_main(argv[1:])
     if argv[:1] == ["pick"]:
         from snakeneat.train.pick import main as pick
         return pick(argv[1:])
@@ -65,7 +92,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if min(args.generations, args.workers, args.checkpoint_every, args.starts) < 1:
             raise ValueError("--generations, --workers, --starts and --checkpoint-every must be at least 1")
-        neat_config = neat_setup.load_neat_config(args.config)
+        task = task_mod.load_task(args.task)
+        neat_config = neat_setup.load_neat_config(args.config, num_inputs=task.num_inputs)
         neat_text = Path(args.config).read_text()
         if args.max_collisions is not None and args.max_collisions < 0:
             raise ValueError("--max-collisions must be 0 or more")
@@ -77,14 +105,18 @@ def main(argv: list[str] | None = None) -> int:
             neat_config.pop_size = args.pop_size
         if args.keep_going:
             neat_config.no_fitness_termination = True
-        task = task_mod.load_task(args.task)
         arenas = arena_mod.parse_arena_list(args.arena)
+        jitter = parse_jitter(args.jitter)
+        if args.train_layouts < 0 or args.range_noise_mm < 0 or args.collision_penalty < 0:
+            raise ValueError("--train-layouts, --range-noise-mm and --collision-penalty must be 0 or more")
         init_genome, run_info = neat_setup.load_seed_genome(args.init_from, neat_config) if args.init_from else (None, None)
     except (ValueError, OSError) as e:
         print(f"snake-train: error: {e}", file=sys.stderr)
         return 2
     rule = TrainRule(args.starts, resample=args.resample_starts is not None, nominal=args.resample_starts != "all",
-                     gate=not args.every_start, max_collisions=args.max_collisions)
+                     gate=not args.every_start, max_collisions=args.max_collisions, jitter=jitter, score=args.score,
+                     layouts=args.train_layouts, range_noise_mm=args.range_noise_mm,
+                     collision_penalty=args.collision_penalty)
     if args.executor == "ray":
         try:
             executor = RayExecutor(arenas, task, neat_config, args.workers, args.address, rule)

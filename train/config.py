@@ -12,6 +12,8 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
+from snakeneat import contract
+
 PRESETS_DIR = Path(__file__).parent / "presets"
 
 
@@ -56,6 +58,29 @@ class Mapping:
     a: float
     b: float
     tau: float
+    phi0_slew: float = 0.0  # largest change of phi0 per control step, rad; 0 = no limit
+
+
+INPUT_SETS = ("paper", "nav")
+
+
+@dataclasses.dataclass(frozen=True)
+class Inputs:
+    """What the network reads (DESIGN.md, "Controller input sets").
+
+    ``paper``: the 120 used rays as proximities. ``nav``: ``sectors`` sectors of the used
+    rays turned into the body frame (the minimum range of each, as a proximity), the sine and
+    cosine of the goal's bearing relative to the body heading, and the goal's distance over
+    ``goal_range_m`` (capped at 1). Tasks stored before this section existed are ``paper``.
+    """
+
+    set: str = "paper"
+    sectors: int = 24
+    goal_range_m: float = 5.0
+
+    @property
+    def goal_range_mm(self) -> int:
+        return round(self.goal_range_m * 1000)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -105,6 +130,12 @@ class TaskConfig:
     fitness: Fitness
     episode: Episode
     collision: Collision
+    inputs: Inputs = Inputs()
+
+    @property
+    def num_inputs(self) -> int:
+        """The network's input count for this task's input set."""
+        return self.inputs.sectors + 3 if self.inputs.set == "nav" else contract.LIDAR_USED_RAYS
 
     def replace(self, **sections: dict[str, Any]) -> "TaskConfig":
         """A copy with some keys of some sections changed: ``cfg.replace(physics={"physics_hz": 240})``."""
@@ -115,7 +146,7 @@ class TaskConfig:
 
 
 _CLASSES = {"physics": Physics, "lidar": Lidar, "gait": Gait, "mapping": Mapping, "head_angle": HeadAngle,
-            "fitness": Fitness, "episode": Episode, "collision": Collision}
+            "fitness": Fitness, "episode": Episode, "collision": Collision, "inputs": Inputs}
 
 
 def _build(base: dict, overrides: dict, source: str) -> TaskConfig:
@@ -133,11 +164,13 @@ def _build(base: dict, overrides: dict, source: str) -> TaskConfig:
     sections = {}
     for name, cls in _CLASSES.items():
         fields = dataclasses.fields(cls)
-        missing = [f.name for f in fields if f.name not in merged[name]]
+        missing = [f.name for f in fields if f.name not in merged[name] and f.default is dataclasses.MISSING]
         if missing:
             raise ConfigError(f"{source}: [{name}] is missing {', '.join(missing)}")
         kwargs = {}
         for f in fields:
+            if f.name not in merged[name]:
+                continue  # a field with a default, absent from an older stored task
             v = merged[name][f.name]
             want = {"int": int, "float": float, "str": str}[f.type if isinstance(f.type, str) else f.type.__name__]
             if want is float and isinstance(v, int) and not isinstance(v, bool):
@@ -160,6 +193,11 @@ def _validate(cfg: TaskConfig, source: str) -> None:
         (cfg.gait.offset_joints in ("head", "all"), f"gait offset_joints must be 'head' or 'all', not {cfg.gait.offset_joints!r}"),
         (cfg.mapping.tau > 0, "mapping tau must be positive"),
         (0 < cfg.head_angle.max_deg <= 180, "head_angle max_deg must be in (0, 180]"),
+        (cfg.mapping.phi0_slew >= 0, "mapping phi0_slew must be 0 (off) or positive"),
+        (cfg.inputs.set in INPUT_SETS, f"inputs set must be one of {', '.join(INPUT_SETS)}, not {cfg.inputs.set!r}"),
+        (cfg.inputs.sectors > 0 and contract.LIDAR_USED_RAYS % cfg.inputs.sectors == 0,
+         f"inputs sectors must divide the {contract.LIDAR_USED_RAYS} used rays, not {cfg.inputs.sectors}"),
+        (0 < cfg.inputs.goal_range_m <= 65.534, "inputs goal_range_m must be in (0, 65.534]"),
         (cfg.episode.max_steps > 0, "episode max_steps must be positive"),
         (cfg.fitness.x_min_m < cfg.fitness.x_max_m, "fitness x_min_m must be below x_max_m"),
     ]

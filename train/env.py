@@ -27,19 +27,40 @@ class SnakeEnv(gym.Env):
     through staggered rows of cylinders, inside a walled corridor.
 
     ## Action Space
-    ``Box([0.5, -1], [2.5, 1], float64)``: the gait's frequency omega (rad/s) and offset
-    phi0 (rad), the outputs of the paper's equations (omega) and (phi). The head-angle rule
-    of the task config may override phi0 (``info["phi0_applied"]``). Out-of-range or
-    non-finite actions raise ``ValueError``.
+    ``Box([a, -1], [a + b, 1], float64)`` (a = 0.5, b = 2 in both presets):
+
+    | index | action | unit | range |
+    | --- | --- | --- | --- |
+    | 0 | gait frequency omega | rad/s | [a, a + b] |
+    | 1 | steering offset phi0, before ``gait.offset_scale`` | rad | [-1, 1] |
+
+    The head-angle rule of the task config may override phi0 (``info["phi0_applied"]``).
+    Out-of-range or non-finite actions raise ``ValueError``.
 
     ## Observation Space
-    ``Dict``: ``scan_mm`` uint16 (120,), the used rays (every third of 360, ray 0 forward,
-    anticlockwise) in millimetres, 0xFFFF for no return; ``heading`` int16 (1,), the body
-    heading about the goal axis in 1e-4 rad (what BODY_HEADING carries on the bus).
+    ``Dict``, in the units the bus carries (the deployment contract, snakeneat/contract.py):
+
+    | key | dtype, shape | entry | unit |
+    | --- | --- | --- | --- |
+    | ``scan_mm`` | uint16 (120,) | the used LiDAR rays, every third of 360, ray 0 forward, anticlockwise | mm, 0xFFFF = no return |
+    | ``heading`` | int16 (1,) | the body heading about the goal axis (BODY_HEADING) | 1e-4 rad |
+    | ``goal`` | int32 (3,) | [0] goal bearing relative to the body heading, anticlockwise | 1e-4 rad |
+    | | | [1] goal distance from the head | mm, 0xFFFF = beyond |
+    | | | [2] head yaw relative to the body heading (GOAL_VECTOR) | 1e-4 rad |
+
+    ``range_noise_mm`` adds Gaussian noise of that standard deviation to every range before
+    it is quantised (drawn from ``np_random``: seeded by ``reset(seed=...)``).
 
     ## Rewards
-    The paper's per-step fitness: progress + corridor + collision + living terms (each in
-    ``info["terms"]``), plus ``goal_bonus`` on reaching the goal.
+    The paper's per-step fitness (``info["terms"]``), weights from the task's ``[fitness]``:
+
+    | term | per step | weight (paper) |
+    | --- | --- | --- |
+    | progress | beta_p * max(dy, -epsilon), dy the centroid's gain toward the goal (m) | beta_p 20, epsilon 0.005 m |
+    | corridor | -beta_c * distance of the head outside [x_min, x_max] (m) | beta_c 3, [-0.5, 3.5] |
+    | collision | -gamma on each new collision event | gamma 20 |
+    | living | +lambda | lambda 0.05 |
+    | goal | +goal_bonus on reaching the goal | 2000 |
 
     ## Starting State
     Head at the layout's start, body straight behind it; ``start_jitter=(metres, degrees)``
@@ -47,21 +68,31 @@ class SnakeEnv(gym.Env):
     ``reset(options={"start_offset": (dx_m, dy_m, dyaw_deg)})`` sets one instead.
 
     ## Episode End
-    Terminated: the head within the goal radius (``goal_radius="train"``: 1.5 m, ``"eval"``:
-    0.5 m), or more than ``max_collisions`` collision events. Truncated: ``max_steps``
-    control steps, or the optional no-progress cutoff.
+    Terminated: the head within the goal radius (``goal_radius="train"`` or ``"eval"``: the
+    task's, 1.5 m / 0.5 m in ``paper``), or more than ``max_collisions`` collision events.
+    Truncated: the task's ``max_steps`` control steps (also given to ``gymnasium.make`` as
+    ``max_episode_steps``), or the optional no-progress cutoff.
+
+    ## Rendering
+    ``render_mode="rgb_array"``: ``render()`` returns an off-screen RGB image (H, W, 3) of the
+    snake from above and behind (PyBullet's TinyRenderer, no display needed).
 
     ## Arguments
     ``arena`` (a layout name, ``random:SEED``, a file path, or a ``Layout``), ``task`` (a
     ``TaskConfig`` or a preset name), ``goal_radius``, ``start_jitter``, ``max_collisions``
-    (training's stricter limit; None: the task's).
+    (training's stricter limit; None: the task's), ``range_noise_mm``, ``render_mode``.
     """
 
-    metadata = {"render_modes": [], "render_fps": 12}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 12}
 
     def __init__(self, arena: str | arena_mod.Layout = "paper", task: str | config_mod.TaskConfig = "paper",
                  goal_radius: str | float = "train", start_jitter: tuple[float, float] = (0.0, 0.0),
-                 visuals: bool = False, max_collisions: int | None = None):
+                 visuals: bool = False, max_collisions: int | None = None, range_noise_mm: float = 0.0,
+                 render_mode: str | None = None):
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, not {render_mode!r}")
+        self.render_mode = render_mode
+        visuals = visuals or render_mode is not None
         self.layout = arena if isinstance(arena, arena_mod.Layout) else arena_mod.load_layout(arena)
         self.task = task if isinstance(task, config_mod.TaskConfig) else config_mod.load_preset(task)
         ep = self.task.episode
@@ -70,6 +101,9 @@ class SnakeEnv(gym.Env):
             raise ValueError(f"goal_radius must be 'train', 'eval' or metres, not {goal_radius!r}")
         self.max_collisions = ep.max_collisions if max_collisions is None else max_collisions
         self.start_jitter = start_jitter
+        if range_noise_mm < 0:
+            raise ValueError(f"range_noise_mm must be 0 or more, not {range_noise_mm}")
+        self.range_noise_m = range_noise_mm / 1000.0
         self.world = World(self.layout, self.task, visuals=visuals)
         self.gait = Serpenoid(self.task.gait, self.world.robot.num_joints, self.task.physics.control_period_s)
         self.collisions = CollisionCounter(self.task.collision.separation_s)
@@ -80,6 +114,9 @@ class SnakeEnv(gym.Env):
         self.observation_space = gym.spaces.Dict({
             "scan_mm": gym.spaces.Box(0, contract.LIDAR_NO_RETURN, (contract.LIDAR_USED_RAYS,), np.uint16),
             "heading": gym.spaces.Box(-contract.HEADING_LIMIT_COUNTS, contract.HEADING_LIMIT_COUNTS, (1,), np.int16),
+            "goal": gym.spaces.Box(np.array([-contract.HEADING_LIMIT_COUNTS, 0, -contract.HEADING_LIMIT_COUNTS]),
+                                   np.array([contract.HEADING_LIMIT_COUNTS, contract.GOAL_BEYOND, contract.HEADING_LIMIT_COUNTS]),
+                                   (3,), np.int32),
         })
         m = self.task.mapping
         self.action_space = gym.spaces.Box(np.array([m.a, -1.0]), np.array([m.a + m.b, 1.0]), dtype=np.float64)
@@ -143,6 +180,12 @@ class SnakeEnv(gym.Env):
             truncated = True
         return self._observe(), reward, terminated, truncated and not terminated, self._info(terms, counts, omega, phi0, reached)
 
+    def render(self):
+        """``render_mode="rgb_array"``: the snake from above and behind, an RGB uint8 image."""
+        if self.render_mode == "rgb_array":
+            return self.world.render()
+        return None
+
     def close(self):
         self.world.close()
 
@@ -155,11 +198,24 @@ class SnakeEnv(gym.Env):
         """The 120 used rays from the head, quantised as the sensor reports them."""
         hx, hy = self.state.head_xy
         ranges = self.lidar.scan(hx, hy, self.state.head_yaw_rad, USED_RAYS)
+        if self.range_noise_m:
+            ranges = ranges + self.np_random.normal(0.0, self.range_noise_m, ranges.shape)
         return contract.ranges_to_mm(ranges, self.task.lidar.max_range_m)
+
+    def goal_vector(self) -> tuple[int, int, int]:
+        """GOAL_VECTOR as the robot's localisation would give it, from ground truth: the goal's
+        bearing from the head relative to the body heading, its distance from the head, and
+        the head's yaw relative to the body heading (angles about +y, anticlockwise)."""
+        s = self.state
+        (hx, hy), (gx, gy) = s.head_xy, self.layout.goal
+        goal_dir = math.atan2(-(gx - hx), gy - hy)
+        return contract.goal_vector_counts(goal_dir - s.heading_rad, math.hypot(gx - hx, gy - hy),
+                                           s.head_yaw_rad - math.pi / 2 - s.heading_rad)
 
     def _observe(self) -> dict[str, np.ndarray]:
         return {"scan_mm": self.scan_used_mm(),
-                "heading": np.array([contract.heading_counts(self.state.heading_rad)], dtype=np.int16)}
+                "heading": np.array([contract.heading_counts(self.state.heading_rad)], dtype=np.int16),
+                "goal": np.array(self.goal_vector(), dtype=np.int32)}
 
     def _info(self, terms, counts, omega, phi0, reached=False) -> dict[str, Any]:
         s = self.state
@@ -180,4 +236,5 @@ class SnakeEnv(gym.Env):
         }
 
 
-gym.register(id="SnakeNeat-v0", entry_point="snakeneat.train.env:SnakeEnv")
+gym.register(id="SnakeNeat-v0", entry_point="snakeneat.train.env:SnakeEnv",
+             max_episode_steps=config_mod.load_preset("paper").episode.max_steps)

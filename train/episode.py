@@ -17,10 +17,10 @@ class Controller(Protocol):
 
     def reset(self) -> None: ...
 
-    def act(self, scan_mm: np.ndarray, heading_counts: int) -> tuple[float, float]: ...
+    def act(self, scan_mm: np.ndarray, heading_counts: int, goal: tuple[int, int, int]) -> tuple[float, float]: ...
 
 
-# An exported controller has instead ``step_counts(scan_mm, heading_counts) -> servo counts``
+# An exported controller has instead ``step_counts(scan_mm, heading_counts, goal) -> servo counts``
 # and ``telemetry -> (omega, phi0)``: run_episode then bypasses the simulator's own gait.
 
 @dataclasses.dataclass
@@ -51,10 +51,10 @@ def run_episode(env: SnakeEnv, controller: Controller, seed: int | None = None, 
     counts_out = hasattr(controller, "step_counts")  # an exported controller: servo counts out
     while True:
         if counts_out:
-            counts = controller.step_counts(obs["scan_mm"], int(obs["heading"][0]))
+            counts = controller.step_counts(obs["scan_mm"], int(obs["heading"][0]), _goal(obs))
             obs, _reward, terminated, truncated, info = env.step_servo_counts(counts, *controller.telemetry)
         else:
-            omega, phi0 = controller.act(obs["scan_mm"], int(obs["heading"][0]))
+            omega, phi0 = controller.act(obs["scan_mm"], int(obs["heading"][0]), _goal(obs))
             obs, _reward, terminated, truncated, info = env.step((omega, phi0))
         c = env.state.centroid_xy
         path_m += math.hypot(c[0] - prev[0], c[1] - prev[1])
@@ -66,6 +66,11 @@ def run_episode(env: SnakeEnv, controller: Controller, seed: int | None = None, 
         if terminated or truncated:
             break
     return episode_metrics(env, controller.name, info, path_m), trace
+
+
+def _goal(obs) -> tuple[int, int, int]:
+    b, d, y = obs["goal"]
+    return int(b), int(d), int(y)
 
 
 def episode_metrics(env: SnakeEnv, name: str, info: dict | None, path_m: float) -> dict:

@@ -41,6 +41,8 @@ import dataclasses
 import neat
 import numpy as np
 
+from snakeneat.train import seeds
+from snakeneat.train.arena import generate_random
 from snakeneat.train.config import TaskConfig
 from snakeneat.train.env import SnakeEnv
 from snakeneat.train.episode import run_episode
@@ -56,6 +58,11 @@ class TrainRule:
     nominal: bool = True  # the first start is the layout's own; False: jittered too (with resample)
     gate: bool = True  # the other starts only after the first reaches the goal; False: every start always
     max_collisions: int | None = None  # None: the task's own limit
+    jitter: tuple[float, float] = (0.02, 2.0)  # metres, degrees of the jittered starts
+    score: str = "fitness"  # "fitness": the paper's; "goal": episode_score (reaching the goal, cleanly, soon)
+    layouts: int = 0  # random layouts drawn anew each generation, beside the fixed arenas (seeds.train_layouts)
+    range_noise_mm: float = 0.0  # Gaussian LiDAR range noise in every training episode
+    collision_penalty: float = 0.1  # --score goal: subtracted per collision
 
 
 @dataclasses.dataclass(frozen=True)
@@ -68,37 +75,72 @@ class GenomeResult:
 
 STARTS_SEED = 20261214
 START_JITTER = (0.02, 2.0)  # metres, degrees: the same bounds snake-eval jitters with
+SCORES = ("fitness", "goal")
 
 _WORKER: dict = {}
 
 
-def start_offsets(count: int, generation: int | None = None, nominal: bool = True) -> list[tuple[float, float, float]]:
+def start_offsets(count: int, generation: int | None = None, nominal: bool = True,
+                  jitter: tuple[float, float] = START_JITTER) -> list[tuple[float, float, float]]:
     """The nominal start (unless not ``nominal``) and jittered ones up to ``count``: fixed, or ``generation``'s."""
     rng = np.random.default_rng(STARTS_SEED if generation is None else [STARTS_SEED, generation])
-    m, deg = START_JITTER
+    m, deg = jitter
     jittered = [(float(rng.uniform(-m, m)), float(rng.uniform(-m, m)), float(rng.uniform(-deg, deg)))
                 for _ in range(count - int(nominal))]
     return [(0.0, 0.0, 0.0)] * int(nominal) + jittered
 
 
+def episode_score(env: SnakeEnv, m: dict, collision_penalty: float = 0.1) -> float:
+    """``--score goal``: 2 for reaching the goal, plus the fraction of the start's distance to
+    it covered, minus ``collision_penalty`` (0.1) a collision and, for a run that reached it,
+    0.1 per 1,000 steps.
+
+    Bounded per episode (unlike the paper's fitness, where one goal bonus outweighs every
+    other episode), so a genome's mean over many episodes ranks how often it succeeds.
+    """
+    (sx, sy), (gx, gy) = env.layout.start, env.layout.goal
+    d0 = max(1e-6, ((gx - sx) ** 2 + (gy - sy) ** 2) ** 0.5)
+    progress = min(1.0, max(0.0, (d0 - m["final_distance_m"]) / d0))
+    return (2.0 * m["reached_goal"] + progress - collision_penalty * m["collisions"]
+            - (0.1e-3 * m["steps"] if m["reached_goal"] else 0.0))
+
+
+def _env(arena, task: TaskConfig, rule: TrainRule) -> SnakeEnv:
+    return SnakeEnv(arena, task, goal_radius="train", max_collisions=rule.max_collisions, range_noise_mm=rule.range_noise_mm)
+
+
 def init_worker(arenas: list, task: TaskConfig, neat_config: neat.Config, rule: TrainRule = TrainRule()) -> None:
-    _WORKER["envs"] = [SnakeEnv(a, task, goal_radius="train", max_collisions=rule.max_collisions) for a in arenas]
+    _WORKER["envs"] = [_env(a, task, rule) for a in arenas]
     _WORKER["rule"] = rule
     _WORKER["task"] = task
     _WORKER["neat_config"] = neat_config
+    _WORKER["generation_envs"] = (None, [])
+
+
+def _generation_envs(generation: int) -> list[SnakeEnv]:
+    """This generation's random training layouts, built once per worker and generation."""
+    rule = _WORKER["rule"]
+    gen, envs = _WORKER["generation_envs"]
+    if gen != generation:
+        for env in envs:
+            env.close()
+        envs = [_env(generate_random(s), _WORKER["task"], rule) for s in seeds.train_layouts(generation, rule.layouts)]
+        _WORKER["generation_envs"] = (generation, envs)
+    return envs
 
 
 def evaluate(genome, generation: int = 0) -> GenomeResult:
-    envs, task, cfg = _WORKER["envs"], _WORKER["task"], _WORKER["neat_config"]
+    task, cfg = _WORKER["task"], _WORKER["neat_config"]
+    rule = _WORKER["rule"]
+    envs = _WORKER["envs"] + (_generation_envs(generation) if rule.layouts else [])
     controller = NeatController(genome, cfg, task)
     total, steps, collisions, reached = 0.0, 0, 0, 0
-    rule = _WORKER["rule"]
-    starts = start_offsets(rule.starts, generation if rule.resample else None, rule.nominal)
-    for env in envs:
+    starts = start_offsets(rule.starts, generation if rule.resample else None, rule.nominal, rule.jitter)
+    for li, env in enumerate(envs):
         layout_total = 0.0
         for i, offset in enumerate(starts):
-            m, _ = run_episode(env, controller, start_offset=offset)
-            layout_total += m["fitness"]
+            m, _ = run_episode(env, controller, seed=seeds.train_episode(generation, li, i), start_offset=offset)
+            layout_total += episode_score(env, m, rule.collision_penalty) if rule.score == "goal" else m["fitness"]
             steps += m["steps"]
             collisions += m["collisions"]
             reached += int(m["reached_goal"])

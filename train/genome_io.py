@@ -104,8 +104,13 @@ def controller_record(genome, neat_config_text: str, task: dict, arena: str) -> 
 def save_controller(out_dir: Path, genome, neat_config_text: str, task: dict, arena: str) -> None:
     rec = controller_record(genome, neat_config_text, task, arena)
     write_atomic(out_dir / "best.pkl", pickle.dumps(rec, protocol=4))
-    plain = dict(rec, genome=genome_to_dict(genome))
-    write_atomic(out_dir / "best.json", json.dumps(plain, indent=1) + "\n")
+    save_controller_json(out_dir / "best.json", genome, neat_config_text, task, arena)
+
+
+def save_controller_json(path: Path, genome, neat_config_text: str, task: dict, arena: str) -> None:
+    """The controller as best.json (loadable wherever best.pkl is)."""
+    plain = dict(controller_record(genome, neat_config_text, task, arena), genome=genome_to_dict(genome))
+    write_atomic(path, json.dumps(plain, indent=1) + "\n")
 
 
 def load_controller(path: str | Path, neat_config_path: str | Path | None = None):

@@ -33,12 +33,15 @@ class NeatController:
             self.net = lambda x: [float(v) for v in fast.activate(x)]
         self.layer = controller_layer(json.dumps(task.to_dict(), sort_keys=True))
         self.max_range_mm = task.lidar.max_range_mm
+        self.nav = task.inputs.set == "nav"
         self.reset()
 
     def reset(self) -> None:
         self.ctrl = self.layer.Controller(net=self.net)
 
-    def step_counts(self, scan_mm: np.ndarray, heading_counts: int) -> list[int]:
+    def step_counts(self, scan_mm: np.ndarray, heading_counts: int, goal=None) -> list[int]:
+        if self.nav:  # the layer computes the sector and goal inputs itself, as the C does
+            return self.ctrl.step(scan_mm, int(heading_counts), goal)
         return self.ctrl.step(scan_mm, int(heading_counts), inputs=contract.scan_to_inputs(scan_mm, self.max_range_mm))
 
     @property

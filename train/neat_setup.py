@@ -28,8 +28,9 @@ class NeatConfigError(ValueError):
     """A NEAT config file is wrong; the message names the file and the problem."""
 
 
-def load_neat_config(path: str | Path, controller_shape: bool = True) -> neat.Config:
-    """Read and validate ``path``. ``controller_shape``: insist on 120 inputs and 2 outputs."""
+def load_neat_config(path: str | Path, controller_shape: bool = True, num_inputs: int = contract.LIDAR_USED_RAYS) -> neat.Config:
+    """Read and validate ``path``. ``controller_shape``: insist on ``num_inputs`` inputs (the
+    task's input set: 120 rays for ``paper``) and 2 outputs."""
     path = Path(path)
     if not path.is_file():
         raise NeatConfigError(f"{path}: no such NEAT config file")
@@ -47,10 +48,10 @@ def load_neat_config(path: str | Path, controller_shape: bool = True) -> neat.Co
     g = config.genome_config
     if not g.feed_forward:
         raise NeatConfigError(f"{path}: feed_forward must be True (the exported controller is feed-forward)")
-    if controller_shape and (g.num_inputs != contract.LIDAR_USED_RAYS or g.num_outputs != 2):
+    if controller_shape and (g.num_inputs != num_inputs or g.num_outputs != 2):
         raise NeatConfigError(
-            f"{path}: num_inputs = {g.num_inputs}, num_outputs = {g.num_outputs}; the sensor contract needs "
-            f"{contract.LIDAR_USED_RAYS} inputs (every {contract.LIDAR_USED_STRIDE}rd LiDAR ray) and 2 outputs (omega, phi0)")
+            f"{path}: num_inputs = {g.num_inputs}, num_outputs = {g.num_outputs}; the task's input set needs "
+            f"{num_inputs} inputs and 2 outputs (omega, phi0)")
     return config
 
 

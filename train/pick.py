@@ -1,61 +1,65 @@
-"""``snake-train pick``: choose among trained controllers on held-out starts.
+"""``snake-train pick``: choose among trained controllers on the protocol's selection seeds.
 
-Training scores a genome on few starts, and in this chaotic contact physics a genome can be
-selected for lucky ones. ``pick`` runs every candidate from the same N jittered starts
-(seeds S..S+N-1 of snake-eval's jitter: keep them apart from the seeds a controller is
-finally reported on, 0-4 by default) under the evaluation rule and ranks them by goals
-reached, then mean collisions, then mean steps. The table and the command go to stdout
-(``--json``: one object) so the choice of a shipped controller can be repeated.
+Training scores a genome on few episodes, and in this chaotic contact physics a genome can
+be selected for lucky ones. ``pick`` runs every candidate through the evaluation protocol
+(train/protocol.py) on its *selection* range (episode seeds 3,000,000 and up, layouts
+random:60000 and up; train/seeds.py), which no training run and no report uses, and ranks
+them by episodes that reached the goal over all conditions, then mean collisions, then mean
+steps. The shipped controller is then reported on the report range, which nothing chose
+on. The table, the seeds and the command go to stdout (``--json``: one object), so the
+choice can be repeated.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import statistics
 import sys
 from pathlib import Path
 
-from snakeneat.train import arena as arena_mod
-from snakeneat.train import config as task_mod
-from snakeneat.train import genome_io
-from snakeneat.train.env import SnakeEnv
-from snakeneat.train.episode import outcome, run_episode
-from snakeneat.train.evaluate import START_JITTER
-from snakeneat.train.neat_controller import NeatController
+from snakeneat.train import genome_io, protocol, seeds
 
 
 def main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(prog="snake-train pick", description=__doc__.splitlines()[0])
-    ap.add_argument("candidates", nargs="+", type=Path, help="best.pkl or best.json files")
-    ap.add_argument("--arena", default="paper")
-    ap.add_argument("--runs", type=int, default=10, help="jittered starts per candidate (default: 10)")
-    ap.add_argument("--seed", type=int, default=100, help="seed of the first start (default: 100, apart from snake-eval's 0-4)")
+    ap.add_argument("candidates", nargs="+", help="best.pkl / best.json files (or baselines, twin:PATH)")
+    ap.add_argument("--starts", type=int, default=30, help="episodes per paper condition and candidate (default: 30)")
+    ap.add_argument("--layouts", type=int, default=20, help="selection layouts, one episode each (default: 20)")
+    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--out", type=Path, default=None, help="also write pick.json (the ranking and every episode) here")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
+    err = lambda s: print(s, file=sys.stderr, flush=True)  # noqa: E731
     try:
-        if args.runs < 1:
-            raise ValueError("--runs must be at least 1")
-        layout = arena_mod.load_layout(args.arena)
-        loaded = [(p, *genome_io.load_controller(p)) for p in args.candidates]
+        if min(args.starts, args.layouts, args.workers) < 1:
+            raise ValueError("--starts, --layouts and --workers must be at least 1")
+        protocol.plan(1, 1, args.layouts, "select")
+        for spec in args.candidates:
+            protocol.load(spec)
     except (ValueError, OSError) as e:
-        print(f"snake-train pick: error: {e}", file=sys.stderr)
+        err(f"snake-train pick: error: {e}")
         return 2
-    rows = []
-    for path, genome, neat_config, _text, task_dict, _arena in loaded:
-        task = task_mod.resolve_task(None, task_dict, str(path))
-        env = SnakeEnv(layout, task, goal_radius="eval", start_jitter=START_JITTER)
-        controller = NeatController(genome, neat_config, task)
-        runs = [run_episode(env, controller, seed=args.seed + k)[0] for k in range(args.runs)]
-        env.close()
-        rows.append({"candidate": str(path), **outcome(runs)})
-        print(f"{path}: goal in {rows[-1]['reached']}/{args.runs}", file=sys.stderr)
-    rows.sort(key=lambda r: (-r["reached"], r["collisions_mean"], r["steps_mean"]))
+    results = protocol.run(args.candidates, args.starts, args.layouts, "select", args.workers,
+                           progress=lambda d, t: err(f"  {d}/{t} episodes"))
+    ranking = []
+    for ci, spec in enumerate(args.candidates):
+        rs = [r for r in results if r["controller"] == ci]
+        ranking.append({"candidate": spec, "reached": sum(r["reached_goal"] for r in rs), "episodes": len(rs),
+                        "collisions_mean": statistics.fmean(r["collisions"] for r in rs),
+                        "steps_mean": statistics.fmean(r["steps"] for r in rs)})
+    ranking.sort(key=lambda r: (-r["reached"], r["collisions_mean"], r["steps_mean"]))
     command = "snake-train pick " + " ".join(argv)
+    span = (f"selection seeds: episodes {seeds.SELECT_EPISODES.start:,} and up, layouts "
+            f"random:{seeds.SELECT_LAYOUTS.start}-{seeds.SELECT_LAYOUTS.start + args.layouts - 1} (train/seeds.py)")
+    doc = {"command": command, "seeds": span, "ranking": ranking, "rows": protocol.summarise(results, args.candidates)}
+    if args.out:
+        genome_io.write_atomic(args.out / "pick.json", json.dumps({**doc, "episodes": results}, indent=1) + "\n")
     if args.json:
-        print(json.dumps({"command": command, "arena": layout.name, "seeds": [args.seed, args.seed + args.runs - 1],
-                          "ranking": rows}))
+        print(json.dumps(doc))
     else:
-        print(f"`{command}`\n\n| candidate | goal reached | mean collisions | mean steps |\n| --- | --- | --- | --- |")
-        for r in rows:
-            print(f"| {r['candidate']} | {r['reached']}/{r['runs']} | {r['collisions_mean']:.1f} | {r['steps_mean']:.0f} |")
+        print(f"`{command}`\n\n{span}\n\n| candidate | goal reached | mean collisions | mean steps |\n| --- | --- | --- | --- |")
+        for r in ranking:
+            print(f"| {r['candidate']} | {r['reached']}/{r['episodes']} | {r['collisions_mean']:.2f} | {r['steps_mean']:.0f} |")
     return 0

@@ -37,6 +37,7 @@ from snakeneat.train.evaluate import GenomeResult
 from snakeneat.train.neat_setup import fast_crossover, seed_population
 
 CHECKPOINT = "checkpoint.pkl.gz"
+GENERATIONS_DIR = "generations"  # generations/NNNN.json: the best genome of generation NNNN
 PROVEN_GENERATIONS = 3
 STATS_FIELDS = ["generation", "best_fitness", "mean_fitness", "stdev_fitness", "species", "best_steps",
                 "best_collisions", "best_reached", "genomes_reached", "generation_s"]
@@ -180,6 +181,10 @@ def train(*, neat_config: neat.Config, neat_config_text: str, task, arena_spec: 
                        "best_collisions": best.collisions, "best_reached": best.reached,
                        "genomes_reached": reached, "generation_s": dt}
                 state.stats.append(row)
+                # each generation's best, for a selection on held-out seeds (snake-train pick)
+                (out_dir / GENERATIONS_DIR).mkdir(exist_ok=True)
+                genome_io.save_controller_json(out_dir / GENERATIONS_DIR / f"{gen:04d}.json", evaluated[best_id],
+                                               neat_config_text, task.to_dict(), arena_spec)
                 if accumulate:
                     state.history = {gid: state.history[gid] for gid in results}
                     proven = min(PROVEN_GENERATIONS, max(n for n, _ in state.history.values()))
@@ -191,7 +196,7 @@ def train(*, neat_config: neat.Config, neat_config_text: str, task, arena_spec: 
                 elif state.best_result is None or best.fitness > state.best_result["fitness"]:
                     state.best_result = dataclasses.asdict(best)
                 eta = (generations - gen - 1) * state.wall_s / len(state.stats)
-                log(f"gen {gen:4d}  best {best.fitness:9.1f}  mean {mean:8.1f}  species {row['species']:2d}  "
+                log(f"gen {gen:4d}  best {best.fitness:9.3f}  mean {mean:8.3f}  species {row['species']:2d}  "
                     f"best: {best.steps} steps {best.collisions} coll {'GOAL' if best.reached else ''}  "
                     f"{dt:5.1f} s/gen  ETA {_fmt_eta(eta)}"
                     + (f"  champion {state.best_result['fitness']:.1f} over {state.best_result['generations_evaluated']} "
@@ -236,11 +241,30 @@ def _write_outputs(state: RunState, neat_config_text, task, arena_spec, seed, co
         "versions": {"snake-neat": __version__, "python": platform.python_version(), "neat-python": _version("neat-python"),
                      "pybullet": _version("pybullet"), "numpy": numpy.__version__},
         "machine": {"cpus": __import__("os").cpu_count(), "platform": platform.platform()},
+        **provenance(),
         **(run_info or {}),
     }
     genome_io.write_atomic(out_dir / "run.json", json.dumps(run, indent=1) + "\n")
     from snakeneat.train.plots import fitness_curve
     fitness_curve(state.stats, out_dir / "fitness.png")
+
+
+def provenance() -> dict:
+    """What run.json records of where a run came from: the git commit of the code (and whether
+    the tree had uncommitted changes) and a lock of every installed package."""
+    import subprocess
+    from importlib.metadata import distributions
+
+    root = Path(__file__).resolve().parents[1]
+    try:
+        commit = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True,
+                                timeout=10).stdout.strip() or None
+        dirty = bool(subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+                                    capture_output=True, text=True, timeout=10).stdout.strip())
+    except OSError:
+        commit, dirty = None, None
+    lock = sorted({f"{d.metadata['Name']}=={d.version}" for d in distributions() if d.metadata["Name"]}, key=str.lower)
+    return {"git": {"commit": commit, "uncommitted_changes": dirty}, "packages": lock}
 
 
 def _version(dist: str) -> str:

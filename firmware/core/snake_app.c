@@ -1,8 +1,6 @@
 #include "snake_app.h"
 
-#include "snake_bus.h"
-
-#define SNAKE_ALL_SEGMENTS ((((uint64_t)1) << SNAKE_APP_SEGMENTS) - 1u)
+#define SNAKE_ALL_SEGMENTS (~(uint64_t)0 >> (64u - SNAKE_APP_SEGMENTS)) /* 1 to 64 segments */
 
 static const char *const snake_result_names[SNAKE_RESULT_COUNT] = {
     [SNAKE_OK] = "ok",
@@ -40,16 +38,23 @@ void snake_app_init(snake_app_t *app, const snake_port_t *port)
     app->state = (uint8_t)SNAKE_STATE_RUNNING;
 }
 
+/* Send ``len`` bytes (a pack function's result: negative when it failed) as frame ``id``. */
 static void snake_send(snake_app_t *app, uint32_t id, const uint8_t *data, int len)
 {
     snake_frame_t f;
     uint8_t i;
+    if (len < 0 || len > 8) {
+        app->faults.tx_failures++;
+        return;
+    }
     f.id = id;
     f.len = (uint8_t)len;
     for (i = 0u; i < 8u; i++) {
         f.data[i] = i < f.len ? data[i] : 0u;
     }
-    app->port->send(app->port->ctx, &f);
+    if (app->port->send(app->port->ctx, &f) != 0) {
+        app->faults.tx_failures++;
+    }
 }
 
 /* SERVO_CMD_A, SERVO_CMD_B, then CTRL_STATUS for scan ``seq``. */
@@ -91,9 +96,29 @@ static void snake_open_scan(snake_app_t *app, uint8_t seq)
     }
     app->had[0] = app->have;
     app->open = 1u;
+    app->seen_any = 1u;
     app->seq = seq;
     app->have = 0u;
     app->heading_ok = 0u;
+    app->goal_ok = 0u;
+}
+
+typedef enum { SNAKE_SEQ_OPEN, SNAKE_SEQ_NEW, SNAKE_SEQ_LATE } snake_seq_t;
+
+/* Where a frame of scan ``seq`` belongs: the scan being assembled, a new scan, or an earlier
+ * scan (a late frame: up to SNAKE_APP_LATE_WINDOW behind the newest scan opened, or that
+ * scan itself once it is closed). A bigger jump back is a restarted sequence: a new scan. */
+static snake_seq_t snake_classify(const snake_app_t *app, uint8_t seq)
+{
+    uint8_t behind;
+    if (!app->seen_any) {
+        return SNAKE_SEQ_NEW;
+    }
+    behind = (uint8_t)(app->seq - seq);
+    if (behind == 0u) {
+        return app->open ? SNAKE_SEQ_OPEN : SNAKE_SEQ_LATE;
+    }
+    return behind <= SNAKE_APP_LATE_WINDOW ? SNAKE_SEQ_LATE : SNAKE_SEQ_NEW;
 }
 
 /* Whether every segment missing from the open scan came in one of the MAX_SEGMENT_AGE scans
@@ -113,13 +138,20 @@ static snake_result_t snake_on_segment(snake_app_t *app, const uint8_t *data)
     struct snake_bus_lidar_seg_t m;
     uint64_t bit;
     uint16_t base;
-    (void)snake_bus_lidar_seg_unpack(&m, data, 8u);
+    (void)snake_bus_lidar_seg_unpack(&m, data, SNAKE_BUS_LIDAR_SEG_LENGTH);
     if (m.seg_idx >= SNAKE_APP_SEGMENTS) {
         app->faults.bad_value++;
         return SNAKE_ERR_RANGE;
     }
-    if (!app->open || m.scan_seq != app->seq) {
+    switch (snake_classify(app, m.scan_seq)) {
+    case SNAKE_SEQ_LATE:
+        app->faults.stale_frame++; /* never written into the scan being assembled */
+        return SNAKE_ERR_STALE_FRAME;
+    case SNAKE_SEQ_NEW:
         snake_open_scan(app, m.scan_seq);
+        break;
+    default:
+        break;
     }
     bit = ((uint64_t)1) << m.seg_idx;
     if ((app->have & bit) != 0u) {
@@ -137,13 +169,28 @@ static snake_result_t snake_on_segment(snake_app_t *app, const uint8_t *data)
 static snake_result_t snake_on_heading(snake_app_t *app, const uint8_t *data)
 {
     struct snake_bus_body_heading_t m;
-    (void)snake_bus_body_heading_unpack(&m, data, 3u);
-    if (!app->open || m.scan_seq != app->seq) {
+    (void)snake_bus_body_heading_unpack(&m, data, SNAKE_BUS_BODY_HEADING_LENGTH);
+    if (snake_classify(app, m.scan_seq) != SNAKE_SEQ_OPEN) {
         app->faults.stale_frame++;
         return SNAKE_ERR_STALE_FRAME;
     }
     app->heading = m.heading;
     app->heading_ok = 1u;
+    return SNAKE_OK;
+}
+
+static snake_result_t snake_on_goal(snake_app_t *app, const uint8_t *data)
+{
+    struct snake_bus_goal_vector_t m;
+    (void)snake_bus_goal_vector_unpack(&m, data, SNAKE_BUS_GOAL_VECTOR_LENGTH);
+    if (snake_classify(app, m.scan_seq) != SNAKE_SEQ_OPEN) {
+        app->faults.stale_frame++;
+        return SNAKE_ERR_STALE_FRAME;
+    }
+    app->goal.bearing = m.bearing;
+    app->goal.distance_mm = m.distance;
+    app->goal.head_yaw = m.head_yaw;
+    app->goal_ok = 1u;
     return SNAKE_OK;
 }
 
@@ -172,9 +219,9 @@ static snake_result_t snake_on_tick(snake_app_t *app, const uint8_t *data)
     struct snake_bus_sim_tick_t m;
     uint32_t begin;
     uint8_t i;
-    (void)snake_bus_sim_tick_unpack(&m, data, 6u);
+    (void)snake_bus_sim_tick_unpack(&m, data, SNAKE_BUS_SIM_TICK_LENGTH);
     app->faults.ticks++;
-    if ((m.flags & 1u) != 0u) {  /* first tick of an episode */
+    if ((m.flags & SNAKE_BUS_SIM_TICK_FLAGS_EPISODE_START_CHOICE) != 0u) {
         snake_ctrl_init(&app->ctrl);
         app->computed_any = 0u;
         app->bad_ticks = 0u;
@@ -197,9 +244,9 @@ static snake_result_t snake_on_tick(snake_app_t *app, const uint8_t *data)
         snake_fault_tick(app, m.scan_seq);
         return SNAKE_ERR_STALE_TICK;
     }
-    if (app->have != SNAKE_ALL_SEGMENTS || !app->heading_ok) {
+    if (app->have != SNAKE_ALL_SEGMENTS || !app->heading_ok || (SNAKE_NEEDS_GOAL && !app->goal_ok)) {
         app->faults.incomplete_tick++;
-        if (!app->heading_ok || !snake_scan_fillable(app)) {
+        if (!app->heading_ok || (SNAKE_NEEDS_GOAL && !app->goal_ok) || !snake_scan_fillable(app)) {
             app->open = 0u;
             snake_fault_tick(app, m.scan_seq);
             return SNAKE_ERR_INCOMPLETE_SCAN;
@@ -209,7 +256,7 @@ static snake_result_t snake_on_tick(snake_app_t *app, const uint8_t *data)
         app->faults.skipped_scans++;
     }
     begin = app->port->cost_begin(app->port->ctx);
-    snake_ctrl_step(&app->ctrl, app->ranges, app->heading, app->last_cmd);
+    snake_ctrl_step(&app->ctrl, app->ranges, app->heading, &app->goal, app->last_cmd);
     app->last_cost = app->port->cost_end(app->port->ctx, begin);
     app->faults.computed++;
     app->computed_any = 1u;
@@ -231,6 +278,9 @@ snake_result_t snake_app_on_frame(snake_app_t *app, const snake_frame_t *frame)
     case SNAKE_BUS_BODY_HEADING_FRAME_ID:
         expected = SNAKE_BUS_BODY_HEADING_LENGTH;
         break;
+    case SNAKE_BUS_GOAL_VECTOR_FRAME_ID:
+        expected = SNAKE_BUS_GOAL_VECTOR_LENGTH;
+        break;
     case SNAKE_BUS_SIM_TICK_FRAME_ID:
         expected = SNAKE_BUS_SIM_TICK_LENGTH;
         break;
@@ -250,6 +300,8 @@ snake_result_t snake_app_on_frame(snake_app_t *app, const snake_frame_t *frame)
         return snake_on_segment(app, frame->data);
     case SNAKE_BUS_BODY_HEADING_FRAME_ID:
         return snake_on_heading(app, frame->data);
+    case SNAKE_BUS_GOAL_VECTOR_FRAME_ID:
+        return snake_on_goal(app, frame->data);
     case SNAKE_BUS_SIM_TICK_FRAME_ID:
         return snake_on_tick(app, frame->data);
     default:

@@ -2,25 +2,31 @@
  * snake_app: the application core of the snake controller, the same C on host and target.
  *
  * It turns bus frames into control steps: assembles a scan from the 40 LIDAR_SEG frames of
- * one scan_seq and the BODY_HEADING of the same scan, and on SIM_TICK runs the exported
- * controller and sends SERVO_CMD_A, SERVO_CMD_B and CTRL_STATUS. No OS calls, no heap, no
- * stdio: the port (host or mcu) injects how frames are sent and how cost is measured.
+ * one scan_seq, the BODY_HEADING and (for a controller of the nav input set) the GOAL_VECTOR
+ * of the same scan, and on SIM_TICK runs the exported controller and sends SERVO_CMD_A,
+ * SERVO_CMD_B and CTRL_STATUS. No OS calls, no heap, no stdio: the port (host or mcu)
+ * injects how frames are sent and how cost is measured.
  *
  * Bad traffic never crashes it and never commands garbage. Each fault has a reaction and a
  * counter:
  *   unknown identifier, wrong length, segment index > 39     ignored, frame fault
  *   duplicate segment                                         first one kept, frame fault
- *   heading or segment of another scan than the one open      ignored, frame fault
+ *   segment, heading or goal of an earlier scan (scan_seq      ignored, frame fault: a late
+ *     1..SNAKE_APP_LATE_WINDOW behind the newest opened, or     frame never changes the scan
+ *     the newest once computed)                                 being assembled
+ *   heading or goal of a scan that is not open                ignored, frame fault
  *   tick for a scan missing segments, each of them            computed, the missing segments
  *     received in one of the last SNAKE_APP_MAX_SEGMENT_AGE   keep their last ranges (the
  *     scans of this episode                                   body moves under 5 cm in two
  *                                                             scans), scan fault
- *   tick for an incomplete scan otherwise, or a stale scan    hold the last command for
- *                                                             SNAKE_APP_HOLD_TICKS ticks, then
- *                                                             a safe stop (all joints 0: a
+ *   tick for an incomplete scan otherwise (or without its     hold the last command for
+ *     heading, or its goal vector where the controller needs   SNAKE_APP_HOLD_TICKS ticks, then
+ *     it), or a stale scan                                      a safe stop (all joints 0: a
  *                                                             straight body), scan fault
  *   tick whose scan_seq skips one or more scans               computed, scan fault
  *   ESTOP                                                     straight body, latched
+ *   a frame the port fails to send, or one that cannot be     counted (tx_failures)
+ *     packed
  * Every command sent is inside +-SNAKE_SERVO_LIMIT_COUNTS.
  */
 #ifndef SNAKE_APP_H
@@ -29,14 +35,20 @@
 #include <stdint.h>
 
 #include "controller.h"
+#include "snake_bus.h"
+#include "snake_bus_layout.h"
 
-#define SNAKE_APP_SEGMENTS 40u
-#define SNAKE_APP_RANGES_PER_SEGMENT 3u
+#define SNAKE_APP_SEGMENTS SNAKE_BUS_LIDAR_SEGMENTS
+#define SNAKE_APP_RANGES_PER_SEGMENT SNAKE_BUS_LIDAR_RANGES_PER_SEGMENT
 #define SNAKE_APP_HOLD_TICKS 1u
 #define SNAKE_APP_MAX_SEGMENT_AGE 2u   /* scans a missing segment's last ranges stay usable */
+#define SNAKE_APP_LATE_WINDOW 2u       /* a frame this many scans behind is late, not a new scan */
 
 #if SNAKE_APP_SEGMENTS * SNAKE_APP_RANGES_PER_SEGMENT != SNAKE_RANGES
-#error "40 LIDAR_SEG frames of 3 ranges must carry exactly the controller's inputs"
+#error "the DBC's LIDAR_SEG frames must carry exactly the controller's ranges"
+#endif
+#if SNAKE_APP_SEGMENTS > 64
+#error "a scan's segments are tracked in a uint64_t mask: at most 64 LIDAR_SEG frames a scan"
 #endif
 
 typedef struct {
@@ -45,11 +57,11 @@ typedef struct {
     uint8_t data[8];
 } snake_frame_t;
 
-/* What a port provides. cost_begin/cost_end measure one control step in the port's unit
- * (microseconds on the host, instructions on the target). */
+/* What a port provides. send returns 0 when the frame went out; cost_begin/cost_end measure
+ * one control step in the port's unit (microseconds on the host, instructions on the target). */
 typedef struct {
     void *ctx;
-    void (*send)(void *ctx, const snake_frame_t *frame);
+    int (*send)(void *ctx, const snake_frame_t *frame);
     uint32_t (*cost_begin)(void *ctx);
     uint32_t (*cost_end)(void *ctx, uint32_t begin);
 } snake_port_t;
@@ -67,11 +79,12 @@ typedef enum {
     SNAKE_RESULT_COUNT
 } snake_result_t;
 
+/* CTRL_STATUS state values: the DBC's VAL_ table, through the generated codec. */
 typedef enum {
-    SNAKE_STATE_RUNNING = 0,
-    SNAKE_STATE_HOLDING = 1,
-    SNAKE_STATE_SAFE_STOP = 2,
-    SNAKE_STATE_ESTOP = 3
+    SNAKE_STATE_RUNNING = SNAKE_BUS_CTRL_STATUS_STATE_RUNNING_CHOICE,
+    SNAKE_STATE_HOLDING = SNAKE_BUS_CTRL_STATUS_STATE_HOLDING_CHOICE,
+    SNAKE_STATE_SAFE_STOP = SNAKE_BUS_CTRL_STATUS_STATE_SAFE_STOP_CHOICE,
+    SNAKE_STATE_ESTOP = SNAKE_BUS_CTRL_STATUS_STATE_ESTOP_CHOICE
 } snake_state_t;
 
 typedef struct {
@@ -80,7 +93,7 @@ typedef struct {
     uint32_t bad_value;
     uint32_t duplicate_segment;
     uint32_t stale_frame;
-    uint32_t incomplete_tick;  /* ticks of scans missing a segment or the heading */
+    uint32_t incomplete_tick;  /* ticks of scans missing a segment, the heading or the goal */
     uint32_t stale_tick;
     uint32_t skipped_scans;
     uint32_t holds;
@@ -88,6 +101,7 @@ typedef struct {
     uint32_t estops;
     uint32_t ticks;
     uint32_t computed;
+    uint32_t tx_failures;      /* frames the port could not send, or that could not be packed */
 } snake_faults_t;
 
 typedef struct {
@@ -98,8 +112,11 @@ typedef struct {
     uint64_t had[SNAKE_APP_MAX_SEGMENT_AGE]; /* `have` of the scans before, newest first */
     uint8_t open;            /* a scan is being assembled */
     uint8_t seq;             /* its scan_seq */
+    uint8_t seen_any;        /* a scan has been opened since init */
     uint8_t heading_ok;
     int16_t heading;
+    uint8_t goal_ok;
+    snake_goal_t goal;
     uint8_t computed_any;
     uint8_t last_seq;        /* scan_seq of the last tick */
     uint8_t bad_ticks;       /* consecutive faulty ticks */

@@ -2,15 +2,16 @@
  * controller.c: exported by snake-export 0.1.0; do not edit, re-export.
  * genome sha256 a7b60e347a76c15dda3ed2eaf097a10eae507580ccf1e0482e324822315c08b1 (key 1703, 27 nodes, 1216 connections)
  * NEAT config sha256 ed64338dbfdb651c66634379decd6ada19d227fb1cad1e900fe977606c2ed135
- * task config sha256 67a8b826972b1bf7c9ac3ecf970028fb251d29538d263aeb7a303e39d34192ba
+ * task config sha256 4b7b491948d28a8544ab3c7971e883f54adc14af74847a9648942862988f094a
  * tool snake-export 0.1.0
  * command snake-export ../models/paper/best.pkl --fold-affine -o generated/controller.c
  *
  * Network: 120 inputs, 2 outputs, 27 nodes, 1216 connections, folded to y = A x + c.
- * Evaluation is table-driven (one record per node, one source index and one weight per
- * connection, in neat-python's order): 6 bytes a connection against about 16 for
- * straight-line Thumb-2 code. Build with -ffp-contract=off: contracting a * b + c into an
- * FMA changes the float32 result, and controller_twin.py computes exactly what this does.
+ * Evaluation is the folded affine form: the genome is affine (identity nodes, sum
+ * aggregation), so its nodes compose into one 2 x 120 matrix and an offset, evaluated
+ * row by row as a running float32 sum from the offset, in input order.
+ * Build with -ffp-contract=off: contracting a * b + c into an FMA changes the float32
+ * result, and controller_twin.py computes exactly what this does.
  */
 #include "controller.h"
 
@@ -172,7 +173,7 @@ void snake_net_eval(const float in[], float out[])
     }
 }
 
-/* Gait and deployment contract, from the training config (alpha 0.6, delta 0.523599, phi0 on all). */
+/* Gait and deployment contract, from the training config (alpha 0.6, delta 0.523599, phi0 on all; input set paper). */
 #define SNAKE_MAX_RANGE_MM 5000u
 #define SNAKE_INPUT_SCALE 0.000199999995f    /* 1 / max range, per mm */
 #define SNAKE_MAP_A 0.5f
@@ -198,9 +199,10 @@ void snake_ctrl_init(snake_ctrl_t *ctrl)
     ctrl->phi0 = 0.0f;
 }
 
-void snake_ctrl_inputs(const uint16_t ranges_mm[SNAKE_RANGES], float in[SNAKE_NET_INPUTS])
+void snake_ctrl_inputs(const uint16_t ranges_mm[SNAKE_RANGES], const snake_goal_t *goal, float in[SNAKE_NET_INPUTS])
 {
     uint16_t i;
+    (void)goal; /* input set paper: the rays only */
     for (i = 0u; i < SNAKE_RANGES; i++) {
         uint16_t mm = ranges_mm[i] < SNAKE_MAX_RANGE_MM ? ranges_mm[i] : (uint16_t)SNAKE_MAX_RANGE_MM;
         in[i] = 1.0f - (float)mm * SNAKE_INPUT_SCALE;
@@ -208,14 +210,15 @@ void snake_ctrl_inputs(const uint16_t ranges_mm[SNAKE_RANGES], float in[SNAKE_NE
 }
 
 void snake_ctrl_step(snake_ctrl_t *ctrl, const uint16_t ranges_mm[SNAKE_RANGES], int16_t heading,
-                     int16_t servo[SNAKE_JOINTS])
+                     const snake_goal_t *goal, int16_t servo[SNAKE_JOINTS])
 {
     float in[SNAKE_NET_INPUTS];
     float out[SNAKE_NET_OUTPUTS];
-    float omega, phi0, h, offset, target, q;
+    float omega, phi0, offset, target, q;
+    float h;
     int32_t counts;
     uint16_t i;
-    snake_ctrl_inputs(ranges_mm, in);
+    snake_ctrl_inputs(ranges_mm, goal, in);
     snake_net_eval(in, out);
     for (i = 0u; i < SNAKE_NET_OUTPUTS; i++) {
         if (out[i] != out[i]) {

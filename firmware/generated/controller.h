@@ -2,7 +2,7 @@
  * controller.h: controller exported by snake-export 0.1.0.
  * genome sha256 a7b60e347a76c15dda3ed2eaf097a10eae507580ccf1e0482e324822315c08b1 (key 1703, 27 nodes, 1216 connections)
  * NEAT config sha256 ed64338dbfdb651c66634379decd6ada19d227fb1cad1e900fe977606c2ed135
- * task config sha256 67a8b826972b1bf7c9ac3ecf970028fb251d29538d263aeb7a303e39d34192ba
+ * task config sha256 4b7b491948d28a8544ab3c7971e883f54adc14af74847a9648942862988f094a
  * tool snake-export 0.1.0
  * command snake-export ../models/paper/best.pkl --fold-affine -o generated/controller.c
  *
@@ -26,6 +26,15 @@ void snake_net_eval(const float in[], float out[]);
 
 #define SNAKE_RANGES 120
 #define SNAKE_JOINTS 8
+#define SNAKE_NEEDS_GOAL 0  /* input set paper: GOAL_VECTOR unused */
+
+/* GOAL_VECTOR: the goal's bearing and the head's yaw, both relative to the body heading
+ * (int16, 1e-4 rad, anticlockwise), and the goal's distance (uint16 mm, 0xFFFF = beyond). */
+typedef struct {
+    int16_t bearing;
+    uint16_t distance_mm;
+    int16_t head_yaw;
+} snake_goal_t;
 
 /* Controller state: owned by the caller, set up by snake_ctrl_init. */
 typedef struct {
@@ -36,11 +45,12 @@ typedef struct {
 
 void snake_ctrl_init(snake_ctrl_t *ctrl);
 
-/* The network's inputs from the ranges: proximity 1 - min(mm, max) / max, in float32. */
-void snake_ctrl_inputs(const uint16_t ranges_mm[SNAKE_RANGES], float in[SNAKE_NET_INPUTS]);
+/* The network's inputs from the ranges:
+ * proximity 1 - min(mm, max) / max, in float32 (goal unused). */
+void snake_ctrl_inputs(const uint16_t ranges_mm[SNAKE_RANGES], const snake_goal_t *goal, float in[SNAKE_NET_INPUTS]);
 
-/* One control step of 83.3 ms: ranges in, servo counts out. */
+/* One control step of 83.3 ms: ranges, heading in, servo counts out. */
 void snake_ctrl_step(snake_ctrl_t *ctrl, const uint16_t ranges_mm[SNAKE_RANGES], int16_t heading,
-                     int16_t servo[SNAKE_JOINTS]);
+                     const snake_goal_t *goal, int16_t servo[SNAKE_JOINTS]);
 
 #endif /* SNAKE_CONTROLLER_H */

@@ -2,7 +2,7 @@
 
 genome sha256 a7b60e347a76c15dda3ed2eaf097a10eae507580ccf1e0482e324822315c08b1 (key 1703, 27 nodes, 1216 connections)
 NEAT config sha256 ed64338dbfdb651c66634379decd6ada19d227fb1cad1e900fe977606c2ed135
-task config sha256 67a8b826972b1bf7c9ac3ecf970028fb251d29538d263aeb7a303e39d34192ba
+task config sha256 4b7b491948d28a8544ab3c7971e883f54adc14af74847a9648942862988f094a
 tool snake-export 0.1.0
 command snake-export ../models/paper/best.pkl --fold-affine -o generated/controller.c
 
@@ -170,22 +170,27 @@ def net_eval(inputs):
         out.append(s)
     return out
 
+# The training task this controller was exported for (its sha256 is in the provenance):
+# the simulator side of snake-sil runs this task.
+TASK_JSON = '{"collision": {"separation_s": 1.0}, "episode": {"goal_radius_eval_m": 0.5, "goal_radius_train_m": 0.5, "max_collisions": 6, "max_steps": 20000, "no_progress_min_m": 0.2, "no_progress_window_steps": 120}, "fitness": {"beta_c": 3.0, "beta_p": 20.0, "epsilon_m": 0.005, "gamma": 20.0, "goal_bonus": 2000.0, "lambda_live": 0.05, "x_max_m": 3.5, "x_min_m": -0.5}, "gait": {"alpha_rad": 0.6, "delta_rad": 0.5235987755982988, "offset_joints": "all", "offset_scale": 0.3}, "head_angle": {"max_deg": 45.0, "override_phi0": 1.0}, "inputs": {"goal_range_m": 5.0, "sectors": 24, "set": "paper"}, "lidar": {"backend": "analytic", "max_range_m": 5.0, "mount_height_m": 0.1}, "mapping": {"a": 0.5, "b": 2.0, "phi0_slew": 0.0, "tau": 3.0}, "physics": {"control_period_s": 0.08333333333333333, "gravity_m_s2": 9.81, "physics_hz": 60, "routing_step_s": 0.01, "solver_iterations": 25}}'
+INPUT_SET = "paper"
 MAX_RANGE_MM = 5000
 SERVO_LIMIT = 7853
 JOINT_PHASE = [_f(p) for p in (0.0, 0.52359879, 1.04719758, 1.57079637, 2.09439516, 2.61799383, 3.14159274, 3.66519141,)]
 
 
-def inputs_from_ranges(ranges_mm):
-    """snake_ctrl_inputs of the C: proximity 1 - min(mm, max) * scale, in float32."""
+def inputs_from_sensors(ranges_mm, goal=None):
+    """snake_ctrl_inputs of the C: proximity 1 - min(mm, max) * scale, in float32 (goal unused)."""
     return [_f(1.0 - _f(float(min(int(mm), MAX_RANGE_MM)) * _F_INPUT_SCALE)) for mm in ranges_mm]
 
 
 class Controller:
-    """The controller layer of the C: ``step(ranges_mm, heading) -> servo counts``.
+    """The controller layer of the C: ``step(ranges_mm, heading, goal) -> servo counts``.
 
+    ``goal`` is GOAL_VECTOR's (bearing, distance mm, head yaw), unused by this input set.
     ``net`` replaces this file's network by another that computes the same bits (the
     trainer's vectorised evaluation of a folded network); ``step(..., inputs=)`` takes the
-    network inputs precomputed the way ``inputs_from_ranges`` computes them.
+    network inputs precomputed the way this file computes them.
     """
 
     def __init__(self, net=None):
@@ -194,11 +199,11 @@ class Controller:
         self.omega = 0.0
         self.phi0 = 0.0
 
-    def step(self, ranges_mm, heading, inputs=None):
+    def step(self, ranges_mm, heading, goal=None, inputs=None):
         if len(ranges_mm) != 120:
             raise ValueError("step takes 120 ranges, not %d" % len(ranges_mm))
         if inputs is None:
-            inputs = inputs_from_ranges(ranges_mm)
+            inputs = inputs_from_sensors(ranges_mm)
         o = [0.0 if v != v else v for v in self.net(inputs)]
         omega = _f(_F_MAP_A + _f(_F_MAP_B * _f(1.0 / _f(1.0 + expf(-_f(o[0] / _F_MAP_TAU))))))
         phi0 = tanhf(_f(o[1] / _F_MAP_TAU))

@@ -321,6 +321,111 @@ bool snake_bus_body_heading_scan_seq_is_in_phys_range(double value)
     return ((value >= 0.0) && (value <= 255.0));
 }
 
+int snake_bus_goal_vector_pack(
+    uint8_t *dst_p,
+    const struct snake_bus_goal_vector_t *src_p,
+    size_t size)
+{
+    uint16_t bearing;
+    uint16_t head_yaw;
+
+    if (size < 7u) {
+        return (-EINVAL);
+    }
+
+    memset(&dst_p[0], 0, 7);
+
+    bearing = (uint16_t)src_p->bearing;
+    dst_p[0] |= pack_left_shift_u16(bearing, 0u, 0xffu);
+    dst_p[1] |= pack_right_shift_u16(bearing, 8u, 0xffu);
+    dst_p[2] |= pack_left_shift_u16(src_p->distance, 0u, 0xffu);
+    dst_p[3] |= pack_right_shift_u16(src_p->distance, 8u, 0xffu);
+    head_yaw = (uint16_t)src_p->head_yaw;
+    dst_p[4] |= pack_left_shift_u16(head_yaw, 0u, 0xffu);
+    dst_p[5] |= pack_right_shift_u16(head_yaw, 8u, 0xffu);
+    dst_p[6] |= pack_left_shift_u8(src_p->scan_seq, 0u, 0xffu);
+
+    return (7);
+}
+
+int snake_bus_goal_vector_unpack(
+    struct snake_bus_goal_vector_t *dst_p,
+    const uint8_t *src_p,
+    size_t size)
+{
+    uint16_t bearing;
+    uint16_t head_yaw;
+
+    if (size < 7u) {
+        return (-EINVAL);
+    }
+
+    bearing = unpack_right_shift_u16(src_p[0], 0u, 0xffu);
+    bearing |= unpack_left_shift_u16(src_p[1], 8u, 0xffu);
+    dst_p->bearing = (int16_t)bearing;
+    dst_p->distance = unpack_right_shift_u16(src_p[2], 0u, 0xffu);
+    dst_p->distance |= unpack_left_shift_u16(src_p[3], 8u, 0xffu);
+    head_yaw = unpack_right_shift_u16(src_p[4], 0u, 0xffu);
+    head_yaw |= unpack_left_shift_u16(src_p[5], 8u, 0xffu);
+    dst_p->head_yaw = (int16_t)head_yaw;
+    dst_p->scan_seq = unpack_right_shift_u8(src_p[6], 0u, 0xffu);
+
+    return (0);
+}
+
+int snake_bus_goal_vector_init(struct snake_bus_goal_vector_t *msg_p)
+{
+    if (msg_p == NULL) return -1;
+
+    memset(msg_p, 0, sizeof(struct snake_bus_goal_vector_t));
+
+    return 0;
+}
+
+bool snake_bus_goal_vector_bearing_is_in_range(int16_t value)
+{
+    return (value >= -32767);
+}
+
+bool snake_bus_goal_vector_bearing_is_in_phys_range(double value)
+{
+    return ((value >= -3.2767) && (value <= 3.2767));
+}
+
+bool snake_bus_goal_vector_distance_is_in_range(uint16_t value)
+{
+    (void)value;
+
+    return (true);
+}
+
+bool snake_bus_goal_vector_distance_is_in_phys_range(double value)
+{
+    return ((value >= 0.0) && (value <= 65535.0));
+}
+
+bool snake_bus_goal_vector_head_yaw_is_in_range(int16_t value)
+{
+    return (value >= -32767);
+}
+
+bool snake_bus_goal_vector_head_yaw_is_in_phys_range(double value)
+{
+    return ((value >= -3.2767) && (value <= 3.2767));
+}
+
+bool snake_bus_goal_vector_scan_seq_is_in_range(uint8_t value)
+{
+    (void)value;
+
+    return (true);
+}
+
+bool snake_bus_goal_vector_scan_seq_is_in_phys_range(double value)
+{
+    return ((value >= 0.0) && (value <= 255.0));
+}
+
 int snake_bus_servo_cmd_a_pack(
     uint8_t *dst_p,
     const struct snake_bus_servo_cmd_a_t *src_p,

@@ -48,6 +48,7 @@ extern "C" {
 #define SNAKE_BUS_ESTOP_FRAME_ID (0x10u)
 #define SNAKE_BUS_SIM_TICK_FRAME_ID (0x80u)
 #define SNAKE_BUS_BODY_HEADING_FRAME_ID (0x90u)
+#define SNAKE_BUS_GOAL_VECTOR_FRAME_ID (0xa0u)
 #define SNAKE_BUS_SERVO_CMD_A_FRAME_ID (0x100u)
 #define SNAKE_BUS_SERVO_CMD_B_FRAME_ID (0x101u)
 #define SNAKE_BUS_CTRL_STATUS_FRAME_ID (0x180u)
@@ -57,6 +58,7 @@ extern "C" {
 #define SNAKE_BUS_ESTOP_LENGTH (1u)
 #define SNAKE_BUS_SIM_TICK_LENGTH (6u)
 #define SNAKE_BUS_BODY_HEADING_LENGTH (3u)
+#define SNAKE_BUS_GOAL_VECTOR_LENGTH (7u)
 #define SNAKE_BUS_SERVO_CMD_A_LENGTH (8u)
 #define SNAKE_BUS_SERVO_CMD_B_LENGTH (8u)
 #define SNAKE_BUS_CTRL_STATUS_LENGTH (8u)
@@ -66,6 +68,7 @@ extern "C" {
 #define SNAKE_BUS_ESTOP_IS_EXTENDED (0)
 #define SNAKE_BUS_SIM_TICK_IS_EXTENDED (0)
 #define SNAKE_BUS_BODY_HEADING_IS_EXTENDED (0)
+#define SNAKE_BUS_GOAL_VECTOR_IS_EXTENDED (0)
 #define SNAKE_BUS_SERVO_CMD_A_IS_EXTENDED (0)
 #define SNAKE_BUS_SERVO_CMD_B_IS_EXTENDED (0)
 #define SNAKE_BUS_CTRL_STATUS_IS_EXTENDED (0)
@@ -75,12 +78,27 @@ extern "C" {
 
 
 /* Signal choices. */
+#define SNAKE_BUS_SIM_TICK_FLAGS_NONE_CHOICE (0u)
+#define SNAKE_BUS_SIM_TICK_FLAGS_EPISODE_START_CHOICE (1u)
 
+#define SNAKE_BUS_GOAL_VECTOR_DISTANCE_BEYOND_CHOICE (65535u)
+
+#define SNAKE_BUS_CTRL_STATUS_STATE_RUNNING_CHOICE (0u)
+#define SNAKE_BUS_CTRL_STATUS_STATE_HOLDING_CHOICE (1u)
+#define SNAKE_BUS_CTRL_STATUS_STATE_SAFE_STOP_CHOICE (2u)
+#define SNAKE_BUS_CTRL_STATUS_STATE_ESTOP_CHOICE (3u)
+
+#define SNAKE_BUS_LIDAR_SEG_RANGE0_NO_RETURN_CHOICE (65535u)
+
+#define SNAKE_BUS_LIDAR_SEG_RANGE1_NO_RETURN_CHOICE (65535u)
+
+#define SNAKE_BUS_LIDAR_SEG_RANGE2_NO_RETURN_CHOICE (65535u)
 
 /* Frame Names. */
 #define SNAKE_BUS_ESTOP_NAME "ESTOP"
 #define SNAKE_BUS_SIM_TICK_NAME "SIM_TICK"
 #define SNAKE_BUS_BODY_HEADING_NAME "BODY_HEADING"
+#define SNAKE_BUS_GOAL_VECTOR_NAME "GOAL_VECTOR"
 #define SNAKE_BUS_SERVO_CMD_A_NAME "SERVO_CMD_A"
 #define SNAKE_BUS_SERVO_CMD_B_NAME "SERVO_CMD_B"
 #define SNAKE_BUS_CTRL_STATUS_NAME "CTRL_STATUS"
@@ -93,6 +111,10 @@ extern "C" {
 #define SNAKE_BUS_SIM_TICK_FLAGS_NAME "flags"
 #define SNAKE_BUS_BODY_HEADING_HEADING_NAME "heading"
 #define SNAKE_BUS_BODY_HEADING_SCAN_SEQ_NAME "scan_seq"
+#define SNAKE_BUS_GOAL_VECTOR_BEARING_NAME "bearing"
+#define SNAKE_BUS_GOAL_VECTOR_DISTANCE_NAME "distance"
+#define SNAKE_BUS_GOAL_VECTOR_HEAD_YAW_NAME "head_yaw"
+#define SNAKE_BUS_GOAL_VECTOR_SCAN_SEQ_NAME "scan_seq"
 #define SNAKE_BUS_SERVO_CMD_A_JOINT0_NAME "joint0"
 #define SNAKE_BUS_SERVO_CMD_A_JOINT1_NAME "joint1"
 #define SNAKE_BUS_SERVO_CMD_A_JOINT2_NAME "joint2"
@@ -178,6 +200,49 @@ struct snake_bus_body_heading_t {
      * Offset: 0
      */
     int16_t heading;
+
+    /**
+     * Range: 0..255 (0..255 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t scan_seq;
+};
+
+/**
+ * Signals in message GOAL_VECTOR.
+ *
+ * Where the goal is, from localisation or a beacon sensor, for controllers of the nav input set; sent before SIM_TICK.
+ *
+ * All signal values are as on the CAN bus.
+ */
+struct snake_bus_goal_vector_t {
+    /**
+     * Bearing of the goal from the head, relative to the body heading, anticlockwise positive.
+     *
+     * Range: -32767..32767 (-3.2767..3.2767 rad)
+     * Scale: 0.0001
+     * Offset: 0
+     */
+    int16_t bearing;
+
+    /**
+     * Distance of the goal from the head; 0xFFFF = beyond 65.534 m.
+     *
+     * Range: 0..65535 (0..65535 mm)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint16_t distance;
+
+    /**
+     * Yaw of the head relative to the body heading (from the joint angles or a head IMU): turns the head-frame rays into the body frame.
+     *
+     * Range: -32767..32767 (-3.2767..3.2767 rad)
+     * Scale: 0.0001
+     * Offset: 0
+     */
+    int16_t head_yaw;
 
     /**
      * Range: 0..255 (0..255 -)
@@ -615,6 +680,131 @@ bool snake_bus_body_heading_scan_seq_is_in_range(uint8_t value);
  * @return true if in range, false otherwise.
  */
 bool snake_bus_body_heading_scan_seq_is_in_phys_range(double value);
+
+/**
+ * Pack message GOAL_VECTOR.
+ *
+ * @param[out] dst_p Buffer to pack the message into.
+ * @param[in] src_p Data to pack.
+ * @param[in] size Size of dst_p.
+ *
+ * @return Size of packed data, or negative error code.
+ */
+int snake_bus_goal_vector_pack(
+    uint8_t *dst_p,
+    const struct snake_bus_goal_vector_t *src_p,
+    size_t size);
+
+/**
+ * Unpack message GOAL_VECTOR.
+ *
+ * @param[out] dst_p Object to unpack the message into.
+ * @param[in] src_p Message to unpack.
+ * @param[in] size Size of src_p.
+ *
+ * @return zero(0) or negative error code.
+ */
+int snake_bus_goal_vector_unpack(
+    struct snake_bus_goal_vector_t *dst_p,
+    const uint8_t *src_p,
+    size_t size);
+
+/**
+ * Init message fields to default values from GOAL_VECTOR.
+ *
+ * @param[in] msg_p Message to init.
+ *
+ * @return zero(0) on success or (-1) in case of nullptr argument.
+ */
+int snake_bus_goal_vector_init(struct snake_bus_goal_vector_t *msg_p);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool snake_bus_goal_vector_bearing_is_in_range(int16_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool snake_bus_goal_vector_bearing_is_in_phys_range(double value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool snake_bus_goal_vector_distance_is_in_range(uint16_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool snake_bus_goal_vector_distance_is_in_phys_range(double value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool snake_bus_goal_vector_head_yaw_is_in_range(int16_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool snake_bus_goal_vector_head_yaw_is_in_phys_range(double value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool snake_bus_goal_vector_scan_seq_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool snake_bus_goal_vector_scan_seq_is_in_phys_range(double value);
 
 /**
  * Pack message SERVO_CMD_A.

@@ -25,7 +25,7 @@
 
 static int snake_fd = -1;
 
-static void host_send(void *ctx, const snake_frame_t *f)
+static int host_send(void *ctx, const snake_frame_t *f)
 {
     struct can_frame cf;
     (void)ctx;
@@ -33,10 +33,8 @@ static void host_send(void *ctx, const snake_frame_t *f)
     cf.can_id = f->id & CAN_SFF_MASK;
     cf.can_dlc = f->len;
     memcpy(cf.data, f->data, 8u);
-    if (write(snake_fd, &cf, sizeof(cf)) != (ssize_t)sizeof(cf)) {
-        /* the peer is gone or the bus is full: the harness sees the missing frame */
-        return;
-    }
+    /* a short write: the peer is gone or the bus is full; the core counts it */
+    return write(snake_fd, &cf, sizeof(cf)) == (ssize_t)sizeof(cf) ? 0 : -1;
 }
 
 static uint32_t host_now_us(void *ctx)

@@ -8,6 +8,7 @@
 #include "controller.h"
 #include "semihost.h"
 #include "snake_app.h"
+#include "snake_bus.h"
 #include "vectors.h"
 
 /* An empty, never-inlined function: its address in the instruction log marks region edges. */
@@ -50,10 +51,54 @@ static uint32_t snake_no_cost_end(void *ctx, uint32_t begin)
     return begin;
 }
 
-static void snake_discard(void *ctx, const snake_frame_t *frame)
+static int snake_discard(void *ctx, const snake_frame_t *frame)
 {
     (void)ctx;
     (void)frame;
+    return 0;
+}
+
+#define SNAKE_SCAN_FRAMES (SNAKE_APP_SEGMENTS + 3u) /* segments, heading, goal, tick */
+
+static void snake_frame(snake_frame_t *f, uint32_t id, int len)
+{
+    f->id = id;
+    f->len = len < 0 ? 0u : (uint8_t)len; /* a failed pack sends an empty frame: counted as a bad length */
+}
+
+/* One scan of vector ``vi`` as the bus carries it, packed with the generated codec. */
+static void snake_scan_frames(snake_frame_t frames[SNAKE_SCAN_FRAMES], const snake_vector_in_t *vi, uint8_t seq)
+{
+    struct snake_bus_lidar_seg_t seg;
+    struct snake_bus_body_heading_t heading;
+    struct snake_bus_goal_vector_t goal;
+    struct snake_bus_sim_tick_t tick;
+    uint8_t k;
+    for (k = 0u; k < SNAKE_APP_SEGMENTS; k++) {
+        seg.seg_idx = k;
+        seg.range0 = vi->ranges[SNAKE_APP_RANGES_PER_SEGMENT * k];
+        seg.range1 = vi->ranges[SNAKE_APP_RANGES_PER_SEGMENT * k + 1u];
+        seg.range2 = vi->ranges[SNAKE_APP_RANGES_PER_SEGMENT * k + 2u];
+        seg.scan_seq = seq;
+        snake_frame(&frames[k], SNAKE_BUS_LIDAR_SEG_FRAME_ID,
+                    snake_bus_lidar_seg_pack(frames[k].data, &seg, sizeof(frames[k].data)));
+    }
+    heading.heading = vi->heading;
+    heading.scan_seq = seq;
+    snake_frame(&frames[k], SNAKE_BUS_BODY_HEADING_FRAME_ID,
+                snake_bus_body_heading_pack(frames[k].data, &heading, sizeof(frames[k].data)));
+    k++;
+    goal.bearing = vi->goal.bearing;
+    goal.distance = vi->goal.distance_mm;
+    goal.head_yaw = vi->goal.head_yaw;
+    goal.scan_seq = seq;
+    snake_frame(&frames[k], SNAKE_BUS_GOAL_VECTOR_FRAME_ID,
+                snake_bus_goal_vector_pack(frames[k].data, &goal, sizeof(frames[k].data)));
+    k++;
+    tick.sim_time_us = 0u;
+    tick.scan_seq = seq;
+    tick.flags = SNAKE_BUS_SIM_TICK_FLAGS_EPISODE_START_CHOICE;
+    snake_frame(&frames[k], SNAKE_BUS_SIM_TICK_FRAME_ID, snake_bus_sim_tick_pack(frames[k].data, &tick, sizeof(frames[k].data)));
 }
 
 int main(void)
@@ -61,7 +106,7 @@ int main(void)
     static snake_ctrl_t ctrl;
     static snake_app_t app;
     snake_port_t port = { 0, snake_discard, snake_no_cost, snake_no_cost_end };
-    static snake_frame_t frames[42];
+    static snake_frame_t frames[SNAKE_SCAN_FRAMES];
     float in[SNAKE_NET_INPUTS];
     float out[SNAKE_NET_OUTPUTS];
     int16_t servo[SNAKE_JOINTS];
@@ -72,9 +117,9 @@ int main(void)
         const snake_vector_in_t *vi = &snake_vector_in[step];
         const snake_vector_out_t *vo = &snake_vector_out[step];
         uint32_t ok = 1u;
-        snake_ctrl_inputs(vi->ranges, in);
+        snake_ctrl_inputs(vi->ranges, &vi->goal, in);
         snake_net_eval(in, out);
-        snake_ctrl_step(&ctrl, vi->ranges, vi->heading, servo);
+        snake_ctrl_step(&ctrl, vi->ranges, vi->heading, &vi->goal, servo);
         for (j = 0u; j < SNAKE_NET_OUTPUTS; j++) {
             ok &= (uint32_t)(snake_bits(out[j]) == vo->out_bits[j]);
         }
@@ -96,33 +141,21 @@ int main(void)
 #endif
 
     /* Marked regions for instruction counting: 0 empty, 1 the network, 2 one controller step,
-     * 3 one whole scan through the core (40 LIDAR_SEG, BODY_HEADING, SIM_TICK: decode,
-     * assemble, step, pack and send the three replies). */
-    snake_ctrl_inputs(snake_vector_in[2].ranges, in);
+     * 3 one whole scan through the core (40 LIDAR_SEG, BODY_HEADING, GOAL_VECTOR, SIM_TICK:
+     * decode, assemble, step, pack and send the three replies). */
+    snake_ctrl_inputs(snake_vector_in[2].ranges, &snake_vector_in[2].goal, in);
     snake_mark(0u); /* region 0: nothing, the markers' own cost */
     snake_mark(0u);
     snake_mark(1u);
     snake_net_eval(in, out);
     snake_mark(1u);
     snake_mark(2u);
-    snake_ctrl_step(&ctrl, snake_vector_in[2].ranges, snake_vector_in[2].heading, servo);
+    snake_ctrl_step(&ctrl, snake_vector_in[2].ranges, snake_vector_in[2].heading, &snake_vector_in[2].goal, servo);
     snake_mark(2u);
     snake_app_init(&app, &port);
-    for (j = 0u; j < 42u; j++) {
-        snake_frame_t *f = &frames[j];
-        f->id = j < 40u ? 0x200u : (j == 40u ? 0x090u : 0x080u);
-        f->len = j < 40u ? 8u : (j == 40u ? 3u : 6u);
-        f->data[0] = (uint8_t)(j < 40u ? j : 0u); /* segment index; heading low byte; time */
-        f->data[1] = 0x10u;
-        f->data[2] = j == 40u ? 7u : 0x20u;       /* the heading's scan_seq is 7 */
-        f->data[3] = 0u;
-        f->data[4] = j == 41u ? 7u : 0x30u;       /* the tick's scan_seq is 7 */
-        f->data[5] = j == 41u ? 1u : 0u;          /* first tick of an episode */
-        f->data[6] = 0u;
-        f->data[7] = 7u;                          /* the segments' scan_seq */
-    }
+    snake_scan_frames(frames, &snake_vector_in[2], 7u);
     snake_mark(3u);
-    for (j = 0u; j < 42u; j++) {
+    for (j = 0u; j < SNAKE_SCAN_FRAMES; j++) {
         (void)snake_app_on_frame(&app, &frames[j]);
     }
     snake_mark(3u);

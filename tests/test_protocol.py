@@ -1,0 +1,76 @@
+"""The evaluation protocol: seed ranges apart from training and selection, Wilson intervals
+on known counts, the same results in any number of workers, the command as a user runs it."""
+
+import json
+
+import pytest
+
+from conftest import run_cli
+from snakeneat.train import protocol, seeds
+from snakeneat.train.evaluate import start_offsets
+
+
+def test_seed_ranges_are_disjoint():
+    seeds.check_disjoint()
+    report = protocol.plan(2, 200, 50, "report")
+    select = protocol.plan(2, 200, 50, "select")
+    assert {e.seed for e in report} <= set(seeds.REPORT_EPISODES)
+    assert {e.seed for e in select} <= set(seeds.SELECT_EPISODES)
+    assert not {e.seed for e in report} & {e.seed for e in select}
+    assert len({(e.controller, e.seed) for e in report}) == len(report)  # no episode twice
+    report_layouts = {e.arena for e in report if e.arena != "paper"}
+    assert report_layouts == {f"random:{k}" for k in range(1, 51)}
+    assert not report_layouts & {e.arena for e in select}
+    # training: episodes keyed by the generation, layouts from random:100000 up
+    train = {seeds.train_episode(g, li, i) for g in range(1000) for li in range(4) for i in range(12)}
+    assert not train & set(seeds.REPORT_EPISODES) and not train & set(seeds.SELECT_EPISODES)
+    assert min(seeds.train_layouts(0, 10)) > max(seeds.SELECT_LAYOUTS)
+    assert start_offsets(3, 5, nominal=False) != start_offsets(3, 6, nominal=False)
+
+
+@pytest.mark.parametrize("k,n,lo,hi", [(0, 10, 0.0, 0.2775), (5, 10, 0.2366, 0.7634), (10, 10, 0.7225, 1.0),
+                                        (24, 100, 0.1669, 0.3323), (99, 100, 0.9455, 0.9982)])
+def test_wilson_interval_on_known_counts(k, n, lo, hi):
+    got = protocol.wilson(k, n)
+    assert got == pytest.approx((lo, hi), abs=5e-4)
+
+
+def test_parallel_equals_serial():
+    specs = ["straight", "gap"]
+    serial = protocol.run(specs, starts=2, layouts=1, workers=1)
+    parallel = protocol.run(specs, starts=2, layouts=1, workers=2)
+    assert serial == parallel
+    assert len(serial) == 2 * (5 * 2 + 1)
+    rows = protocol.summarise(serial, specs)
+    assert {r["condition"] for r in rows} == {c.name for c in protocol.CONDITIONS}
+    for r in rows:
+        assert r["success"] + r["collision_failures"] + r["timeouts"] == r["episodes"]
+
+
+def test_representative_runs_are_the_median_success_and_a_typical_failure():
+    rs = [{"controller": 0, "condition": 0, "reached_goal": ok, "failure": f, "steps": s, "seed": k}
+          for k, (ok, f, s) in enumerate([(True, None, 900), (True, None, 1000), (True, None, 1100),
+                                           (False, "collisions", 400), (False, "collisions", 600),
+                                           (False, "timeout", 2000)])]
+    picks = protocol.representative(rs, 0)
+    assert picks["median success"]["steps"] == 1000
+    assert picks["typical failure (collisions)"]["steps"] == 400
+
+
+def test_protocol_command(tmp_path):
+    r = run_cli("snake-eval", "protocol", "straight", "--starts", "1", "--layouts", "1", "--workers", "1",
+                "--seeds", "select", "--out", str(tmp_path), "--json")
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(r.stdout)
+    assert doc["seeds"] == "select" and len(doc["rows"]) == len(protocol.CONDITIONS)
+    assert "| straight | nominal" in (tmp_path / "protocol.md").read_text()
+    assert (tmp_path / "protocol.png").read_bytes()[:4] == b"\x89PNG"
+    assert len(json.loads((tmp_path / "protocol.json").read_text())["episodes"]) == 6
+
+
+@pytest.mark.parametrize("args,message", [(["nosuch.pkl"], "no such file"), (["straight", "--starts", "0"], "at least 1"),
+                                          (["straight", "--layouts", "51"], "at most 50")])
+def test_protocol_bad_input(args, message):
+    r = run_cli("snake-eval", "protocol", *args)
+    assert r.returncode == 2
+    assert message in r.stderr.strip().splitlines()[-1]

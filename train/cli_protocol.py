@@ -1,0 +1,94 @@
+"""snake-eval protocol: the evaluation protocol (train/protocol.py) for one or more controllers."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+from snakeneat.train import arena as arena_mod
+from snakeneat.train import genome_io, plots, protocol
+from snakeneat.train.env import SnakeEnv
+from snakeneat.train.episode import run_episode
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="snake-eval protocol", description=protocol.__doc__.split("\n\n")[0],
+                                 epilog="Conditions: " + "; ".join(f"{c.name}: {c.what}" for c in protocol.CONDITIONS))
+    ap.add_argument("controllers", nargs="+",
+                    help="best.pkl / best.json, a baseline (straight, reactive, gap) or twin:PATH; each runs every episode")
+    ap.add_argument("--seeds", choices=["report", "select"], default="report",
+                    help="report: the held-out range every published figure uses (default); select: the range for "
+                         "choosing and tuning controllers")
+    ap.add_argument("--starts", type=int, default=200, help="episodes per paper condition (default: 200)")
+    ap.add_argument("--layouts", type=int, default=50, help="random layouts, one episode each (default: 50)")
+    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="worker processes (default: all cores)")
+    ap.add_argument("--out", type=Path, default=Path("out/protocol"),
+                    help="folder: protocol.md, protocol.json, protocol.png, representative runs (default: out/protocol)")
+    ap.add_argument("--json", action="store_true", help="one JSON object on stdout, progress on stderr")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    args = build_parser().parse_args(argv)
+    err = lambda s: print(s, file=sys.stderr, flush=True)  # noqa: E731
+    if args.starts < 1 or args.layouts < 1 or args.workers < 1:
+        err("snake-eval protocol: error: --starts, --layouts and --workers must be at least 1")
+        return 2
+    try:
+        for spec in args.controllers:
+            protocol.load(spec)
+        protocol.plan(1, 1, args.layouts, args.seeds)
+    except (ValueError, OSError) as e:
+        err(f"snake-eval protocol: error: {e}")
+        return 2
+    t0 = time.perf_counter()
+    n = len(protocol.plan(len(args.controllers), args.starts, args.layouts, args.seeds))
+    err(f"snake-eval protocol: {len(args.controllers)} controller(s), {n} episodes on {args.workers} worker(s), {args.seeds} seeds")
+
+    def progress(done, total):
+        dt = time.perf_counter() - t0
+        err(f"  {done}/{total} episodes, {dt:.0f} s, ETA {dt / done * (total - done):.0f} s")
+
+    results = protocol.run(args.controllers, args.starts, args.layouts, args.seeds, args.workers, progress)
+    rows = protocol.summarise(results, args.controllers)
+    command = "snake-eval protocol " + " ".join(argv)
+    md = protocol.table(rows, command, args.seeds)
+    out = args.out
+    genome_io.write_atomic(out / "protocol.md", md)
+    plots.protocol_rates(rows, out / "protocol.png")
+    figures = {}
+    for ci, spec in enumerate(args.controllers):
+        picks = protocol.representative(results, ci)
+        if picks:
+            name = Path(spec).parent.name if Path(spec).suffix in (".pkl", ".json") else spec.replace(":", "-").replace("/", "_")
+            figures[spec] = str(out / f"representative-{name}.png")
+            _draw_representative(spec, picks, Path(figures[spec]))
+    doc = {"command": command, "seeds": args.seeds, "wall_s": round(time.perf_counter() - t0, 1), "rows": rows,
+           "representative": {s: str(p) for s, p in figures.items()}, "episodes": results}
+    genome_io.write_atomic(out / "protocol.json", json.dumps(doc, indent=1) + "\n")
+    if args.json:
+        print(json.dumps({k: v for k, v in doc.items() if k != "episodes"}))
+    else:
+        print(md)
+    err(f"snake-eval protocol: wrote {out}/protocol.md, protocol.json, protocol.png in {doc['wall_s']:.0f} s")
+    return 0
+
+
+def _draw_representative(spec: str, picks: dict, path: Path) -> None:
+    """The chosen episodes again, recorded (episodes are deterministic), on one figure."""
+    controller, task = protocol.load(spec)
+    layout = arena_mod.load_layout("paper")
+    env = SnakeEnv(layout, task, goal_radius="eval")
+    cond = protocol.CONDITIONS[0]
+    paths = {}
+    for label, r in picks.items():
+        m, trace = run_episode(env, controller, seed=r["seed"], record=True,
+                               start_offset=protocol.start_offset(r["seed"], cond.jitter))
+        paths[f"{label}: seed {r['seed']}, {m['steps']} steps, {m['collisions']} collisions"] = trace.head_xy
+    env.close()
+    plots.trajectory(layout, paths, path, title=f"{spec}\n{cond.what}: representative runs")

@@ -1,0 +1,246 @@
+"""The evaluation protocol: how every figure of a controller is measured from now on.
+
+``snake-eval protocol CONTROLLER... [--seeds report|select]`` runs each controller on the
+same episodes of six conditions and reports, per condition, the success rate with its
+Wilson 95% interval, failures by collision and by timeout, the share of collision-free
+runs, and mean collisions and steps of the successful runs and of all runs:
+
+| condition | arena | start jitter | sensing |
+| --- | --- | --- | --- |
+| ``nominal`` | paper | +-2 cm, +-2 deg | exact |
+| ``hard-starts`` | paper | +-10 cm, +-10 deg | exact |
+| ``range-noise`` | paper | +-2 cm, +-2 deg | Gaussian range noise, 10 mm |
+| ``layouts`` | random:1 to random:50 (report), one episode each | +-2 cm, +-2 deg | exact |
+| ``loss-1%`` | paper | +-2 cm, +-2 deg | 1% of LIDAR_SEG frames lost, filled as the firmware does |
+| ``loss-5%`` | paper | +-2 cm, +-2 deg | 5% lost |
+
+Every episode has its own seed (start pose, noise, losses), from ``seeds.REPORT_EPISODES``
+(``--seeds report``, the default) or ``seeds.SELECT_EPISODES`` (``--seeds select``, for
+choosing and tuning; its layouts are random:60000 and up). No training run uses either
+range (``train/seeds.py``), so a controller is never reported on the episodes it was chosen
+on. Losses are applied by ``frame_loss.FrameLoss``, which tests/test_frame_loss.py holds to
+the firmware over the bus; a baseline that outputs (omega, phi0) goes through the same
+scan assembly (``CommandLoss``). Episodes run in worker processes; the results are the same
+in any order and number of workers.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import multiprocessing as mp
+import statistics
+
+import numpy as np
+
+from snakeneat.train import arena as arena_mod
+from snakeneat.train import config as task_mod
+from snakeneat.train import genome_io, seeds
+from snakeneat.train.baselines import BASELINES
+from snakeneat.train.env import SnakeEnv
+from snakeneat.train.episode import run_episode
+from snakeneat.train.frame_loss import CommandLoss, FrameLoss
+from snakeneat.train.neat_controller import NeatController
+
+Z95 = 1.959963984540054
+
+
+@dataclasses.dataclass(frozen=True)
+class Condition:
+    name: str
+    what: str
+    jitter: tuple[float, float] = (0.02, 2.0)  # metres, degrees
+    range_noise_mm: float = 0.0
+    drop_rate: float = 0.0
+    layouts: bool = False  # one episode in each of the protocol's random layouts, else paper
+
+
+CONDITIONS = (
+    Condition("nominal", "paper, starts +-2 cm / +-2 deg"),
+    Condition("hard-starts", "paper, starts +-10 cm / +-10 deg", jitter=(0.10, 10.0)),
+    Condition("range-noise", "paper, LiDAR range noise 10 mm", range_noise_mm=10.0),
+    Condition("layouts", "unseen random layouts, one start each", layouts=True),
+    Condition("loss-1%", "paper, 1% of LIDAR_SEG frames lost", drop_rate=0.01),
+    Condition("loss-5%", "paper, 5% of LIDAR_SEG frames lost", drop_rate=0.05),
+)
+CONDITION_STRIDE = 100_000  # episode seeds of condition c: base + c * stride + episode
+
+
+def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
+    """The Wilson score interval of k successes in n trials."""
+    if n == 0:
+        return 0.0, 1.0
+    p = k / n
+    denom = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+@dataclasses.dataclass(frozen=True)
+class Episode:
+    controller: int  # index into the spec list
+    condition: int  # index into CONDITIONS
+    index: int
+    seed: int
+    arena: str
+
+
+def plan(n_controllers: int, starts: int, layouts: int, which: str) -> list[Episode]:
+    """Every episode of the protocol, in a fixed order."""
+    base = {"report": seeds.REPORT_EPISODES, "select": seeds.SELECT_EPISODES}[which].start
+    layout_seeds = {"report": seeds.REPORT_LAYOUTS, "select": seeds.SELECT_LAYOUTS}[which]
+    if layouts > len(layout_seeds):
+        raise ValueError(f"at most {len(layout_seeds)} layouts in the {which} range")
+    out = []
+    for ci in range(n_controllers):
+        for k, cond in enumerate(CONDITIONS):
+            count = layouts if cond.layouts else starts
+            for i in range(count):
+                arena = f"random:{layout_seeds[i]}" if cond.layouts else "paper"
+                out.append(Episode(ci, k, i, base + k * CONDITION_STRIDE + i, arena))
+    return out
+
+
+def start_offset(seed: int, jitter: tuple[float, float]) -> tuple[float, float, float]:
+    rng = np.random.default_rng(seed)
+    m, deg = jitter
+    return float(rng.uniform(-m, m)), float(rng.uniform(-m, m)), float(rng.uniform(-deg, deg))
+
+
+# -- controllers, built once per worker -------------------------------------------------------
+
+def load(spec: str):
+    """(controller, task) for a spec: a best.pkl / best.json, a baseline name, or twin:PATH."""
+    if spec in BASELINES:
+        cls = BASELINES[spec]
+        return cls(), task_mod.load_task(getattr(cls, "TASK", "paper"))
+    if spec.startswith("twin:"):
+        from snakeneat.export.twin_loader import TwinController, twin_task
+        c = TwinController(spec[5:])
+        return c, task_mod.from_dict(twin_task(c.module), spec)
+    genome, neat_config, _text, task_dict, _arena = genome_io.load_controller(spec)
+    task = task_mod.resolve_task(None, task_dict, spec)
+    return NeatController(genome, neat_config, task), task
+
+
+_W: dict = {}
+
+
+def _init(specs: list[str]) -> None:
+    _W["specs"] = specs
+    _W["loaded"] = {}
+    _W["envs"] = {}
+
+
+def _run(ep: Episode) -> dict:
+    spec = _W["specs"][ep.controller]
+    if spec not in _W["loaded"]:
+        _W["loaded"][spec] = load(spec)
+    controller, task = _W["loaded"][spec]
+    cond = CONDITIONS[ep.condition]
+    key = (spec, ep.arena, cond.range_noise_mm)
+    env = _W["envs"].get(key)
+    if env is None:
+        for old in [k for k in _W["envs"] if k[0] == spec and k[1] != "paper"]:
+            _W["envs"].pop(old).close()  # one random layout at a time
+        env = _W["envs"][key] = SnakeEnv(arena_mod.load_layout(ep.arena), task, goal_radius="eval",
+                                         range_noise_mm=cond.range_noise_mm)
+    if cond.drop_rate:
+        lossy = FrameLoss if hasattr(controller, "step_counts") else CommandLoss
+        ctrl = lossy(controller, cond.drop_rate, ep.seed)
+    else:
+        ctrl = controller
+    m, _ = run_episode(env, ctrl, seed=ep.seed, start_offset=start_offset(ep.seed, cond.jitter))
+    failure = None
+    if not m["reached_goal"]:
+        failure = "collisions" if m["collisions"] > task.episode.max_collisions else "timeout"
+    return {"controller": ep.controller, "condition": ep.condition, "index": ep.index, "seed": ep.seed, "arena": ep.arena,
+            "reached_goal": m["reached_goal"], "failure": failure, "steps": m["steps"], "collisions": m["collisions"],
+            "final_distance_m": m["final_distance_m"]}
+
+
+def run(specs: list[str], starts: int, layouts: int, which: str = "report", workers: int = 1, progress=None) -> list[dict]:
+    """Every episode's outcome, in plan order (the same for any number of workers)."""
+    for spec in specs:
+        load(spec)  # fail here, on one line, before any worker starts
+    episodes = plan(len(specs), starts, layouts, which)
+    out = []
+    if workers <= 1:
+        _init(specs)
+        results = map(_run, episodes)
+    else:
+        pool = mp.get_context("spawn").Pool(workers, initializer=_init, initargs=(specs,))
+        results = pool.imap(_run, episodes, chunksize=4)
+    try:
+        for k, r in enumerate(results):
+            out.append(r)
+            if progress and ((k + 1) % 25 == 0 or k + 1 == len(episodes)):
+                progress(k + 1, len(episodes))
+    finally:
+        if workers > 1:
+            pool.terminate()
+            pool.join()
+        else:
+            for env in _W.get("envs", {}).values():
+                env.close()
+    return out
+
+
+def summarise(results: list[dict], specs: list[str]) -> list[dict]:
+    """One row per controller and condition."""
+    rows = []
+    for ci, spec in enumerate(specs):
+        for k, cond in enumerate(CONDITIONS):
+            rs = [r for r in results if r["controller"] == ci and r["condition"] == k]
+            if not rs:
+                continue
+            ok = [r for r in rs if r["reached_goal"]]
+            lo, hi = wilson(len(ok), len(rs))
+            rows.append({
+                "controller": spec, "condition": cond.name, "what": cond.what, "episodes": len(rs),
+                "success": len(ok), "success_rate": len(ok) / len(rs), "wilson95": [lo, hi],
+                "collision_failures": sum(r["failure"] == "collisions" for r in rs),
+                "timeouts": sum(r["failure"] == "timeout" for r in rs),
+                "collision_free": sum(r["collisions"] == 0 for r in ok),
+                "collisions_mean_success": statistics.fmean(r["collisions"] for r in ok) if ok else None,
+                "steps_mean_success": statistics.fmean(r["steps"] for r in ok) if ok else None,
+                "collisions_mean_all": statistics.fmean(r["collisions"] for r in rs),
+                "steps_mean_all": statistics.fmean(r["steps"] for r in rs),
+            })
+    return rows
+
+
+def _f(v, fmt):
+    return "-" if v is None else format(v, fmt)
+
+
+def table(rows: list[dict], command: str, which: str) -> str:
+    lines = [f"Made by `{command}` (seeds: {which} range, train/seeds.py).", "",
+             "| controller | condition | success (95% interval) | collision failures | timeouts | collision-free "
+             "successes | collisions: successes / all | steps: successes / all |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for r in rows:
+        lo, hi = r["wilson95"]
+        lines.append(
+            f"| {r['controller']} | {r['condition']}: {r['what']} | {r['success']}/{r['episodes']} = "
+            f"{100 * r['success_rate']:.1f}% ({100 * lo:.1f}-{100 * hi:.1f}%) | {r['collision_failures']} | {r['timeouts']} | "
+            f"{r['collision_free']} | {_f(r['collisions_mean_success'], '.2f')} / {r['collisions_mean_all']:.2f} | "
+            f"{_f(r['steps_mean_success'], '.0f')} / {r['steps_mean_all']:.0f} |")
+    return "\n".join(lines) + "\n"
+
+
+def representative(results: list[dict], controller: int, condition: int = 0) -> dict:
+    """The episodes a figure should show: the successful run of median steps, and a typical
+    failure (of the most common failure kind, median steps among them)."""
+    rs = [r for r in results if r["controller"] == controller and r["condition"] == condition]
+    out = {}
+    ok = sorted((r for r in rs if r["reached_goal"]), key=lambda r: (r["steps"], r["seed"]))
+    if ok:
+        out["median success"] = ok[(len(ok) - 1) // 2]
+    bad = [r for r in rs if not r["reached_goal"]]
+    if bad:
+        kind = statistics.mode(r["failure"] for r in bad)
+        same = sorted((r for r in bad if r["failure"] == kind), key=lambda r: (r["steps"], r["seed"]))
+        out[f"typical failure ({kind})"] = same[(len(same) - 1) // 2]
+    return out
