@@ -8,38 +8,40 @@ import os
 import platform
 import sys
 
+from snakeneat.cli_options import fail, parents
+
+
+DEFAULT_MODEL = "models/paper/best.pkl"
+
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="snake-bench", description=__doc__)
     sub = ap.add_subparsers(dest="what", required=True)
-    sim = sub.add_parser("sim", help="paper-style simulation path against the training path; gait speed per physics rate")
+    common = parents(json=True)
+    sim = sub.add_parser("sim", parents=common, help="paper-style simulation path against the training path; gait speed per physics rate")
     sim.add_argument("--steps", type=int, default=200, help="control steps per path (default: 200)")
     sim.add_argument("--seed", type=int, default=1, help="seed of the paper-config genome that drives both paths")
     sim.add_argument("--repeats", type=int, default=3, help="interleaved repeats of each path; the best counts (default: 3)")
-    mcu = sub.add_parser("mcu", help="flash, RAM and instructions of the controller on the Cortex-M4F under QEMU")
-    mcu.add_argument("--model", default="models/paper/best.pkl", help="trained controller (default: models/paper/best.pkl)")
-    fold = sub.add_parser("fold", help="the folded network against the unfolded one: output deviation and episode outcome")
-    fold.add_argument("--model", default="models/paper/best.pkl", help="trained controller (default: models/paper/best.pkl)")
+    mcu = sub.add_parser("mcu", parents=common, help="flash, RAM and instructions of the controller on the Cortex-M4F under QEMU")
+    mcu.add_argument("--model", default=DEFAULT_MODEL, help=f"trained controller (default: {DEFAULT_MODEL})")
+    fold = sub.add_parser("fold", parents=common, help="the folded network against the unfolded one: output deviation and episode outcome")
+    fold.add_argument("--model", default=DEFAULT_MODEL, help=f"trained controller (default: {DEFAULT_MODEL})")
     fold.add_argument("--arena", default="paper", help="layout of the episode (default: paper)")
-    sil = sub.add_parser("sil", help="snake-sil against the twin in the simulator: steps per second, bus round trip")
+    sil = sub.add_parser("sil", parents=common, help="snake-sil against the twin in the simulator: steps per second, bus round trip")
     sil.add_argument("--steps", type=int, default=300, help="control steps of each run (default: 300)")
-    breed = sub.add_parser("breed", help="breeding with neat-python's crossover against the fixed one: time and equality")
+    breed = sub.add_parser("breed", parents=common, help="breeding with neat-python's crossover against the fixed one: time and equality")
     breed.add_argument("--generations", type=int, default=3, help="generations bred by each (default: 3)")
     breed.add_argument("--seed", type=int, default=1, help="seed of both populations (default: 1)")
-    for p in (sim, mcu, fold, sil, breed):
-        p.add_argument("--json", action="store_true", help="one JSON object on stdout, progress on stderr")
     args = ap.parse_args(argv)
     log = (lambda s: print(s, file=sys.stderr, flush=True))
     if args.what == "sim":
         if args.steps < 1 or args.repeats < 1:
-            print("snake-bench: error: --steps and --repeats must be at least 1", file=sys.stderr)
-            return 2
+            return fail("snake-bench", "--steps and --repeats must be at least 1")
         from snakeneat.bench import sim as bench_sim
         result = bench_sim.run(steps=args.steps, seed=args.seed, repeats=args.repeats, log=log)
     elif args.what == "breed":
         if args.generations < 1:
-            print("snake-bench: error: --generations must be at least 1", file=sys.stderr)
-            return 2
+            return fail("snake-bench", "--generations must be at least 1")
         from snakeneat.bench import breed as bench_breed
         result = bench_breed.run(generations=args.generations, seed=args.seed, log=log)
     elif args.what == "sil":
@@ -47,8 +49,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             result = bench_sil.run(steps=args.steps, log=log)
         except (RuntimeError, ValueError, OSError) as e:
-            print(f"snake-bench: error: {e} (build the firmware: make -C firmware)", file=sys.stderr)
-            return 2
+            return fail("snake-bench", f"{e} (build the firmware: make -C firmware)")
     elif args.what == "fold":
         from pathlib import Path
 
@@ -56,8 +57,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             result = bench_fold.run(Path(args.model), args.arena, log=log)
         except (RuntimeError, ValueError, OSError) as e:
-            print(f"snake-bench: error: {e}", file=sys.stderr)
-            return 2
+            return fail("snake-bench", f"{e}")
     elif args.what == "mcu":
         from pathlib import Path
 
@@ -65,8 +65,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             result = bench_mcu.run(Path(args.model), log=log)
         except (bench_mcu.ToolMissing, RuntimeError, ValueError, OSError) as e:
-            print(f"snake-bench: error: {e}", file=sys.stderr)
-            return 2
+            return fail("snake-bench", f"{e}")
     result["machine"] = {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version()}
     if args.json:
         print(json.dumps(result))

@@ -12,10 +12,10 @@ from pathlib import Path
 
 from snakeneat.export.cli import main as export_main
 from snakeneat.export.twin_loader import TwinController
-from snakeneat.train import config as task_mod
-from snakeneat.train import genome_io
-from snakeneat.train.env import SnakeEnv
-from snakeneat.train.episode import run_episode
+from snakeneat import task as task_mod
+from snakeneat import genome_io
+from snakeneat.train.sim.env import SnakeEnv
+from snakeneat.train.sim.episode import run_episode
 
 
 class _Recording(TwinController):

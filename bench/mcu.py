@@ -11,6 +11,7 @@ startup, semihosting, the test vectors and main are left out.
 
 from __future__ import annotations
 
+import functools
 import re
 import shutil
 import subprocess
@@ -18,12 +19,18 @@ import tempfile
 from pathlib import Path
 
 from snakeneat.export.plan import build_plan
-from snakeneat.train import genome_io
+from snakeneat import genome_io
 
 ROOT = Path(__file__).resolve().parents[1]
 FIRMWARE = ROOT / "firmware"
-QEMU_ARGS = ["-M", "mps2-an386", "-cpu", "cortex-m4", "-display", "none", "-monitor", "none", "-serial", "none",
-             "-chardev", "stdio,id=sh0", "-semihosting-config", "enable=on,target=native,chardev=sh0"]
+
+
+@functools.cache
+def qemu_args() -> list[str]:
+    """How the image runs under qemu-system-arm: the firmware Makefile's QEMU_RUN, its one definition."""
+    r = subprocess.run(["make", "-s", "-C", str(FIRMWARE), "qemu-args"], capture_output=True, text=True, check=True)
+    return r.stdout.split()
+
 
 # what the controller's own flash and RAM are made of, by symbol name
 GROUPS = {
@@ -77,7 +84,7 @@ def count_instructions(elf: Path, workdir: Path) -> dict:
     nm = subprocess.run(["arm-none-eabi-nm", str(elf)], capture_output=True, text=True, check=True).stdout
     mark = next(int(line.split()[0], 16) for line in nm.splitlines() if line.endswith(" snake_mark"))
     log = workdir / "exec.log"
-    run = subprocess.run(["qemu-system-arm", *QEMU_ARGS, "-kernel", str(elf), "-singlestep", "-d", "exec,nochain", "-D", str(log)],
+    run = subprocess.run(["qemu-system-arm", *qemu_args(), "-kernel", str(elf), "-singlestep", "-d", "exec,nochain", "-D", str(log)],
                          capture_output=True, text=True, timeout=300, check=True)
     if "1 scan computed through the core" not in run.stdout:  # else region 3 counted a scan that was refused
         raise RuntimeError(f"the measured scan was not computed by the core: {run.stdout.strip()!r}")
@@ -111,7 +118,7 @@ def measure(model: Path, fold: bool, log=print) -> dict:
             raise RuntimeError("snake-export failed")
         build(ctrl, tmp / "build")
         elf = tmp / "build" / "mcu" / "snake_mcu.elf"
-        parity = subprocess.run(["qemu-system-arm", *QEMU_ARGS, "-kernel", str(elf)], capture_output=True, text=True, timeout=120)
+        parity = subprocess.run(["qemu-system-arm", *qemu_args(), "-kernel", str(elf)], capture_output=True, text=True, timeout=120)
         sizes = symbol_sizes(elf)
         counts = count_instructions(tmp / "build" / "mcu" / "snake_measure.elf", tmp)
     mode = "fold-affine" if fold else "table"

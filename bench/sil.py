@@ -14,9 +14,9 @@ from pathlib import Path
 from snakeneat.export.twin_loader import TwinController
 from snakeneat.hil_sim.harness import Faults, Harness
 from snakeneat.hil_sim.transport import open_link
-from snakeneat.train import config as task_mod
-from snakeneat.train.env import SnakeEnv
-from snakeneat.train.episode import run_episode
+from snakeneat import task as task_mod
+from snakeneat.train.sim.env import SnakeEnv
+from snakeneat.train.sim.episode import run_episode
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -13,8 +13,9 @@ from pathlib import Path
 from cantools.database.can.c_source import generate
 
 from snakeneat import bus
+from snakeneat.cli_options import EXIT_BAD_INPUT
 from snakeneat.bus import database
-from snakeneat.train.genome_io import write_atomic
+from snakeneat.genome_io import write_atomic
 
 NAME = "snake_bus"
 
@@ -43,7 +44,7 @@ def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
     if len(args) != 1:
         print("usage: python -m snakeneat.export.bus_codec OUT_DIR", file=sys.stderr)
-        return 2
+        return EXIT_BAD_INPUT
     for name, text in generate_codec().items():
         write_atomic(Path(args[0]) / name, text)
     return 0

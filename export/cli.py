@@ -10,11 +10,12 @@ import sys
 import tempfile
 from pathlib import Path
 
+from snakeneat.cli_options import fail
 from snakeneat import __version__, contract
 from snakeneat.export.generate import generate
 from snakeneat.export.plan import ExportError, build_plan, fold_affine
-from snakeneat.train import config as task_mod
-from snakeneat.train import genome_io
+from snakeneat import task as task_mod
+from snakeneat import genome_io
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -86,8 +87,7 @@ def main(argv: list[str] | None = None) -> int:
                               + ("" if task_dict else " (no task is stored with it: give --task)")
                               + ": or use --net-only")
     except (ValueError, OSError) as e:
-        print(f"snake-export: error: {e}", file=sys.stderr)
-        return 2
+        return fail("snake-export", f"{e}")
     if args.report:
         r = report(plan, args.fold_affine)
         print(json.dumps(r) if args.json else "\n".join(f"{k:22s} {v}" for k, v in r.items()))
@@ -109,8 +109,7 @@ def main(argv: list[str] | None = None) -> int:
                          task=task.to_dict(), net_only=args.net_only, folded=args.fold_affine)
         _write_all({c_path: files[c_path.name], h_path: files[h_path.name], twin_path: files[twin_path.name]})
     except (ValueError, OSError) as e:
-        print(f"snake-export: error: {e}", file=sys.stderr)
-        return 2
+        return fail("snake-export", f"{e}")
     print(f"snake-export: wrote {c_path}, {h_path}, {twin_path} ({plan.parameters} parameters, "
           f"{'folded' if args.fold_affine else 'table'} mode)", file=sys.stderr)
     return 0

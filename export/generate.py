@@ -126,7 +126,7 @@ def generate(plan: NetPlan, *, c_name: str, header_name: str, twin_name: str, pr
         if task is None:
             raise ValueError("a controller export needs the training task config")
         g, m, h, ph, li = task["gait"], task["mapping"], task["head_angle"], task["physics"], task["lidar"]
-        max_mm = round(li["max_range_m"] * 1000)
+        max_mm = round(li["max_range_m"] * contract.MM_PER_M)
         ctrl = {
             "INPUT_SCALE": float(contract.input_scale(max_mm)), "MAP_A": m["a"], "MAP_B": m["b"], "MAP_TAU": m["tau"],
             "HEADING_LSB": contract.HEADING_LSB_RAD, "HEAD_MAX": math.radians(h["max_deg"]),
@@ -138,7 +138,7 @@ def generate(plan: NetPlan, *, c_name: str, header_name: str, twin_name: str, pr
         head_rule = h["max_deg"] < 180.0  # 180 degrees: the rule is off
         slew = m.get("phi0_slew", 0.0) > 0.0
         if nav:
-            goal_mm = round(inputs["goal_range_m"] * 1000)
+            goal_mm = round(inputs["goal_range_m"] * contract.MM_PER_M)
             ctrl.update({"YAW_TO_RAYS": contract.HEADING_LSB_RAD / (contract.LIDAR_STEP_RAD * contract.LIDAR_USED_STRIDE),
                          "HALF_PI": math.pi / 2, "GOAL_SCALE": 1.0 / goal_mm})
             ctx.update({"sectors": inputs["sectors"], "rays_per_sector": contract.LIDAR_USED_RAYS // inputs["sectors"],

@@ -13,9 +13,10 @@ import struct
 import sys
 from pathlib import Path
 
+from snakeneat.cli_options import fail
 from snakeneat import contract
 from snakeneat.export.twin_loader import load_twin_module
-from snakeneat.train.genome_io import write_atomic
+from snakeneat.genome_io import write_atomic
 
 
 def render(twin, steps: int, seed: int) -> str:
@@ -58,8 +59,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         twin = load_twin_module(args.twin)
     except (OSError, ValueError) as e:
-        print(f"vectors: error: {e}", file=sys.stderr)
-        return 2
+        return fail("vectors", f"{e}")
     write_atomic(args.out, render(twin, args.steps, args.seed))
     return 0
 

@@ -28,7 +28,7 @@ MCU_SRC := $(CORE) port/mcu/startup.c port/mcu/main_mcu.c port/mcu/libc_min.c
 QEMU_RUN := -M mps2-an386 -cpu cortex-m4 -display none -monitor none -serial none \
 	-chardev stdio,id=sh0 -semihosting-config enable=on,target=native,chardev=sh0
 
-.PHONY: all host asan check mcu mcu-test generate check-arm clean
+.PHONY: all host asan check mcu mcu-test generate check-arm qemu-args clean
 
 all: host
 
@@ -78,6 +78,10 @@ mcu-test: mcu
 generate:
 	$(PYTHON) -m snakeneat.export.cli $(MODEL) --fold-affine -o generated/controller.c
 	$(PYTHON) -m snakeneat.export.bus_codec generated
+
+# the one definition of how the image runs under QEMU; snake-bench mcu reads it from here
+qemu-args:
+	@echo $(QEMU_RUN)
 
 clean:
 	rm -rf $(BUILD)

@@ -9,13 +9,14 @@ from pathlib import Path
 
 import can
 
+from snakeneat.cli_options import fail, parents
 from snakeneat.export.twin_loader import load_twin_module, twin_task
 from snakeneat.hil_sim.harness import Faults, FirmwareLost, Harness
 from snakeneat.hil_sim.transport import TransportError, open_link
-from snakeneat.train import arena as arena_mod
-from snakeneat.train import config as task_mod
-from snakeneat.train import plots
-from snakeneat.train.env import SnakeEnv
+from snakeneat.train.sim import arena as arena_mod
+from snakeneat import task as task_mod
+from snakeneat.train.sim import plots
+from snakeneat.train.sim.env import SnakeEnv
 
 DEFAULT_FIRMWARE = Path("firmware/build/host/snake_ctrl")
 DEFAULT_CONTROLLER = Path("firmware/generated")
@@ -36,11 +37,10 @@ def exported_task(controller_dir: Path, given: str | None) -> task_mod.TaskConfi
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="snake-sil", description=__doc__,
+    ap = argparse.ArgumentParser(prog="snake-sil", description=__doc__, parents=parents(arena="paper", seed=0, json=True),
                                  epilog="snake-sil loss-sweep --help: success rate under LiDAR frame loss over seeds")
     ap.add_argument("--can", default="auto", help="auto (vcan0 if it exists, else socketpair), socketpair, or a SocketCAN interface")
     ap.add_argument("--firmware", default=str(DEFAULT_FIRMWARE), help=f"host firmware binary (default: {DEFAULT_FIRMWARE}; make -C firmware)")
-    ap.add_argument("--arena", default="paper", help="paper, random:SEED or a layout file")
     ap.add_argument("--controller", type=Path, default=DEFAULT_CONTROLLER,
                     help=f"the exported controller the firmware was built from (default: {DEFAULT_CONTROLLER}): "
                          "the simulator runs its task and sends GOAL_VECTOR if its input set needs it")
@@ -53,13 +53,11 @@ def build_parser() -> argparse.ArgumentParser:
                     help="deliver SIM_TICK this late after its scan; past --deadline-ms it is a deadline miss and the tick "
                          "arrives after the next scan (a stale tick to the firmware)")
     ap.add_argument("--delay-rate", type=float, default=1.0, help="fraction of scans whose tick is delayed (default: 1, every one)")
-    ap.add_argument("--seed", type=int, default=0, help="seed of the fault injection and of the range noise")
     ap.add_argument("--start", default="0,0,0", metavar="DX,DY,DYAW",
                     help="start pose offset from the layout's start: metres, metres, degrees (default: 0,0,0)")
     ap.add_argument("--range-noise-mm", type=float, default=0.0, help="Gaussian LiDAR range noise in the simulator (mm)")
     ap.add_argument("--log", type=Path, default=Path("out/sil.log"), help="every frame, candump format (default: out/sil.log)")
     ap.add_argument("--plot", type=Path, default=Path("out/sil-trajectory.png"), help="trajectory PNG")
-    ap.add_argument("--json", action="store_true", help="one JSON object on stdout, progress on stderr")
     return ap
 
 
@@ -87,25 +85,21 @@ def run(args: argparse.Namespace, err) -> tuple[int, dict | None]:
     """One episode over the bus: (exit code, metrics); metrics is None when nothing ran."""
     for name in ("drop_rate", "corrupt_rate", "delay_rate"):
         if not 0.0 <= getattr(args, name) <= 1.0:
-            err(f"snake-sil: error: --{name.replace('_', '-')} must be in [0, 1]")
-            return 2, None
+            return fail("snake-sil", f"--{name.replace('_', '-')} must be in [0, 1]"), None
     if args.delay_ms < 0 or args.deadline_ms <= 0 or args.range_noise_mm < 0:
-        err("snake-sil: error: --delay-ms and --range-noise-mm must be >= 0 and --deadline-ms > 0")
-        return 2
+        return fail("snake-sil", "--delay-ms and --range-noise-mm must be >= 0 and --deadline-ms > 0"), None
     try:
         start = tuple(float(v) for v in args.start.split(","))
         if len(start) != 3:
             raise ValueError
     except ValueError:
-        err(f"snake-sil: error: --start takes DX,DY,DYAW (metres, metres, degrees), not {args.start!r}")
-        return 2, None
+        return fail("snake-sil", f"--start takes DX,DY,DYAW (metres, metres, degrees), not {args.start!r}"), None, None
     try:
         layout = arena_mod.load_layout(args.arena)
         task = exported_task(args.controller, args.task)
         proc, can_bus, transport = open_link(args.can, args.firmware, log=err)
     except (ValueError, OSError, TransportError) as e:
-        err(f"snake-sil: error: {e}")
-        return 2, None
+        return fail("snake-sil", str(e)), None
     args.log.parent.mkdir(parents=True, exist_ok=True)
     logger = can.Logger(str(args.log))
     env = SnakeEnv(layout, task, goal_radius="eval", range_noise_mm=args.range_noise_mm)

@@ -26,8 +26,8 @@ import can
 from snakeneat import bus as busdef
 from snakeneat import contract
 from snakeneat.hil_sim.busload import frame_bits_worst_case
-from snakeneat.train.env import SnakeEnv
-from snakeneat.train.episode import episode_metrics, run_episode
+from snakeneat.train.sim.env import SnakeEnv
+from snakeneat.train.sim.episode import episode_metrics, run_episode
 
 
 class FirmwareLost(RuntimeError):

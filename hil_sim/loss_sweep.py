@@ -14,8 +14,9 @@ import statistics
 import sys
 from pathlib import Path
 
+from snakeneat.cli_options import fail
 from snakeneat.hil_sim import cli as sil_cli
-from snakeneat.train.genome_io import write_atomic
+from snakeneat.genome_io import write_atomic
 
 
 def _rates(text: str) -> list[float]:
@@ -43,8 +44,7 @@ def main(argv: list[str]) -> int:
         if args.seeds < 1:
             raise ValueError("--seeds must be at least 1")
     except ValueError as e:
-        err(f"snake-sil loss-sweep: error: {e}")
-        return 2
+        return fail("snake-sil loss-sweep", f"{e}")
     rows = []
     for rate in rates:
         episodes = []

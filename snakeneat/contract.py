@@ -40,6 +40,8 @@ SERVO_LIMIT_COUNTS = int(JOINT_LIMIT_RAD / SERVO_LSB_RAD)  # 7853: floor keeps i
 HEADING_LSB_RAD = 1e-4
 HEADING_LIMIT_COUNTS = 32767
 
+MM_PER_M = 1000.0  # every range and distance on the bus is in millimetres
+
 GOAL_BEYOND = 0xFFFF  # goal distance past 65.534 m
 
 
@@ -50,7 +52,7 @@ def ranges_to_mm(ranges_m: np.ndarray, max_range_m: float) -> np.ndarray:
     Rounding is to nearest, as a real scanner's firmware reports.
     """
     r = np.asarray(ranges_m, dtype=np.float64)
-    mm = np.rint(r * 1000.0)
+    mm = np.rint(r * MM_PER_M)
     out = np.full(r.shape, LIDAR_NO_RETURN, dtype=np.uint16)
     valid = np.isfinite(r) & (r <= max_range_m) & (mm <= LIDAR_MAX_VALID_MM)
     out[valid] = mm[valid].astype(np.uint16)
@@ -86,7 +88,7 @@ def wrap_angle(a: float) -> float:
 def goal_vector_counts(bearing_rad: float, distance_m: float, head_yaw_rad: float) -> tuple[int, int, int]:
     """GOAL_VECTOR's three values: bearing and head yaw (both relative to the body heading,
     wrapped, int16 counts) and distance (uint16 mm, rounded, ``GOAL_BEYOND`` past 65.534 m)."""
-    mm = round(distance_m * 1000.0)
+    mm = round(distance_m * MM_PER_M)
     return (heading_counts(wrap_angle(bearing_rad)), mm if mm <= LIDAR_MAX_VALID_MM else GOAL_BEYOND,
             heading_counts(wrap_angle(head_yaw_rad)))
 

@@ -6,7 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from snakeneat.train import arena, config
+from snakeneat.train.sim import arena
+from snakeneat import task as config
 
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent

@@ -8,10 +8,12 @@ import subprocess
 from pathlib import Path
 
 import neat
+from neat.innovation import InnovationTracker
 
 from snakeneat.export.plan import ACTIVATIONS, AGGREGATIONS
-from snakeneat.train import genome_io
-from snakeneat.train.neat_setup import PAPER_CONFIG, load_neat_config
+from snakeneat import genome_io
+from snakeneat.train.neat_setup import PAPER_CONFIG
+from snakeneat.neat_config import load_neat_config
 
 CFLAGS = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-Wdouble-promotion", "-Wconversion", "-Wshadow",
           "-ffp-contract=off"]
@@ -32,11 +34,18 @@ def config_file(tmp: Path, inputs=120, outputs=2, everything=False) -> Path:
 
 def genomes(config, seed: int, count: int, every_function=False, keep_connections=None):
     """Seeded genomes, mutated; with every_function, activations and aggregations assigned
-    round-robin so every one of them is on some node; keep_connections thins the genome."""
-    pop = neat.Population(config, seed=seed)
+    round-robin so every one of them is on some node; keep_connections thins the genome.
+    Only ``count`` genomes are built (a Population would build pop_size of them, 100 of
+    5,000 connections each for the paper's config)."""
+    random.seed(seed)
     rng = random.Random(seed)
+    gc = config.genome_config
+    if gc.innovation_tracker is None:  # neat's reproduction sets it; mutation needs one
+        gc.innovation_tracker = InnovationTracker()
     out = []
-    for i, g in enumerate(list(pop.population.values())[:count]):
+    for i in range(count):
+        g = neat.DefaultGenome(i + 1)
+        g.configure_new(gc)
         for _ in range(10):
             g.mutate(config.genome_config)
         if every_function:

@@ -45,12 +45,12 @@ def test_help():
 
 
 def test_list_of_layouts_reports_each_and_the_success_rate(tmp_path):
-    r = run_cli("snake-eval", "--controller", "reactive", "--arena", "random:1-3", "--json", "--figures", str(tmp_path))
+    r = run_cli("snake-eval", "--controller", "reactive", "--arena", "random:4-6", "--json", "--figures", str(tmp_path))
     assert r.returncode == 0, r.stderr
     m = json.loads(r.stdout)
-    assert [a["arena"] for a in m["arenas"]] == ["random:1", "random:2", "random:3"]
+    assert [a["arena"] for a in m["arenas"]] == ["random:4", "random:5", "random:6"]
     assert m["success_rate"] == pytest.approx(sum(a["reached"] for a in m["arenas"]) / 3)
-    assert 0 < m["success_rate"] < 1  # measured: goal in random:1 and random:3, not in random:2
+    assert 0 < m["success_rate"] < 1  # measured: goal in random:5 only
     saved = json.loads((tmp_path / "layouts.json").read_text())
     assert saved["arenas"] == m["arenas"] and saved["command"].startswith("snake-eval")
     assert (tmp_path / "layouts.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -5,9 +5,9 @@ import dataclasses
 import numpy as np
 
 from snakeneat import contract
-from snakeneat.train.collisions import CollisionCounter
-from snakeneat.train.gait import Serpenoid
-from snakeneat.train.world import World
+from snakeneat.train.sim.collisions import CollisionCounter
+from snakeneat.train.sim.gait import Serpenoid
+from snakeneat.train.sim.world import World
 
 
 def test_counter_merges_touches_closer_than_separation():

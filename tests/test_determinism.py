@@ -1,8 +1,8 @@
 """Same seed, same trajectory, bit for bit: across env instances, resets and evaluation orders."""
 
-from snakeneat.train.baselines import Reactive, Straight
-from snakeneat.train.env import SnakeEnv
-from snakeneat.train.episode import run_episode
+from snakeneat.train.sim.baselines import Reactive, Straight
+from snakeneat.train.sim.env import SnakeEnv
+from snakeneat.train.sim.episode import run_episode
 
 
 def test_two_envs_roll_out_identically(task):

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-import snakeneat.train.env  # noqa: F401  (registers SnakeNeat-v0)
+import snakeneat.train.sim.env  # noqa: F401  (registers SnakeNeat-v0)
 
 
 def test_passes_gymnasium_checker(task):
@@ -21,7 +21,7 @@ def test_registration_and_rgb_array_rendering(task):
     frame = env.render()
     assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3 and frame.std() > 0
     env.close()
-    from snakeneat.train.env import SnakeEnv
+    from snakeneat.train.sim.env import SnakeEnv
     with pytest.raises(ValueError, match="render_mode"):
         SnakeEnv(task=task, render_mode="ansi")
 
@@ -48,7 +48,7 @@ def test_bad_actions_raise(task, action):
 
 
 def test_head_angle_rule_overrides_offset(task):
-    from snakeneat.train.gait import head_angle_rule
+    from snakeneat.train.sim.gait import head_angle_rule
     rule = task.head_angle
     assert head_angle_rule(-0.4, 0.0, rule) == -0.4
     assert head_angle_rule(-0.4, 0.9, rule) == rule.override_phi0    # turned too far left: steer right

@@ -2,10 +2,11 @@
 
 import neat
 
-from snakeneat.train import arena as arena_mod
-from snakeneat.train import config as task_mod
+from snakeneat.train.sim import arena as arena_mod
+from snakeneat import task as task_mod
 from snakeneat.train import evaluate as ev
-from snakeneat.train.neat_setup import PAPER_CONFIG, load_neat_config
+from snakeneat.train.neat_setup import PAPER_CONFIG
+from snakeneat.neat_config import load_neat_config
 
 
 def _genome(cfg):
@@ -58,9 +59,9 @@ def test_resampled_starts_change_with_the_generation_only():
 
 
 def test_training_collision_limit_ends_episodes_earlier_than_the_tasks():
-    from snakeneat.train.baselines import Straight
-    from snakeneat.train.env import SnakeEnv
-    from snakeneat.train.episode import run_episode
+    from snakeneat.train.sim.baselines import Straight
+    from snakeneat.train.sim.env import SnakeEnv
+    from snakeneat.train.sim.episode import run_episode
 
     task = task_mod.load_preset("steer")
     stock = run_episode(SnakeEnv("paper", task), Straight())[0]

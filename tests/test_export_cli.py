@@ -10,8 +10,8 @@ import pytest
 
 from conftest import run_cli
 from exporting import CFLAGS, config_file, export, genomes, save
-from snakeneat.train import genome_io
-from snakeneat.train.neat_setup import load_neat_config
+from snakeneat import genome_io
+from snakeneat.neat_config import load_neat_config
 
 
 @pytest.fixture()

@@ -18,7 +18,7 @@ import pytest
 from exporting import CtrlState, bits, build_shared, c_net, config_file, export, genomes, load_twin, save
 from snakeneat import contract
 from snakeneat.train.fastnet import FastNet
-from snakeneat.train.neat_setup import load_neat_config
+from snakeneat.neat_config import load_neat_config
 
 
 @pytest.fixture(scope="module")
@@ -153,7 +153,7 @@ def test_gait_10000_steps_identical(tmp_path):
         g.nodes[key].response = 1.0
     task = None
     for placement in ("all", "head"):
-        from snakeneat.train.config import load_preset
+        from snakeneat.task import load_preset
         task = load_preset("paper").replace(gait={"offset_joints": placement, "offset_scale": 0.3}).to_dict()
         code, c = export(tmp_path, save(tmp_path, g, ini, f"thin-{placement}.pkl", task=task), out_dir=placement)
         assert code == 0
@@ -185,7 +185,7 @@ def test_nav_controller_c_equals_twin_and_trainer(tmp_path):
     """Input set nav: the C, the twin and the trainer's controller give the same servo counts
     and state bits over 3,000 steps of random ranges and goal vectors (every head yaw, so
     every ray rotation, and distances past the goal range), table-driven and folded."""
-    from snakeneat.train.config import load_preset
+    from snakeneat.task import load_preset
     from snakeneat.train.neat_controller import NeatController
 
     task = load_preset("nav")

@@ -14,7 +14,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from exporting import config_file, export, genomes, load_twin, save
-from snakeneat.train.neat_setup import load_neat_config
+from snakeneat.neat_config import load_neat_config
 
 
 def f32(x):

@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from snakeneat.train.fastnet import FastNet
-from snakeneat.train.neat_setup import PAPER_CONFIG, load_neat_config
+from snakeneat.train.neat_setup import PAPER_CONFIG
+from snakeneat.neat_config import load_neat_config
 
 
 def evolved_genomes(config, seed, count):

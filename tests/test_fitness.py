@@ -2,8 +2,8 @@
 
 import pytest
 
-from snakeneat.train.env import SnakeEnv
-from snakeneat.train.fitness import step_terms
+from snakeneat.train.sim.env import SnakeEnv
+from snakeneat.train.sim.fitness import step_terms
 
 
 def test_terms_by_hand(task):

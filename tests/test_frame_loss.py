@@ -1,4 +1,4 @@
-"""The simulator's frame loss (train/frame_loss.py) is the bus's: the twin behind FrameLoss
+"""The simulator's frame loss (train/sim/frame_loss.py) is the bus's: the twin behind FrameLoss
 gives the firmware's episode over CAN to the bit, with the same fault counts."""
 
 import json
@@ -9,10 +9,10 @@ import pytest
 from conftest import ROOT, run_cli
 from firmware_harness import build
 from snakeneat.export.twin_loader import TwinController, twin_task
-from snakeneat.train import config
-from snakeneat.train.env import SnakeEnv
-from snakeneat.train.episode import run_episode
-from snakeneat.train.frame_loss import FrameLoss, SegmentFill
+from snakeneat import task as config
+from snakeneat.train.sim.env import SnakeEnv
+from snakeneat.train.sim.episode import run_episode
+from snakeneat.train.sim.frame_loss import FrameLoss, SegmentFill
 
 TWIN = ROOT / "firmware" / "generated" / "controller_twin.py"
 

@@ -5,8 +5,8 @@ import json
 
 import pytest
 
-from snakeneat.train import arena
-from snakeneat.train.arena import LayoutError
+from snakeneat.train.sim import arena
+from snakeneat.train.sim.arena import LayoutError
 
 
 def test_paper_layout_forces_turning(paper):

@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 
 from snakeneat import contract
-from snakeneat.train import arena
-from snakeneat.train.lidar import AnalyticLidar, PyBulletLidar
-from snakeneat.train.world import World
+from snakeneat.train.sim import arena
+from snakeneat.train.sim.lidar import AnalyticLidar, PyBulletLidar
+from snakeneat.train.sim.world import World
 
 MAX_RANGE = 5.0
 

@@ -4,7 +4,9 @@ import configparser
 
 import pytest
 
-from snakeneat.train.neat_setup import PAPER_CONFIG, NeatConfigError, load_neat_config
+from snakeneat.train.neat_setup import PAPER_CONFIG
+
+from snakeneat.neat_config import NeatConfigError, load_neat_config
 
 # Table tab:neat_config of the paper, key for key
 PAPER_TABLE = {

@@ -7,8 +7,8 @@ import pytest
 
 from snakeneat import contract
 from snakeneat.bench.sim import gait_measure
-from snakeneat.train.gait import Serpenoid
-from snakeneat.train.world import World
+from snakeneat.train.sim.gait import Serpenoid
+from snakeneat.train.sim.world import World
 
 
 def drive(layout, task, omega, phi0, steps):

@@ -6,11 +6,11 @@ import json
 from conftest import run_cli
 from exporting import config_file, export, genomes, save
 from snakeneat.export.twin_loader import TwinController
-from snakeneat.train import config as task_mod
-from snakeneat.train.env import SnakeEnv
-from snakeneat.train.episode import run_episode
+from snakeneat import task as task_mod
+from snakeneat.train.sim.env import SnakeEnv
+from snakeneat.train.sim.episode import run_episode
 from snakeneat.train.neat_controller import NeatController
-from snakeneat.train.neat_setup import load_neat_config
+from snakeneat.neat_config import load_neat_config
 
 
 def _export(tmp_path, task):

@@ -14,14 +14,16 @@ import os
 import sys
 from pathlib import Path
 
-from snakeneat.train import arena as arena_mod
-from snakeneat.train import config as task_mod
+from snakeneat.train.sim import arena as arena_mod
+from snakeneat import task as task_mod
+from snakeneat.neat_config import load_neat_config
 from snakeneat.train import neat_setup
-from snakeneat.train.env import SnakeEnv
-from snakeneat.train.episode import run_episode
+from snakeneat.train.sim.env import SnakeEnv
+from snakeneat.train.sim.episode import run_episode
 from snakeneat.train.evaluate import TrainRule
 from snakeneat.train.executors import local_executor
-from snakeneat.train.genome_io import write_atomic
+from snakeneat.cli_options import fail, parents
+from snakeneat.genome_io import write_atomic
 from snakeneat.train.neat_controller import NeatController
 from snakeneat.train.trainer import Interrupted, train
 
@@ -29,18 +31,15 @@ PAPER = {30: (4, 1523, 2145.6), 45: (0, 1781, 2181.1), 60: (3, 2203, 1872.7), 90
 
 
 def main(argv: list[str]) -> int:
-    ap = argparse.ArgumentParser(prog="snake-train ablate", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="snake-train ablate", description=__doc__.splitlines()[0],
+                                 parents=parents(task="steer", arena="paper", seed=1, workers=True))
     ap.add_argument("--head-angles", default="30,45,60,90,180", help="maximum head angles in degrees (default: the paper's)")
     ap.add_argument("--config", default=str(neat_setup.PAPER_CONFIG))
-    ap.add_argument("--task", default="steer")
-    ap.add_argument("--arena", default="paper")
     ap.add_argument("--generations", type=int, default=20, help="budget of each run (default: 20)")
-    ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--starts", type=int, default=1, help="episodes per genome, as snake-train --starts (default: 1)")
     ap.add_argument("--init-from", type=Path, default=None,
                     help="fine-tune this controller for each angle instead of evolving from random genomes "
                          "(as snake-train --init-from; use --config train/configs/finetune.ini)")
-    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--out", type=Path, default=Path("docs/results"), help="folder of ablation.md (default: docs/results)")
     ap.add_argument("--runs-dir", type=Path, default=Path("runs/ablation"), help="folder of the runs (default: runs/ablation)")
     args = ap.parse_args(argv)
@@ -48,13 +47,12 @@ def main(argv: list[str]) -> int:
         angles = [float(a) for a in args.head_angles.split(",")]
         if min(args.generations, args.workers, args.starts) < 1:
             raise ValueError("--generations, --workers and --starts must be at least 1")
-        neat_config = neat_setup.load_neat_config(args.config)
+        neat_config = load_neat_config(args.config)
         init_genome, run_info = neat_setup.load_seed_genome(args.init_from, neat_config) if args.init_from else (None, None)
         base = task_mod.load_task(args.task)
         arenas = arena_mod.parse_arena_list(args.arena)
     except (ValueError, OSError) as e:
-        print(f"snake-train ablate: error: {e}", file=sys.stderr)
-        return 2
+        return fail("snake-train ablate", str(e))
     neat_config.no_fitness_termination = True
     rows = []
     for angle in angles:

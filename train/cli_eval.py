@@ -9,12 +9,14 @@ import sys
 from pathlib import Path
 
 from snakeneat.export.twin_loader import TwinController, twin_task
-from snakeneat.train import arena as arena_mod
-from snakeneat.train import config as task_mod
-from snakeneat.train import genome_io, plots, results
-from snakeneat.train.baselines import BASELINES
-from snakeneat.train.env import SnakeEnv
-from snakeneat.train.episode import outcome, run_episode
+from snakeneat.train.sim import arena as arena_mod
+from snakeneat import task as task_mod
+from snakeneat import genome_io
+from snakeneat.train.sim import plots, results
+from snakeneat.train.sim.baselines import BASELINES
+from snakeneat.train.sim.env import SnakeEnv
+from snakeneat.train.sim.episode import outcome, run_episode
+from snakeneat.cli_options import fail, parents, parse_jitter
 from snakeneat.train.neat_controller import NeatController
 
 SUMMARY_KEYS = ("steps", "routing_time_10ms_s", "collisions", "fitness", "final_distance_m", "path_length_m")
@@ -22,30 +24,23 @@ SUMMARY_KEYS = ("steps", "routing_time_10ms_s", "collisions", "fitness", "final_
 
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="snake-eval", description=__doc__,
+                                 parents=parents(arena="paper", task=None, jitter=True, seed=0, json=True),
                                  epilog="snake-eval protocol --help: the evaluation protocol (success rates with 95% "
                                         "intervals over held-out starts, layouts, noise and frame loss)")
     ap.add_argument("genome", nargs="?", help="a trained controller: best.pkl or best.json (or a bare genome pickle with --config)")
     ap.add_argument("--controller", help="a baseline (straight, reactive) or twin:PATH, an exported controller_twin.py")
     ap.add_argument("--config", help="NEAT config for a bare pickled genome")
-    ap.add_argument("--arena", default="paper",
-                    help="paper, random:SEED or a layout file (default: paper); a list such as random:1-20 or "
-                         "paper,random:1-5 evaluates each and reports the success rate")
-    ap.add_argument("--task", default=None, help="task preset or TOML (default: the genome's own, else paper)")
     ap.add_argument("--runs", type=int, default=1, help="episodes; with more than one, the start pose is jittered (default: 1)")
-    ap.add_argument("--jitter", default="0.02,2", help="start jitter for --runs > 1: metres,degrees, uniform (default: 0.02,2)")
-    ap.add_argument("--seed", type=int, default=0, help="seed of the first run's jitter; run k uses seed + k (default: 0)")
     ap.add_argument("--plot", type=Path, default=None, help="trajectory PNG (default: out/trajectory-CONTROLLER-ARENA.png)")
     ap.add_argument("--figures", type=Path, default=None,
                     help="folder for the paper's figures (path, dynamics, torques, snapshots) and results.md, "
                          "which adds the straight and reactive baselines measured on the same starts; with a list "
                          "of layouts: layouts.png (every layout's path) and layouts.json")
-    ap.add_argument("--json", action="store_true", help="one JSON object on stdout, human output on stderr")
     return ap
 
 
 def _fail(msg: str) -> int:
-    print(f"snake-eval: error: {msg}", file=sys.stderr)
-    return 2
+    return fail("snake-eval", msg)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -59,11 +54,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.runs < 1:
         return _fail("--runs must be at least 1")
     try:
-        jitter = tuple(float(v) for v in args.jitter.split(","))
-        if len(jitter) != 2:
-            raise ValueError
-    except ValueError:
-        return _fail(f"--jitter must be METRES,DEGREES, not {args.jitter!r}")
+        jitter = parse_jitter(args.jitter)
+    except ValueError as e:
+        return _fail(str(e))
     try:
         layouts = arena_mod.parse_arena_list(args.arena)
         layout = layouts[0]

@@ -4,19 +4,22 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import time
 from pathlib import Path
 
-from snakeneat.train import arena as arena_mod
-from snakeneat.train import genome_io, plots, protocol
-from snakeneat.train.env import SnakeEnv
-from snakeneat.train.episode import run_episode
+from snakeneat.train.sim import arena as arena_mod
+from snakeneat import genome_io
+from snakeneat.cli_options import fail, parents
+from snakeneat.train.sim import plots
+from snakeneat.train import protocol
+from snakeneat.train.sim.env import SnakeEnv
+from snakeneat.train.sim.episode import run_episode
 
 
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="snake-eval protocol", description=protocol.__doc__.split("\n\n")[0],
+                                 parents=parents(workers=True, json=True),
                                  epilog="Conditions: " + "; ".join(f"{c.name}: {c.what}" for c in protocol.CONDITIONS))
     ap.add_argument("controllers", nargs="+",
                     help="best.pkl / best.json, a baseline (straight, reactive, gap) or twin:PATH; each runs every episode")
@@ -25,10 +28,8 @@ def build_parser() -> argparse.ArgumentParser:
                          "choosing and tuning controllers")
     ap.add_argument("--starts", type=int, default=200, help="episodes per paper condition (default: 200)")
     ap.add_argument("--layouts", type=int, default=50, help="random layouts, one episode each (default: 50)")
-    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="worker processes (default: all cores)")
     ap.add_argument("--out", type=Path, default=Path("out/protocol"),
                     help="folder: protocol.md, protocol.json, protocol.png, representative runs (default: out/protocol)")
-    ap.add_argument("--json", action="store_true", help="one JSON object on stdout, progress on stderr")
     return ap
 
 
@@ -37,15 +38,13 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     err = lambda s: print(s, file=sys.stderr, flush=True)  # noqa: E731
     if args.starts < 1 or args.layouts < 1 or args.workers < 1:
-        err("snake-eval protocol: error: --starts, --layouts and --workers must be at least 1")
-        return 2
+        return fail("snake-eval protocol", "--starts, --layouts and --workers must be at least 1")
     try:
         for spec in args.controllers:
             protocol.load(spec)
         protocol.plan(1, 1, args.layouts, args.seeds)
     except (ValueError, OSError) as e:
-        err(f"snake-eval protocol: error: {e}")
-        return 2
+        return fail("snake-eval protocol", str(e))
     t0 = time.perf_counter()
     n = len(protocol.plan(len(args.controllers), args.starts, args.layouts, args.seeds))
     err(f"snake-eval protocol: {len(args.controllers)} controller(s), {n} episodes on {args.workers} worker(s), {args.seeds} seeds")

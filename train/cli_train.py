@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from pathlib import Path
 
-from snakeneat.train import arena as arena_mod
-from snakeneat.train import config as task_mod
+from snakeneat.train.sim import arena as arena_mod
+from snakeneat import task as task_mod
+from snakeneat.neat_config import load_neat_config
 from snakeneat.train import neat_setup
+from snakeneat.cli_options import fail, parents, parse_jitter
 from snakeneat.train.evaluate import TrainRule
 from snakeneat.train.executors import RayExecutor, local_executor
 from snakeneat.train.trainer import Interrupted, train
@@ -17,12 +18,11 @@ from snakeneat.train.trainer import Interrupted, train
 
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="snake-train", description=__doc__,
+                                 parents=parents(task="paper", arena="paper", jitter=True, seed=1, workers=True),
                                  epilog="snake-train ablate --help: the head-angle ablation (one run per angle); "
                                         "snake-train pick --help: rank trained controllers on held-out starts; "
                                         "snake-train cma --help: CMA-ES on a fixed linear topology")
     ap.add_argument("--config", default=str(neat_setup.PAPER_CONFIG), help="NEAT config (default: the paper's, train/configs/paper.ini)")
-    ap.add_argument("--task", default="paper", help="task preset name (paper, steer) or a task TOML file (default: paper)")
-    ap.add_argument("--arena", default="paper", help="layout(s): paper, random:SEED, a file, or a comma list like paper,random:101-104")
     ap.add_argument("--starts", type=int, default=1,
                     help="episodes per layout: the layout's start, then K-1 fixed offsets within +-2 cm, +-2 deg "
                          "for genomes that reach the goal from it (default: 1)")
@@ -46,13 +46,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--train-layouts", type=int, default=0, metavar="N",
                     help="also run every genome's starts in N random layouts drawn anew each generation "
                          "(random:100000 and up, apart from the report's random:1-50)")
-    ap.add_argument("--jitter", default="0.02,2", metavar="M,DEG",
-                    help="bounds of the jittered starts: metres, degrees (default: 0.02,2, the evaluation's)")
     ap.add_argument("--range-noise-mm", type=float, default=0.0,
                     help="Gaussian LiDAR range noise of this standard deviation in every training episode")
     ap.add_argument("--generations", type=int, default=100, help="generations to run at most (default: 100)")
-    ap.add_argument("--seed", type=int, default=1, help="random seed of the evolution (default: 1)")
-    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="worker processes (default: all cores); 1 = in this process")
     ap.add_argument("--executor", choices=["local", "ray"], default="local", help="local processes or a Ray cluster")
     ap.add_argument("--address", default=None, help="Ray cluster address (with --executor ray; default: start a local Ray)")
     ap.add_argument("--out", required=True, type=Path, help="output folder: best.pkl, best.json, statistics.csv, fitness.png, run.json, checkpoint")
@@ -64,17 +60,6 @@ def build_parser() -> argparse.ArgumentParser:
                          "with --config train/configs/finetune.ini to fine-tune it")
     ap.add_argument("--checkpoint-every", type=int, default=5, help="generations between checkpoints (default: 5)")
     return ap
-
-
-def parse_jitter(text: str) -> tuple[float, float]:
-    """``M,DEG`` to (metres, degrees), both >= 0."""
-    try:
-        m, deg = (float(v) for v in text.split(","))
-    except ValueError:
-        raise ValueError(f"--jitter takes metres,degrees (like 0.02,2), not {text!r}") from None
-    if m < 0 or deg < 0:
-        raise ValueError("--jitter bounds must be 0 or more")
-    return m, deg
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -93,7 +78,7 @@ def main(argv: list[str] | None = None) -> int:
         if min(args.generations, args.workers, args.checkpoint_every, args.starts) < 1:
             raise ValueError("--generations, --workers, --starts and --checkpoint-every must be at least 1")
         task = task_mod.load_task(args.task)
-        neat_config = neat_setup.load_neat_config(args.config, num_inputs=task.num_inputs)
+        neat_config = load_neat_config(args.config, num_inputs=task.num_inputs)
         neat_text = Path(args.config).read_text()
         if args.max_collisions is not None and args.max_collisions < 0:
             raise ValueError("--max-collisions must be 0 or more")
@@ -111,8 +96,7 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError("--train-layouts, --range-noise-mm and --collision-penalty must be 0 or more")
         init_genome, run_info = neat_setup.load_seed_genome(args.init_from, neat_config) if args.init_from else (None, None)
     except (ValueError, OSError) as e:
-        print(f"snake-train: error: {e}", file=sys.stderr)
-        return 2
+        return fail("snake-train", str(e))
     rule = TrainRule(args.starts, resample=args.resample_starts is not None, nominal=args.resample_starts != "all",
                      gate=not args.every_start, max_collisions=args.max_collisions, jitter=jitter, score=args.score,
                      layouts=args.train_layouts, range_noise_mm=args.range_noise_mm,
@@ -121,8 +105,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             executor = RayExecutor(arenas, task, neat_config, args.workers, args.address, rule)
         except RuntimeError as e:
-            print(f"snake-train: error: {e}", file=sys.stderr)
-            return 2
+            return fail("snake-train", str(e))
     else:
         executor = local_executor(arenas, task, neat_config, args.workers, rule)
     command = ["snake-train", *argv]

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import pickle
 import platform
 import sys
@@ -31,10 +30,12 @@ from neat.innovation import InnovationTracker
 import numpy as np
 
 from snakeneat import __version__
-from snakeneat.train import arena as arena_mod
-from snakeneat.train import config as task_mod
-from snakeneat.train import genome_io, neat_setup
-from snakeneat.train.cli_train import parse_jitter
+from snakeneat.train.sim import arena as arena_mod
+from snakeneat import task as task_mod
+from snakeneat import genome_io
+from snakeneat.neat_config import load_neat_config
+from snakeneat.train import neat_setup
+from snakeneat.cli_options import fail, parents, parse_jitter
 from snakeneat.train.evaluate import TrainRule
 from snakeneat.train.executors import local_executor
 from snakeneat.train.trainer import GENERATIONS_DIR, provenance
@@ -62,22 +63,18 @@ def linear_genome(config: neat.Config, x: np.ndarray, key: int = 1):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="snake-train cma", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="snake-train cma", description=__doc__.splitlines()[0],
+                                 parents=parents(task="nav", arena="paper", jitter=True, seed=1, workers=True))
     ap.add_argument("--out", type=Path, required=True, help="output folder: best.pkl, best.json, run.json, generations/")
-    ap.add_argument("--task", default="nav", help="task preset or TOML (default: nav)")
     ap.add_argument("--config", default=str(neat_setup.CONFIGS_DIR / "nav.ini"),
                     help="NEAT config giving the genome's shape (default: train/configs/nav.ini)")
-    ap.add_argument("--arena", default="paper")
     ap.add_argument("--generations", type=int, default=60)
     ap.add_argument("--popsize", type=int, default=12)
     ap.add_argument("--sigma", type=float, default=0.5)
     ap.add_argument("--omega-bias", type=float, default=1.0, help="initial bias of the omega output (default: 1)")
     ap.add_argument("--starts", type=int, default=3, help="jittered starts per layout and candidate (default: 3)")
     ap.add_argument("--train-layouts", type=int, default=0, help="random layouts per generation (default: 0)")
-    ap.add_argument("--jitter", default="0.02,2")
     ap.add_argument("--range-noise-mm", type=float, default=0.0)
-    ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--resume", action="store_true")
     return ap
 
@@ -89,14 +86,13 @@ def main(argv: list[str]) -> int:
         if min(args.generations, args.popsize, args.starts, args.workers) < 1 or args.sigma <= 0:
             raise ValueError("--generations, --popsize, --starts, --workers must be at least 1 and --sigma positive")
         task = task_mod.load_task(args.task)
-        neat_config = neat_setup.load_neat_config(args.config, num_inputs=task.num_inputs)
+        neat_config = load_neat_config(args.config, num_inputs=task.num_inputs)
         neat_text = Path(args.config).read_text()
         arenas = arena_mod.parse_arena_list(args.arena)
         rule = TrainRule(args.starts, resample=True, nominal=False, gate=False, jitter=parse_jitter(args.jitter),
                          score="goal", layouts=args.train_layouts, range_noise_mm=args.range_noise_mm)
     except (ValueError, OSError) as e:
-        err(f"snake-train cma: error: {e}")
-        return 2
+        return fail("snake-train cma", str(e))
     n_in = task.num_inputs
     out = args.out
     out.mkdir(parents=True, exist_ok=True)

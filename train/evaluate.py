@@ -42,10 +42,11 @@ import neat
 import numpy as np
 
 from snakeneat.train import seeds
-from snakeneat.train.arena import generate_random
-from snakeneat.train.config import TaskConfig
-from snakeneat.train.env import SnakeEnv
-from snakeneat.train.episode import run_episode
+from snakeneat.train.sim.arena import generate_random
+from snakeneat.task import TaskConfig
+from snakeneat.task import START_JITTER
+from snakeneat.train.sim.env import SnakeEnv
+from snakeneat.train.sim.episode import run_episode
 from snakeneat.train.neat_controller import NeatController
 
 
@@ -58,7 +59,7 @@ class TrainRule:
     nominal: bool = True  # the first start is the layout's own; False: jittered too (with resample)
     gate: bool = True  # the other starts only after the first reaches the goal; False: every start always
     max_collisions: int | None = None  # None: the task's own limit
-    jitter: tuple[float, float] = (0.02, 2.0)  # metres, degrees of the jittered starts
+    jitter: tuple[float, float] = START_JITTER  # metres, degrees of the jittered starts
     score: str = "fitness"  # "fitness": the paper's; "goal": episode_score (reaching the goal, cleanly, soon)
     layouts: int = 0  # random layouts drawn anew each generation, beside the fixed arenas (seeds.train_layouts)
     range_noise_mm: float = 0.0  # Gaussian LiDAR range noise in every training episode
@@ -74,7 +75,6 @@ class GenomeResult:
 
 
 STARTS_SEED = 20261214
-START_JITTER = (0.02, 2.0)  # metres, degrees: the same bounds snake-eval jitters with
 SCORES = ("fitness", "goal")
 
 _WORKER: dict = {}

@@ -16,7 +16,7 @@ import neat
 from snakeneat import contract
 from snakeneat.export.plan import build_plan
 from snakeneat.export.runtime import FoldedNet, controller_layer
-from snakeneat.train.config import TaskConfig
+from snakeneat.task import TaskConfig
 from snakeneat.train.fastnet import FastNet
 
 

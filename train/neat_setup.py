@@ -1,16 +1,11 @@
-"""Loading and checking a neat-python config, and the crossover speed fix.
-
-neat-python 2.0 silently ignores misspelled keys in [DefaultGenome]; a run with a typo
-would train something other than what the file says. ``load_neat_config`` refuses any key
-neat-python does not read, and a shape that does not match the sensor contract.
-"""
+"""The NEAT side of training: the shipped configs, the crossover speed fix, seeding a
+population from a trained genome. Reading and checking a config file is
+``snakeneat.neat_config`` (shared with the exporter)."""
 
 from __future__ import annotations
 
-import configparser
 import contextlib
 import copy
-import functools
 import hashlib
 import json
 from itertools import count
@@ -18,55 +13,9 @@ from pathlib import Path
 
 import neat
 
-from snakeneat import contract
 
 CONFIGS_DIR = Path(__file__).parent / "configs"
 PAPER_CONFIG = CONFIGS_DIR / "paper.ini"
-
-
-class NeatConfigError(ValueError):
-    """A NEAT config file is wrong; the message names the file and the problem."""
-
-
-def load_neat_config(path: str | Path, controller_shape: bool = True, num_inputs: int = contract.LIDAR_USED_RAYS) -> neat.Config:
-    """Read and validate ``path``. ``controller_shape``: insist on ``num_inputs`` inputs (the
-    task's input set: 120 rays for ``paper``) and 2 outputs."""
-    path = Path(path)
-    if not path.is_file():
-        raise NeatConfigError(f"{path}: no such NEAT config file")
-    parser = configparser.ConfigParser()
-    try:
-        parser.read(path)
-    except configparser.Error as e:
-        raise NeatConfigError(f"{path}: not a valid ini file: {e.message.splitlines()[0]}") from None
-    if parser.has_section("DefaultGenome"):
-        known = _genome_keys()
-        for key in parser["DefaultGenome"]:
-            if key not in known:
-                raise NeatConfigError(f"{path}: unknown key '{key}' in [DefaultGenome]")
-    config = _neat_config(path)
-    g = config.genome_config
-    if not g.feed_forward:
-        raise NeatConfigError(f"{path}: feed_forward must be True (the exported controller is feed-forward)")
-    if controller_shape and (g.num_inputs != num_inputs or g.num_outputs != 2):
-        raise NeatConfigError(
-            f"{path}: num_inputs = {g.num_inputs}, num_outputs = {g.num_outputs}; the task's input set needs "
-            f"{num_inputs} inputs and 2 outputs (omega, phi0)")
-    return config
-
-
-def _neat_config(path: Path) -> neat.Config:
-    try:
-        return neat.Config(neat.DefaultGenome, neat.DefaultReproduction, neat.DefaultSpeciesSet,
-                           neat.DefaultStagnation, str(path))
-    except Exception as e:  # neat raises RuntimeError, ValueError, KeyError ... with multi-line text
-        raise NeatConfigError(f"{path}: {str(e).splitlines()[0] if str(e) else type(e).__name__}") from None
-
-
-@functools.cache
-def _genome_keys() -> frozenset[str]:
-    """Every key neat-python reads in [DefaultGenome] (taken from the shipped config)."""
-    return frozenset(p.name for p in _neat_config(PAPER_CONFIG).genome_config._params)
 
 
 @contextlib.contextmanager
@@ -120,7 +69,7 @@ def seed_population(pop: neat.Population, genome, config: neat.Config) -> None:
 
 def load_seed_genome(path: Path, neat_config: neat.Config):
     """The seed genome and what run.json records of it (file hash, the run that trained it)."""
-    from snakeneat.train.genome_io import load_controller
+    from snakeneat.genome_io import load_controller
 
     genome, _cfg, _seed_text, _task, _arena = load_controller(path)
     options = neat_config.genome_config

@@ -14,22 +14,22 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import statistics
 import sys
 from pathlib import Path
 
-from snakeneat.train import genome_io, protocol, seeds
+from snakeneat import genome_io
+from snakeneat.cli_options import fail, parents
+from snakeneat.train import protocol, seeds
 
 
 def main(argv: list[str]) -> int:
-    ap = argparse.ArgumentParser(prog="snake-train pick", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="snake-train pick", description=__doc__.splitlines()[0],
+                                 parents=parents(workers=True, json=True))
     ap.add_argument("candidates", nargs="+", help="best.pkl / best.json files (or baselines, twin:PATH)")
     ap.add_argument("--starts", type=int, default=30, help="episodes per paper condition and candidate (default: 30)")
     ap.add_argument("--layouts", type=int, default=20, help="selection layouts, one episode each (default: 20)")
-    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--out", type=Path, default=None, help="also write pick.json (the ranking and every episode) here")
-    ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     err = lambda s: print(s, file=sys.stderr, flush=True)  # noqa: E731
     try:
@@ -39,8 +39,7 @@ def main(argv: list[str]) -> int:
         for spec in args.candidates:
             protocol.load(spec)
     except (ValueError, OSError) as e:
-        err(f"snake-train pick: error: {e}")
-        return 2
+        return fail("snake-train pick", str(e))
     results = protocol.run(args.candidates, args.starts, args.layouts, "select", args.workers,
                            progress=lambda d, t: err(f"  {d}/{t} episodes"))
     ranking = []

@@ -33,13 +33,15 @@ import statistics
 
 import numpy as np
 
-from snakeneat.train import arena as arena_mod
-from snakeneat.train import config as task_mod
-from snakeneat.train import genome_io, seeds
-from snakeneat.train.baselines import BASELINES
-from snakeneat.train.env import SnakeEnv
-from snakeneat.train.episode import run_episode
-from snakeneat.train.frame_loss import CommandLoss, FrameLoss
+from snakeneat.train.sim import arena as arena_mod
+from snakeneat import task as task_mod
+from snakeneat import genome_io
+from snakeneat.train import seeds
+from snakeneat.train.sim.baselines import BASELINES
+from snakeneat.task import START_JITTER
+from snakeneat.train.sim.env import SnakeEnv
+from snakeneat.train.sim.episode import run_episode
+from snakeneat.train.sim.frame_loss import CommandLoss, FrameLoss
 from snakeneat.train.neat_controller import NeatController
 
 Z95 = 1.959963984540054
@@ -49,7 +51,7 @@ Z95 = 1.959963984540054
 class Condition:
     name: str
     what: str
-    jitter: tuple[float, float] = (0.02, 2.0)  # metres, degrees
+    jitter: tuple[float, float] = START_JITTER  # metres, degrees
     range_noise_mm: float = 0.0
     drop_rate: float = 0.0
     layouts: bool = False  # one episode in each of the protocol's random layouts, else paper

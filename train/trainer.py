@@ -32,7 +32,7 @@ from pathlib import Path
 import neat
 
 from snakeneat import __version__
-from snakeneat.train import genome_io
+from snakeneat import genome_io
 from snakeneat.train.evaluate import GenomeResult
 from snakeneat.train.neat_setup import fast_crossover, seed_population
 
@@ -245,7 +245,7 @@ def _write_outputs(state: RunState, neat_config_text, task, arena_spec, seed, co
         **(run_info or {}),
     }
     genome_io.write_atomic(out_dir / "run.json", json.dumps(run, indent=1) + "\n")
-    from snakeneat.train.plots import fitness_curve
+    from snakeneat.train.sim.plots import fitness_curve
     fitness_curve(state.stats, out_dir / "fitness.png")
 
 

@@ -1,7 +1,7 @@
 """Arena layouts: data files, the seeded ``random:SEED`` generator, and a passability check.
 
 A layout is a corridor closed by perimeter walls of cubes, a field of cylinders, a start
-pose and a goal beacon. ``load_layout`` accepts a name shipped in ``train/layouts/``
+pose and a goal beacon. ``load_layout`` accepts a name shipped in ``train/sim/layouts/``
 (``paper``), ``random:SEED``, or a path to a user's TOML or JSON file.
 """
 

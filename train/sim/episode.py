@@ -9,7 +9,7 @@ from typing import Protocol
 
 import numpy as np
 
-from snakeneat.train.env import SnakeEnv
+from snakeneat.train.sim.env import SnakeEnv
 
 
 class Controller(Protocol):

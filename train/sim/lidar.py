@@ -15,7 +15,7 @@ import numpy as np
 import pybullet as p
 
 from snakeneat import contract
-from snakeneat.train.arena import Layout
+from snakeneat.train.sim.arena import Layout
 
 ALL_RAYS = np.arange(contract.LIDAR_RAYS)
 USED_RAYS = ALL_RAYS[:: contract.LIDAR_USED_STRIDE]

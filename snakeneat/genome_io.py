@@ -17,6 +17,8 @@ from pathlib import Path
 
 import neat
 
+from snakeneat.neat_config import load_neat_config
+
 FORMAT = "snake-neat-controller/1"
 
 
@@ -118,8 +120,6 @@ def load_controller(path: str | Path, neat_config_path: str | Path | None = None
 
     Returns (genome, neat.Config, neat config text, task dict or None, arena or None).
     """
-    from snakeneat.train.neat_setup import load_neat_config
-
     path = Path(path)
     if not path.is_file():
         raise GenomeFileError(f"{path}: no such file")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from typing import Any
 
@@ -9,13 +10,13 @@ import gymnasium as gym
 import numpy as np
 
 from snakeneat import contract
-from snakeneat.train import arena as arena_mod
-from snakeneat.train import config as config_mod
-from snakeneat.train.collisions import CollisionCounter
-from snakeneat.train.fitness import step_terms
-from snakeneat.train.gait import Serpenoid, head_angle_rule
-from snakeneat.train.lidar import USED_RAYS, AnalyticLidar, PyBulletLidar
-from snakeneat.train.world import BodyState, World
+from snakeneat.train.sim import arena as arena_mod
+from snakeneat import task as config_mod
+from snakeneat.train.sim.collisions import CollisionCounter
+from snakeneat.train.sim.fitness import step_terms
+from snakeneat.export.runtime import controller_layer
+from snakeneat.train.sim.lidar import USED_RAYS, AnalyticLidar, PyBulletLidar
+from snakeneat.train.sim.world import BodyState, World
 
 
 class SnakeEnv(gym.Env):
@@ -34,8 +35,10 @@ class SnakeEnv(gym.Env):
     | 0 | gait frequency omega | rad/s | [a, a + b] |
     | 1 | steering offset phi0, before ``gait.offset_scale`` | rad | [-1, 1] |
 
-    The head-angle rule of the task config may override phi0 (``info["phi0_applied"]``).
-    Out-of-range or non-finite actions raise ``ValueError``.
+    The step runs the deployed controller's own gait (the export's float32 controller layer,
+    ``gait_step`` of the twin, computing what the C computes): the task's head-angle rule
+    and slew limit may change phi0 (``info["phi0_applied"]``), then the serpenoid and the
+    servo quantisation. Out-of-range or non-finite actions raise ``ValueError``.
 
     ## Observation Space
     ``Dict``, in the units the bus carries (the deployment contract, snakeneat/contract.py):
@@ -103,9 +106,10 @@ class SnakeEnv(gym.Env):
         self.start_jitter = start_jitter
         if range_noise_mm < 0:
             raise ValueError(f"range_noise_mm must be 0 or more, not {range_noise_mm}")
-        self.range_noise_m = range_noise_mm / 1000.0
+        self.range_noise_m = range_noise_mm / contract.MM_PER_M
         self.world = World(self.layout, self.task, visuals=visuals)
-        self.gait = Serpenoid(self.task.gait, self.world.robot.num_joints, self.task.physics.control_period_s)
+        # one step path, the deployed one: the export's own controller layer (float32, as the C)
+        self._layer_module = controller_layer(json.dumps(self.task.to_dict(), sort_keys=True))
         self.collisions = CollisionCounter(self.task.collision.separation_s)
         if self.task.lidar.backend == "analytic":
             self.lidar = AnalyticLidar(self.layout, self.task.lidar.max_range_m)
@@ -137,7 +141,7 @@ class SnakeEnv(gym.Env):
         if self.task.lidar.backend == "pybullet":
             self.lidar = PyBulletLidar(self.world.client, self.task.lidar.max_range_m,
                                        self.task.lidar.mount_height_m, self.world.snake)
-        self.gait.reset()
+        self._layer = self._layer_module.Controller(net=lambda x: (0.0, 0.0))  # its gait; the network is the caller's
         self.collisions.reset()
         self.steps = 0
         self.fitness = 0.0
@@ -150,11 +154,8 @@ class SnakeEnv(gym.Env):
             raise ValueError(f"action must be two finite numbers (omega, phi0), not {action!r}")
         if not self.action_space.contains(a):
             raise ValueError(f"action {a.tolist()} is outside {self.action_space}")
-        omega, phi0 = float(a[0]), float(a[1])
-        heading = contract.heading_counts(self.state.heading_rad) * contract.HEADING_LSB_RAD
-        phi0_applied = head_angle_rule(phi0, heading, self.task.head_angle)
-        counts = contract.servo_counts(self.gait.step(omega, phi0_applied))
-        return self.step_servo_counts(counts, omega=omega, phi0=phi0_applied)
+        counts = self._layer.gait_step(float(a[0]), float(a[1]), contract.heading_counts(self.state.heading_rad))
+        return self.step_servo_counts(counts, omega=self._layer.omega, phi0=self._layer.phi0)
 
     def step_servo_counts(self, counts: list[int], omega: float | None = None, phi0: float | None = None):
         """One control step from servo counts directly (an exported controller's own output)."""
@@ -236,5 +237,5 @@ class SnakeEnv(gym.Env):
         }
 
 
-gym.register(id="SnakeNeat-v0", entry_point="snakeneat.train.env:SnakeEnv",
+gym.register(id="SnakeNeat-v0", entry_point="snakeneat.train.sim.env:SnakeEnv",
              max_episode_steps=config_mod.load_preset("paper").episode.max_steps)

@@ -1,6 +1,6 @@
 """The task configuration: every constant of the simulation, the gait and the fitness.
 
-One frozen dataclass per TOML table of ``train/presets/paper.toml``. A user's file is read
+One frozen dataclass per TOML table of ``snakeneat/presets/paper.toml``. A user's file is read
 on top of a preset, and any key that is not a field is an error, named, on one line.
 """
 
@@ -15,6 +15,7 @@ from typing import Any
 from snakeneat import contract
 
 PRESETS_DIR = Path(__file__).parent / "presets"
+START_JITTER = (0.02, 2.0)  # metres, degrees: the evaluation's jittered starts (uniform, each axis)
 
 
 class ConfigError(ValueError):
@@ -42,7 +43,7 @@ class Lidar:
 
     @property
     def max_range_mm(self) -> int:
-        return round(self.max_range_m * 1000)
+        return round(self.max_range_m * contract.MM_PER_M)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -80,7 +81,7 @@ class Inputs:
 
     @property
     def goal_range_mm(self) -> int:
-        return round(self.goal_range_m * 1000)
+        return round(self.goal_range_m * contract.MM_PER_M)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -38,8 +38,8 @@ class Reactive:
         self._ahead = (deg <= 30) | (deg >= 330)
         self._left = (deg > 30) & (deg <= 90)
         self._right = (deg >= 270) & (deg < 330)
-        self.near_mm = near_m * 1000
-        self.max_mm = max_range_m * 1000
+        self.near_mm = near_m * contract.MM_PER_M
+        self.max_mm = max_range_m * contract.MM_PER_M
 
     def reset(self) -> None:
         pass
@@ -72,8 +72,8 @@ class GapFollower:
 
     def __init__(self, clear_m: float = 1.2, window_deg: float = 15.0, gain: float = 2.0, omega: float = 1.6,
                  slow_omega: float = 1.0, max_range_m: float = 5.0):
-        self.clear_mm, self.gain, self.omega, self.slow_omega = clear_m * 1000, gain, omega, slow_omega
-        self.max_mm = max_range_m * 1000
+        self.clear_mm, self.gain, self.omega, self.slow_omega = clear_m * contract.MM_PER_M, gain, omega, slow_omega
+        self.max_mm = max_range_m * contract.MM_PER_M
         step = contract.LIDAR_USED_STRIDE
         self.window = int(round(window_deg / step))
         self.candidates = np.arange(-90, 91, step)  # body-frame headings, degrees, anticlockwise

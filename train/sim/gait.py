@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 
-from snakeneat.train.config import Gait, HeadAngle, Mapping
+from snakeneat.task import Gait, HeadAngle, Mapping
 
 TWO_PI = 2.0 * math.pi
 

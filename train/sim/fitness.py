@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from snakeneat.train.config import Fitness
+from snakeneat.task import Fitness
 
 
 @dataclasses.dataclass(frozen=True)

@@ -1,0 +1,66 @@
+"""The options every snake-* command spells the same way, as argparse parent parsers.
+
+``parents(json=True, seed=1, workers=True)`` returns the parent parsers for those options,
+with that default where one is given; a command passes them to its own
+``ArgumentParser(parents=...)``. Bad input is reported by ``fail`` on one line and exits
+with ``EXIT_BAD_INPUT`` (2, as argparse itself does) in every command.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+from snakeneat.task import START_JITTER
+
+EXIT_BAD_INPUT = 2
+JITTER_TEXT = "%g,%g" % START_JITTER
+
+
+def parents(*, json: bool = False, seed: int | None = None, workers: bool = False, arena: str | None = None,
+            task: str | None | bool = False, jitter: bool = False) -> list[argparse.ArgumentParser]:
+    """Parent parsers for the options asked for (``task=None``: a --task without default)."""
+    out = []
+
+    def parent():
+        p = argparse.ArgumentParser(add_help=False)
+        out.append(p)
+        return p
+
+    if arena is not None:
+        parent().add_argument("--arena", default=arena,
+                              help=f"paper, random:SEED, a layout file, or a comma list such as paper,random:1-5 "
+                                   f"where the command takes several (default: {arena})")
+    if task is not False:
+        parent().add_argument("--task", default=task,
+                              help="task preset (paper, steer, nav) or a task TOML"
+                                   + (f" (default: {task})" if task else " (default: the controller's own)"))
+    if jitter:
+        parent().add_argument("--jitter", default=JITTER_TEXT, metavar="M,DEG",
+                              help=f"bounds of jittered starts: metres, degrees, uniform (default: {JITTER_TEXT})")
+    if seed is not None:
+        parent().add_argument("--seed", type=int, default=seed, help=f"random seed (default: {seed})")
+    if workers:
+        parent().add_argument("--workers", type=int, default=os.cpu_count() or 1,
+                              help="worker processes (default: all cores); 1 = in this process")
+    if json:
+        parent().add_argument("--json", action="store_true", help="one JSON object on stdout, progress on stderr")
+    return out
+
+
+def parse_jitter(text: str) -> tuple[float, float]:
+    """``M,DEG`` to (metres, degrees), both >= 0; ValueError otherwise."""
+    try:
+        m, deg = (float(v) for v in text.split(","))
+    except ValueError:
+        raise ValueError(f"--jitter takes metres,degrees (like {JITTER_TEXT}), not {text!r}") from None
+    if m < 0 or deg < 0:
+        raise ValueError("--jitter bounds must be 0 or more")
+    return m, deg
+
+
+def fail(prog: str, message: str) -> int:
+    """Print ``prog: error: message`` on one line to stderr; the exit code for bad input."""
+    print(f"{prog}: error: {message}", file=sys.stderr, flush=True)
+    return EXIT_BAD_INPUT
