@@ -1,7 +1,8 @@
 """``snake-sil loss-sweep``: the compiled controller's success rate under LiDAR frame loss.
 
 For each drop rate and each fault seed, one snake-sil episode (firmware over the bus, the
-drops seeded on the sim-to-controller direction); the table gives, per rate, how many
+drops seeded on the sim-to-controller direction) from a start jittered by the same seed
+(+-2 cm, +-2 deg), so no episode is the same one repeated; the table gives, per rate, how many
 episodes reached the goal, their mean steps and collisions, and the fault counters of
 both sides, so a reader sees that the firmware counted what the harness dropped.
 """
@@ -15,6 +16,8 @@ import sys
 from pathlib import Path
 
 from snakeneat.cli_options import fail
+from snakeneat.task import START_JITTER
+from snakeneat.train.sim.episode import jittered_start
 from snakeneat.hil_sim import cli as sil_cli
 from snakeneat.genome_io import write_atomic
 
@@ -52,7 +55,7 @@ def main(argv: list[str]) -> int:
             tag = f"drop{rate:g}-seed{seed}"
             ns = sil_cli.build_parser().parse_args([
                 "--can", args.can, "--firmware", args.firmware, "--arena", args.arena, "--controller", str(args.controller),
-                "--drop-rate", str(rate), "--seed", str(seed),
+                "--drop-rate", str(rate), "--seed", str(seed), "--start=%r,%r,%r" % jittered_start(seed, START_JITTER),
                 "--log", str(args.out / f"{tag}.log"), "--plot", str(args.out / f"{tag}.png")])
             code, m = sil_cli.run(ns, lambda s: None)
             if m is None or code:
@@ -96,7 +99,7 @@ def render(rows: list[dict], arena: str, command: str) -> str:
                      f"{r['out_of_limit_commands']} |")
     lines += ["", "A scan that lost frames is computed when each lost segment came in one of the two scans before "
               "(firmware/core/snake_app.h), else the last command is held once, then the body is stopped straight. "
-              "The firmware's counters are the totals of CTRL_STATUS's rolling 8-bit counters. The controller's "
-              "path is chaotic: a lost frame changes it as a start 2 cm away does, and the shipped controller "
-              "reaches the goal from 2 of 5 jittered starts."]
+              "The firmware's counters are the totals of CTRL_STATUS's rolling 8-bit counters. Episode k starts from "
+              "a pose jittered by seed k (+-2 cm, +-2 deg). This is a check of the firmware on a few episodes; the "
+              "success rates with their intervals are the protocol's (snake-eval protocol, loss-1% and loss-5%)."]
     return "\n".join(lines) + "\n"

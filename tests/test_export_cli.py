@@ -139,3 +139,31 @@ def test_report_json(tmp_path, paper_genome):
     folded = json.loads(run_cli("snake-export", str(f), "--report", "--json", "--fold-affine").stdout)
     assert folded["folded_parameters"] == 242 and folded["table_bytes_total"] == 968
     assert not (tmp_path / "firmware").exists()
+
+
+def test_header_comment_describes_the_mode_generated(tmp_path, paper_genome):
+    g, cfg, ini = paper_genome
+    f = save(tmp_path, g, ini)
+    for mode, says, never in (((), "table-driven", "folded affine form"), (("--fold-affine",), "folded affine form", "table-driven")):
+        code, c = export(tmp_path, f, *mode, out_dir="fold" if mode else "table")
+        assert code == 0
+        head = c.read_text().split("*/", 1)[0]
+        assert says in head and never not in head, mode
+
+
+def test_nav_genome_without_its_task_is_refused(tmp_path):
+    """A nav genome stored without its task would be exported as a paper controller: refused."""
+    from snakeneat.neat_config import load_neat_config
+    from snakeneat.train.neat_setup import CONFIGS_DIR
+    from snakeneat.task import load_preset
+    cfg = load_neat_config(CONFIGS_DIR / "nav.ini", num_inputs=27)
+    g = genomes(cfg, seed=4, count=1)[0]
+    bare = save(tmp_path, g, CONFIGS_DIR / "nav.ini", "nav.pkl", task=None)
+    r = run_cli("snake-export", str(bare), "-o", str(tmp_path / "x" / "controller.c"))
+    assert r.returncode == 2 and not (tmp_path / "x").exists()
+    last = r.stderr.strip().splitlines()[-1]
+    assert "needs 120 inputs" in last and "give --task" in last
+    ok = run_cli("snake-export", str(bare), "--task", "nav", "-o", str(tmp_path / "y" / "controller.c"))
+    assert ok.returncode == 0, ok.stderr
+    assert "#define SNAKE_NEEDS_GOAL 1" in (tmp_path / "y" / "controller.h").read_text()
+    assert load_preset("nav").num_inputs == 27

@@ -15,7 +15,7 @@ from snakeneat import genome_io
 from snakeneat.train.sim import plots, results
 from snakeneat.train.sim.baselines import BASELINES
 from snakeneat.train.sim.env import SnakeEnv
-from snakeneat.train.sim.episode import outcome, run_episode
+from snakeneat.train.sim.episode import failure, outcome, representative, run_episode
 from snakeneat.cli_options import fail, parents, parse_jitter
 from snakeneat.train.neat_controller import NeatController
 
@@ -88,7 +88,7 @@ def main(argv: list[str] | None = None) -> int:
         return _over_layouts(layouts, task, controller, name, args, jitter)
     env = SnakeEnv(layout, task, goal_radius="eval", start_jitter=jitter if args.runs > 1 else (0.0, 0.0),
                    visuals=args.figures is not None)
-    runs, traces = _runs(env, controller, name, args, render_first=args.figures is not None)
+    runs, traces = _runs(env, controller, name, args)
     result = dict(runs[0]) if args.runs == 1 else _summary(name, layout.name, runs)
     if size:
         result.update(size)
@@ -100,8 +100,8 @@ def main(argv: list[str] | None = None) -> int:
         baselines = {}
         for b in ("straight", "reactive"):
             print(f"baseline {b}:", file=sys.stderr)
-            baselines[b] = _runs(env, BASELINES[b](), b, args, render_first=False)
-        _figures(args, layout, name, runs, traces, size, baselines)
+            baselines[b] = _runs(env, BASELINES[b](), b, args)
+        _figures(args, env, controller, layout, name, runs, traces, size, baselines)
         result["figures"] = str(args.figures)
     env.close()
     if args.json:
@@ -119,7 +119,7 @@ def _over_layouts(layouts, task, controller, name, args, jitter) -> int:
     for layout in layouts:
         env = SnakeEnv(layout, task, goal_radius="eval", start_jitter=jitter if args.runs > 1 else (0.0, 0.0))
         print(f"{layout.name}:", file=sys.stderr)
-        runs, traces = _runs(env, controller, name, args, render_first=False)
+        runs, traces = _runs(env, controller, name, args)
         env.close()
         mosaic.append((layout, traces[0].head_xy, bool(runs[0]["reached_goal"])))
         rows.append({"arena": layout.name, **outcome(runs)})
@@ -142,11 +142,11 @@ def _over_layouts(layouts, task, controller, name, args, jitter) -> int:
     return 0
 
 
-def _runs(env, controller, name, args, render_first: bool):
+def _runs(env, controller, name, args):
     runs, traces = [], []
     for k in range(args.runs):
-        m, trace = run_episode(env, controller, seed=args.seed + k, record=True,
-                               render_every=25 if render_first and k == 0 else 0)
+        m, trace = run_episode(env, controller, seed=args.seed + k, record=True)
+        m["failure"] = failure(m, env.max_collisions)
         m["controller"] = name
         runs.append(m)
         traces.append(trace)
@@ -155,18 +155,26 @@ def _runs(env, controller, name, args, render_first: bool):
     return runs, traces
 
 
-def _figures(args, layout, name, runs, traces, size, baselines) -> None:
+def _figures(args, env, controller, layout, name, runs, traces, size, baselines) -> None:
+    """The paper's figures drawn from representative runs, labelled with what they are."""
     d = args.figures
-    paths = {f"{name} run {k + 1}": t.head_xy for k, t in enumerate(traces)}
-    paths.update({b: ts[0].head_xy for b, (_rs, ts) in baselines.items()})
+    picks = representative(runs)  # runs carry their failure kind (_runs)
+    label = {k: f"{name} {what} (run {k + 1} of {len(runs)}: {runs[k]['steps']} steps, {runs[k]['collisions']} collisions)"
+             for what, k in picks.items()}
+    paths = {label[k]: traces[k].head_xy for k in picks.values()}
+    paths.update({f"{b} (run 1)": ts[0].head_xy for b, (_rs, ts) in baselines.items()})
     plots.trajectory(layout, paths, d / "path.png", title=f"paths in {layout.name}")
-    plots.dynamics({name: traces[0], **{b: ts[0] for b, (_rs, ts) in baselines.items()}}, d / "dynamics.png")
-    plots.torques(traces[0], d / "torques.png")
-    plots.snapshots(traces[0].frames, d / "snapshots.png")
+    main_k = next(iter(picks.values()))  # the median success if there is one
+    plots.dynamics({label[main_k]: traces[main_k], **{f"{b} (run 1)": ts[0] for b, (_rs, ts) in baselines.items()}},
+                   d / "dynamics.png")
+    plots.torques(traces[main_k], d / "torques.png")
+    _m, rendered = run_episode(env, controller, seed=args.seed + main_k, record=True, render_every=25)  # deterministic
+    plots.snapshots(rendered.frames, d / "snapshots.png")
     command = "snake-eval " + " ".join(sys.argv[1:])
     rows = [(name.upper() if name == "neat" else name, runs, size)]
     rows += [(b, rs, None) for b, (rs, _ts) in baselines.items()]
-    genome_io.write_atomic(d / "results.md", results.table(rows, layout.name, args.runs, command))
+    note = "Figures: " + "; ".join(label[k] for k in picks.values()) + "."
+    genome_io.write_atomic(d / "results.md", results.table(rows, layout.name, args.runs, command) + "\n" + note + "\n")
 
 
 def _summary(name: str, arena: str, runs: list[dict]) -> dict:

@@ -14,7 +14,7 @@ from snakeneat.cli_options import fail, parents
 from snakeneat.train.sim import plots
 from snakeneat.train import protocol
 from snakeneat.train.sim.env import SnakeEnv
-from snakeneat.train.sim.episode import run_episode
+from snakeneat.train.sim.episode import jittered_start, run_episode
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -87,7 +87,7 @@ def _draw_representative(spec: str, picks: dict, path: Path) -> None:
     paths = {}
     for label, r in picks.items():
         m, trace = run_episode(env, controller, seed=r["seed"], record=True,
-                               start_offset=protocol.start_offset(r["seed"], cond.jitter))
+                               start_offset=jittered_start(r["seed"], cond.jitter))
         paths[f"{label}: seed {r['seed']}, {m['steps']} steps, {m['collisions']} collisions"] = trace.head_xy
     env.close()
     plots.trajectory(layout, paths, path, title=f"{spec}\n{cond.what}: representative runs")

@@ -40,7 +40,8 @@ from snakeneat.train import seeds
 from snakeneat.train.sim.baselines import BASELINES
 from snakeneat.task import START_JITTER
 from snakeneat.train.sim.env import SnakeEnv
-from snakeneat.train.sim.episode import run_episode
+from snakeneat.train.sim import episode as episode_mod
+from snakeneat.train.sim.episode import jittered_start, run_episode
 from snakeneat.train.sim.frame_loss import CommandLoss, FrameLoss
 from snakeneat.train.neat_controller import NeatController
 
@@ -104,12 +105,6 @@ def plan(n_controllers: int, starts: int, layouts: int, which: str) -> list[Epis
     return out
 
 
-def start_offset(seed: int, jitter: tuple[float, float]) -> tuple[float, float, float]:
-    rng = np.random.default_rng(seed)
-    m, deg = jitter
-    return float(rng.uniform(-m, m)), float(rng.uniform(-m, m)), float(rng.uniform(-deg, deg))
-
-
 # -- controllers, built once per worker -------------------------------------------------------
 
 def load(spec: str):
@@ -153,12 +148,9 @@ def _run(ep: Episode) -> dict:
         ctrl = lossy(controller, cond.drop_rate, ep.seed)
     else:
         ctrl = controller
-    m, _ = run_episode(env, ctrl, seed=ep.seed, start_offset=start_offset(ep.seed, cond.jitter))
-    failure = None
-    if not m["reached_goal"]:
-        failure = "collisions" if m["collisions"] > task.episode.max_collisions else "timeout"
+    m, _ = run_episode(env, ctrl, seed=ep.seed, start_offset=jittered_start(ep.seed, cond.jitter))
     return {"controller": ep.controller, "condition": ep.condition, "index": ep.index, "seed": ep.seed, "arena": ep.arena,
-            "reached_goal": m["reached_goal"], "failure": failure, "steps": m["steps"], "collisions": m["collisions"],
+            "reached_goal": m["reached_goal"], "failure": episode_mod.failure(m, task.episode.max_collisions), "steps": m["steps"], "collisions": m["collisions"],
             "final_distance_m": m["final_distance_m"]}
 
 
@@ -233,16 +225,7 @@ def table(rows: list[dict], command: str, which: str) -> str:
 
 
 def representative(results: list[dict], controller: int, condition: int = 0) -> dict:
-    """The episodes a figure should show: the successful run of median steps, and a typical
-    failure (of the most common failure kind, median steps among them)."""
+    """The episodes a figure should show (``episode.representative``): the successful run of
+    median steps, and a typical failure."""
     rs = [r for r in results if r["controller"] == controller and r["condition"] == condition]
-    out = {}
-    ok = sorted((r for r in rs if r["reached_goal"]), key=lambda r: (r["steps"], r["seed"]))
-    if ok:
-        out["median success"] = ok[(len(ok) - 1) // 2]
-    bad = [r for r in rs if not r["reached_goal"]]
-    if bad:
-        kind = statistics.mode(r["failure"] for r in bad)
-        same = sorted((r for r in bad if r["failure"] == kind), key=lambda r: (r["steps"], r["seed"]))
-        out[f"typical failure ({kind})"] = same[(len(same) - 1) // 2]
-    return out
+    return {label: rs[k] for label, k in episode_mod.representative(rs).items()}

@@ -63,14 +63,16 @@ class GapFollower:
     with clearance of at least ``clear_m`` nearest to the goal's bearing wins, or the most
     open one when none is clear. phi0 turns toward it in proportion (a positive phi0 turns
     right), omega is the base speed, lower when something is close ahead. Task preset
-    ``nav`` (phi0 on all joints, no head-angle rule); parameters tuned on the selection seeds
-    (``snake-eval protocol --seeds select``), never on the report's.
+    ``nav`` (phi0 on all joints, no head-angle rule). The defaults are the best of a grid
+    (clear 0.8/1.2 m, window 10/20 deg, gain 1/3, omega 1.2/2.0) on 8 episodes of the
+    selection seeds (3,000,000..., paper, +-2 cm / +-2 deg): 8 of 8 reached the goal, 5
+    collisions each; never tuned on the report's seeds.
     """
 
     name = "gap"
     TASK = "nav"
 
-    def __init__(self, clear_m: float = 1.2, window_deg: float = 15.0, gain: float = 2.0, omega: float = 1.6,
+    def __init__(self, clear_m: float = 0.8, window_deg: float = 20.0, gain: float = 3.0, omega: float = 2.0,
                  slow_omega: float = 1.0, max_range_m: float = 5.0):
         self.clear_mm, self.gain, self.omega, self.slow_omega = clear_m * contract.MM_PER_M, gain, omega, slow_omega
         self.max_mm = max_range_m * contract.MM_PER_M

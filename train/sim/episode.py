@@ -110,3 +110,35 @@ def _record(trace: Trace, env: SnakeEnv, info: dict) -> None:
     trace.goal_distance_m.append(env.goal_distance_m())
     trace.torques_nm.append(env.world.joint_states()[1])
     trace.link_xy.append(s.link_xy.copy())
+
+
+def jittered_start(seed: int, jitter: tuple[float, float]) -> tuple[float, float, float]:
+    """The start offset (dx m, dy m, dyaw deg) of episode ``seed``: uniform within ``jitter``
+    (metres, degrees), the same for every controller run on that seed."""
+    rng = np.random.default_rng(seed)
+    m, deg = jitter
+    return float(rng.uniform(-m, m)), float(rng.uniform(-m, m)), float(rng.uniform(-deg, deg))
+
+
+def failure(m: dict, max_collisions: int) -> str | None:
+    """How an episode failed: "collisions" (ended on the collision limit), "timeout" (the step
+    limit or the no-progress cutoff), or None when it reached the goal."""
+    if m["reached_goal"]:
+        return None
+    return "collisions" if m["collisions"] > max_collisions else "timeout"
+
+
+def representative(runs: list[dict]) -> dict[str, int]:
+    """Which runs a figure should show, by index: the successful run of median steps, and a
+    typical failure (of the most common kind, median steps among those). ``runs`` carry
+    ``reached_goal``, ``steps`` and ``failure``."""
+    out = {}
+    ok = sorted((k for k, r in enumerate(runs) if r["reached_goal"]), key=lambda k: runs[k]["steps"])
+    if ok:
+        out["median success"] = ok[(len(ok) - 1) // 2]
+    bad = [k for k, r in enumerate(runs) if not r["reached_goal"]]
+    if bad:
+        kind = statistics.mode(runs[k]["failure"] for k in bad)
+        same = sorted((k for k in bad if runs[k]["failure"] == kind), key=lambda k: runs[k]["steps"])
+        out[f"typical failure ({kind})"] = same[(len(same) - 1) // 2]
+    return out
