@@ -8,10 +8,11 @@ import os
 import platform
 import sys
 
+from snakeneat import SHIPPED_MODEL
 from snakeneat.cli_options import fail, parents
 
 
-DEFAULT_MODEL = "models/paper/best.pkl"
+DEFAULT_MODEL = SHIPPED_MODEL
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -7,7 +7,7 @@
 # make -C firmware generate re-export generated/ from the shipped model and the DBC
 CC ?= gcc
 PYTHON ?= ../.venv/bin/python
-MODEL ?= ../models/paper/best.pkl
+MODEL ?= ../models/nav/best.pkl
 WARN := -std=c99 -Wall -Wextra -Werror -pedantic -Wdouble-promotion -Wconversion -Wshadow -ffp-contract=off
 # CTRL: the folder of the exported controller (controller.c, controller.h, controller_twin.py);
 # BUILD: where images go. snake-bench mcu builds a folded export into its own BUILD.

@@ -17,6 +17,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+from snakeneat import SHIPPED_MODEL
 from snakeneat.bench import mcu as bench_mcu
 from snakeneat.hil_sim import cli as sil_cli
 from snakeneat.genome_io import controller_size, load_controller, write_atomic
@@ -63,9 +64,18 @@ def run(model: Path, out: Path, log=print) -> dict:
     if sil is None or code:
         raise RuntimeError(f"snake-sil failed: {(sil or {}).get('error', 'see above')}")
     table = render(sil, size, target)
+    report = model.parent / "protocol.md"
+    if report.is_file():  # the controller's evaluation protocol, committed beside it
+        table += f"\nThe evaluation protocol of this controller ({report.relative_to(ROOT) if report.is_relative_to(ROOT) else report}, " \
+                 "held-out seeds; one episode above is one draw):\n\n" + _protocol_rows(report.read_text())
     write_atomic(out / "results.md", table)
     print(table)
     return {"sil": sil, "size": size, "target": target}
+
+
+def _protocol_rows(md: str) -> str:
+    """The table of a protocol.md, without its preamble."""
+    return "\n".join(line for line in md.splitlines() if line.startswith("|")) + "\n"
 
 
 def render(sil: dict, size: dict, target: dict | None) -> str:
@@ -75,7 +85,7 @@ def render(sil: dict, size: dict, target: dict | None) -> str:
     lines = [
         "| method | routing time (s) | collisions | goal | size (KB) | parameters | M4F flash (KB) | M4F instructions / step |",
         "| --- | --- | --- | --- | --- | --- | --- | --- |",
-        f"| NEAT, this project: firmware over CAN (measured) | {sil['routing_time_10ms_s']:.2f} | {sil['collisions']} | "
+        f"| NEAT, this project: firmware over CAN, {sil['arena']}, nominal start (measured) | {sil['routing_time_10ms_s']:.2f} | {sil['collisions']} | "
         f"{'reached' if sil['reached_goal'] else 'not reached'} | {size['size_kb']:.2f} | {size['parameters']} | {flash} | {instr} |",
     ]
     for name, rt, col, kb, params in PAPER_ROWS:
@@ -90,7 +100,8 @@ def render(sil: dict, size: dict, target: dict | None) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m snakeneat.hil_sim.chain", description=__doc__.splitlines()[0])
-    ap.add_argument("--model", type=Path, default=ROOT / "models" / "paper" / "best.pkl")
+    ap.add_argument("--model", type=Path, default=ROOT / SHIPPED_MODEL,
+                    help=f"the controller (default: {SHIPPED_MODEL}, the shipped one)")
     ap.add_argument("--out", type=Path, default=Path("out"))
     args = ap.parse_args(argv)
     try:

@@ -169,3 +169,24 @@ def controller_size(genome, config) -> dict:
     nodes = len(net.node_evals)
     params = weights + 2 * nodes
     return {"parameters": params, "weights": weights, "nodes": nodes, "size_kb": round(params * 4 / 1024, 2)}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m snakeneat.genome_io CONTROLLER OUT_DIR``: write CONTROLLER (best.pkl or
+    best.json, e.g. a run's generations/NNNN.json) as OUT_DIR/best.pkl and best.json."""
+    import sys
+
+    from snakeneat.cli_options import fail
+    args = sys.argv[1:] if argv is None else argv
+    if len(args) != 2:
+        return fail("python -m snakeneat.genome_io", "usage: python -m snakeneat.genome_io CONTROLLER OUT_DIR")
+    try:
+        genome, _cfg, text, task, arena = load_controller(args[0])
+        save_controller(Path(args[1]), genome, text, task, arena or "paper")
+    except (ValueError, OSError) as e:
+        return fail("python -m snakeneat.genome_io", str(e))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

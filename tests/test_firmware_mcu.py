@@ -7,10 +7,12 @@ them (.ci/run).
 import json
 import shutil
 import subprocess
+from pathlib import Path
 
 import pytest
 
 from conftest import ROOT
+from snakeneat import SHIPPED_MODEL
 
 TOOLS = ("arm-none-eabi-gcc", "arm-none-eabi-nm", "qemu-system-arm")
 needs_arm = pytest.mark.skipif(
@@ -29,7 +31,7 @@ def test_mcu_test_runs_the_parity_vectors_bit_exact():
 @pytest.fixture(scope="module")
 def measured():
     from snakeneat.bench import mcu
-    return mcu.run(ROOT / "models" / "paper" / "best.pkl", log=lambda s: None)
+    return mcu.run(ROOT / SHIPPED_MODEL, log=lambda s: None)
 
 
 @needs_arm
@@ -53,11 +55,14 @@ def test_committed_sources_equal_a_fresh_generation(tmp_path):
     for name, text in generate_codec().items():
         assert (FIRMWARE / "generated" / name).read_text() == text, name
     # the same command line as the make target, from a folder laid out like the repository
+    makefile = (FIRMWARE / "Makefile").read_text()
+    assert f"MODEL ?= ../{SHIPPED_MODEL}\n" in makefile  # make generate exports the shipped controller
     (tmp_path / "models").mkdir()
-    (tmp_path / "models" / "paper").symlink_to(ROOT / "models" / "paper")
+    model_dir = Path(SHIPPED_MODEL).parent.name
+    (tmp_path / "models" / model_dir).symlink_to(ROOT / "models" / model_dir)
     fw = tmp_path / "firmware"
     fw.mkdir()
-    r = subprocess.run([sys.executable, "-m", "snakeneat.export.cli", "../models/paper/best.pkl", "--fold-affine",
+    r = subprocess.run([sys.executable, "-m", "snakeneat.export.cli", f"../{SHIPPED_MODEL}", "--fold-affine",
                         "-o", "generated/controller.c"],
                        cwd=fw, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr

@@ -10,9 +10,11 @@ import can
 import pytest
 
 from conftest import ROOT, run_cli
+from snakeneat import SHIPPED_MODEL
 from firmware_harness import build
 
 TWIN = ROOT / "firmware" / "generated" / "controller_twin.py"
+GOAL_FRAMES = int("#define SNAKE_NEEDS_GOAL 1" in (ROOT / "firmware" / "generated" / "controller.h").read_text())
 
 
 @pytest.fixture(scope="module")
@@ -22,10 +24,10 @@ def firmware():
 
 @pytest.mark.parametrize("arena", ["paper", "random:3"])
 def test_sil_equals_twin_in_the_simulator(tmp_path, firmware, arena):
-    sil = run_cli("snake-sil", "--can", "socketpair", "--firmware", firmware, "--arena", arena, "--task", "steer",
+    sil = run_cli("snake-sil", "--can", "socketpair", "--firmware", firmware, "--arena", arena,
                   "--json", "--log", str(tmp_path / "bus.log"), "--plot", str(tmp_path / "sil.png"))
     assert sil.returncode == 0, sil.stderr
-    twin = run_cli("snake-eval", "--controller", f"twin:{TWIN}", "--arena", arena, "--task", "steer", "--json",
+    twin = run_cli("snake-eval", "--controller", f"twin:{TWIN}", "--arena", arena, "--json",
                    "--plot", str(tmp_path / "twin.png"))
     assert twin.returncode == 0, twin.stderr
     a, b = json.loads(sil.stdout), json.loads(twin.stdout)
@@ -33,14 +35,15 @@ def test_sil_equals_twin_in_the_simulator(tmp_path, firmware, arena):
         assert a[key] == b[key], key  # equal to the bit
     assert a["firmware_exit_code"] == 0
     assert a["faults_harness"]["deadline_misses"] == 0 and a["faults_firmware"]["scan_faults"] == 0
-    assert 0.05 < a["bus"]["load_1mbit_worst_case"] < 0.10  # about 7% at 12 Hz
+    assert 0.05 < a["bus"]["load_1mbit_worst_case"] < 0.10  # about 7-8% at 12 Hz
+    assert a["bus"]["frames_to_controller"] == a["steps"] * (42 + GOAL_FRAMES)  # 40 LIDAR_SEG, heading, (goal), tick
     assert a["bus"]["frames_from_controller"] == 3 * a["steps"]
     assert a["compute_cost_us"]["p50"] is not None
     frames = list(can.LogReader(str(tmp_path / "bus.log")))
     assert len(frames) == a["bus"]["frames_to_controller"] + a["bus"]["frames_from_controller"]
-    if arena == "paper":  # the shipped controller, as trained (firmware/generated is models/paper folded)
+    if arena == "paper":  # the shipped controller, as trained (firmware/generated is it, folded)
         assert a["reached_goal"]
-        trained = run_cli("snake-eval", str(ROOT / "models" / "paper" / "best.pkl"), "--arena", arena, "--json",
+        trained = run_cli("snake-eval", str(ROOT / SHIPPED_MODEL), "--arena", arena, "--json",
                           "--plot", str(tmp_path / "neat.png"))
         assert trained.returncode == 0, trained.stderr
         c = json.loads(trained.stdout)
@@ -48,7 +51,7 @@ def test_sil_equals_twin_in_the_simulator(tmp_path, firmware, arena):
 
 
 def test_lidar_loss_counted_alike_on_both_sides(tmp_path, firmware):
-    r = run_cli("snake-sil", "--can", "socketpair", "--firmware", firmware, "--task", "steer", "--drop-rate", "0.05",
+    r = run_cli("snake-sil", "--can", "socketpair", "--firmware", firmware, "--drop-rate", "0.05",
                 "--seed", "5", "--json", "--log", str(tmp_path / "d.log"), "--plot", str(tmp_path / "d.png"))
     assert r.returncode == 0, r.stderr
     m = json.loads(r.stdout)
@@ -60,7 +63,7 @@ def test_lidar_loss_counted_alike_on_both_sides(tmp_path, firmware):
 
 
 def test_lidar_loss_is_survived_and_counted(tmp_path, firmware):
-    r = run_cli("snake-sil", "--can", "socketpair", "--firmware", firmware, "--task", "steer", "--drop-rate", "0.05",
+    r = run_cli("snake-sil", "--can", "socketpair", "--firmware", firmware, "--drop-rate", "0.05",
                 "--corrupt-rate", "0.02", "--seed", "3", "--json", "--log", str(tmp_path / "b.log"), "--plot", str(tmp_path / "p.png"))
     assert r.returncode == 0, r.stderr
     m = json.loads(r.stdout)
@@ -73,7 +76,7 @@ def test_lidar_loss_is_survived_and_counted(tmp_path, firmware):
 
 def test_firmware_killed_mid_run(tmp_path, firmware):
     cmd = [str(ROOT / ".venv" / "bin" / "snake-sil") if (ROOT / ".venv").exists() else "snake-sil",
-           "--can", "socketpair", "--firmware", firmware, "--task", "steer", "--json", "--deadline-ms", "300",
+           "--can", "socketpair", "--firmware", firmware, "--json", "--deadline-ms", "300",
            "--log", str(tmp_path / "k.log"), "--plot", str(tmp_path / "k.png")]
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     seen = []

@@ -43,6 +43,9 @@ def build_parser() -> argparse.ArgumentParser:
                          "distance covered - 0.1 a collision - 0.1 per 1,000 steps of a successful run")
     ap.add_argument("--collision-penalty", type=float, default=0.1,
                     help="--score goal: subtracted per collision (default: 0.1)")
+    ap.add_argument("--episode-offset", type=int, default=0, metavar="N",
+                    help="draw generation g's starts, layouts and noise as generation g+N's: a fine-tune (--init-from) "
+                         "meets episodes the run it starts from never saw (default: 0)")
     ap.add_argument("--train-layouts", type=int, default=0, metavar="N",
                     help="also run every genome's starts in N random layouts drawn anew each generation "
                          "(random:100000 and up, apart from the report's random:1-50)")
@@ -92,15 +95,15 @@ def main(argv: list[str] | None = None) -> int:
             neat_config.no_fitness_termination = True
         arenas = arena_mod.parse_arena_list(args.arena)
         jitter = parse_jitter(args.jitter)
-        if args.train_layouts < 0 or args.range_noise_mm < 0 or args.collision_penalty < 0:
-            raise ValueError("--train-layouts, --range-noise-mm and --collision-penalty must be 0 or more")
+        if min(args.train_layouts, args.range_noise_mm, args.collision_penalty, args.episode_offset) < 0:
+            raise ValueError("--train-layouts, --range-noise-mm, --collision-penalty and --episode-offset must be 0 or more")
         init_genome, run_info = neat_setup.load_seed_genome(args.init_from, neat_config) if args.init_from else (None, None)
     except (ValueError, OSError) as e:
         return fail("snake-train", str(e))
     rule = TrainRule(args.starts, resample=args.resample_starts is not None, nominal=args.resample_starts != "all",
                      gate=not args.every_start, max_collisions=args.max_collisions, jitter=jitter, score=args.score,
                      layouts=args.train_layouts, range_noise_mm=args.range_noise_mm,
-                     collision_penalty=args.collision_penalty)
+                     collision_penalty=args.collision_penalty, episode_offset=args.episode_offset)
     if args.executor == "ray":
         try:
             executor = RayExecutor(arenas, task, neat_config, args.workers, args.address, rule)

@@ -75,6 +75,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--starts", type=int, default=3, help="jittered starts per layout and candidate (default: 3)")
     ap.add_argument("--train-layouts", type=int, default=0, help="random layouts per generation (default: 0)")
     ap.add_argument("--range-noise-mm", type=float, default=0.0)
+    ap.add_argument("--collision-penalty", type=float, default=0.05,
+                    help="subtracted per collision from an episode's goal score (default: 0.05, as NOTES.md's spike)")
     ap.add_argument("--resume", action="store_true")
     return ap
 
@@ -90,7 +92,8 @@ def main(argv: list[str]) -> int:
         neat_text = Path(args.config).read_text()
         arenas = arena_mod.parse_arena_list(args.arena)
         rule = TrainRule(args.starts, resample=True, nominal=False, gate=False, jitter=parse_jitter(args.jitter),
-                         score="goal", layouts=args.train_layouts, range_noise_mm=args.range_noise_mm)
+                         score="goal", layouts=args.train_layouts, range_noise_mm=args.range_noise_mm,
+                         collision_penalty=args.collision_penalty)
     except (ValueError, OSError) as e:
         return fail("snake-train cma", str(e))
     n_in = task.num_inputs

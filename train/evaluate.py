@@ -64,6 +64,7 @@ class TrainRule:
     layouts: int = 0  # random layouts drawn anew each generation, beside the fixed arenas (seeds.train_layouts)
     range_noise_mm: float = 0.0  # Gaussian LiDAR range noise in every training episode
     collision_penalty: float = 0.1  # --score goal: subtracted per collision
+    episode_offset: int = 0  # episodes of generation g are drawn as those of g + offset (a fine-tune meets new ones)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -132,6 +133,7 @@ def _generation_envs(generation: int) -> list[SnakeEnv]:
 def evaluate(genome, generation: int = 0) -> GenomeResult:
     task, cfg = _WORKER["task"], _WORKER["neat_config"]
     rule = _WORKER["rule"]
+    generation += rule.episode_offset  # only ever used to draw this generation's episodes
     envs = _WORKER["envs"] + (_generation_envs(generation) if rule.layouts else [])
     controller = NeatController(genome, cfg, task)
     total, steps, collisions, reached = 0.0, 0, 0, 0

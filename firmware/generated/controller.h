@@ -1,13 +1,13 @@
 /*
  * controller.h: controller exported by snake-export 0.1.0.
- * genome sha256 a7b60e347a76c15dda3ed2eaf097a10eae507580ccf1e0482e324822315c08b1 (key 1703, 27 nodes, 1216 connections)
- * NEAT config sha256 ed64338dbfdb651c66634379decd6ada19d227fb1cad1e900fe977606c2ed135
- * task config sha256 4b7b491948d28a8544ab3c7971e883f54adc14af74847a9648942862988f094a
+ * genome sha256 05d73fbd3288090c822799cd81245efee3122bbaf87fdb5af18fa5f26cc7cc4d (key 269, 8 nodes, 44 connections)
+ * NEAT config sha256 913ba39355bf17556b482d7e0f9410cf240195c261363b271f705b81b0929e9b
+ * task config sha256 b17e69fce2ae6cb064f2a004b16c3a83685933c7c854157a3667d46a820c4828
  * tool snake-export 0.1.0
- * command snake-export ../models/paper/best.pkl --fold-affine -o generated/controller.c
+ * command snake-export ../models/nav/best.pkl --fold-affine -o generated/controller.c
  *
  * C99, freestanding: no heap, no stdio, no libm, no mutable globals. The caller owns all
- * state. snake_net_eval is the raw network (120 inputs, 2 outputs).
+ * state. snake_net_eval is the raw network (27 inputs, 2 outputs).
  * snake_ctrl_step is the whole controller of the deployment contract: the 120 used
  * LiDAR ranges in millimetres (every 3rd ray of 360, ray 0 forward, anticlockwise,
  * 0xFFFF = no return) and the body heading (int16, 1e-4 rad) in; 8 servo commands
@@ -18,7 +18,7 @@
 
 #include <stdint.h>
 
-#define SNAKE_NET_INPUTS 120
+#define SNAKE_NET_INPUTS 27
 #define SNAKE_NET_OUTPUTS 2
 
 /* Evaluate the network: in[SNAKE_NET_INPUTS] -> out[SNAKE_NET_OUTPUTS]. */
@@ -26,7 +26,7 @@ void snake_net_eval(const float in[], float out[]);
 
 #define SNAKE_RANGES 120
 #define SNAKE_JOINTS 8
-#define SNAKE_NEEDS_GOAL 0  /* input set paper: GOAL_VECTOR unused */
+#define SNAKE_NEEDS_GOAL 1  /* input set nav: GOAL_VECTOR is an input */
 
 /* GOAL_VECTOR: the goal's bearing and the head's yaw, both relative to the body heading
  * (int16, 1e-4 rad, anticlockwise), and the goal's distance (uint16 mm, 0xFFFF = beyond). */
@@ -45,11 +45,11 @@ typedef struct {
 
 void snake_ctrl_init(snake_ctrl_t *ctrl);
 
-/* The network's inputs from the ranges:
- * proximity 1 - min(mm, max) / max, in float32 (goal unused). */
+/* The network's inputs: 24 body-frame sectors of the ranges (minimum of each as
+ * 1 - min(mm, max) / max), sin and cos of the goal bearing, min(distance, range) / range. */
 void snake_ctrl_inputs(const uint16_t ranges_mm[SNAKE_RANGES], const snake_goal_t *goal, float in[SNAKE_NET_INPUTS]);
 
-/* One control step of 83.3 ms: ranges, heading in, servo counts out. */
+/* One control step of 83.3 ms: ranges, heading and goal in, servo counts out. */
 void snake_ctrl_step(snake_ctrl_t *ctrl, const uint16_t ranges_mm[SNAKE_RANGES], int16_t heading,
                      const snake_goal_t *goal, int16_t servo[SNAKE_JOINTS]);
 

@@ -1,10 +1,10 @@
 """controller_twin.py: the float32 twin of controller.c, exported by snake-export 0.1.0.
 
-genome sha256 a7b60e347a76c15dda3ed2eaf097a10eae507580ccf1e0482e324822315c08b1 (key 1703, 27 nodes, 1216 connections)
-NEAT config sha256 ed64338dbfdb651c66634379decd6ada19d227fb1cad1e900fe977606c2ed135
-task config sha256 4b7b491948d28a8544ab3c7971e883f54adc14af74847a9648942862988f094a
+genome sha256 05d73fbd3288090c822799cd81245efee3122bbaf87fdb5af18fa5f26cc7cc4d (key 269, 8 nodes, 44 connections)
+NEAT config sha256 913ba39355bf17556b482d7e0f9410cf240195c261363b271f705b81b0929e9b
+task config sha256 b17e69fce2ae6cb064f2a004b16c3a83685933c7c854157a3667d46a820c4828
 tool snake-export 0.1.0
-command snake-export ../models/paper/best.pkl --fold-affine -o generated/controller.c
+command snake-export ../models/nav/best.pkl --fold-affine -o generated/controller.c
 
 Pure Python, standard library only. Every operation of the C is here in the same order,
 its result rounded to float32 (``_f``), so the two compute the same bits. Do not edit.
@@ -139,28 +139,32 @@ _F_1E_7 = _f(1.00000001e-07)
 _F_INPUT_SCALE = _f(0.000199999995)
 _F_MAP_A = _f(0.5)
 _F_MAP_B = _f(2.0)
-_F_MAP_TAU = _f(3.0)
+_F_MAP_TAU = _f(1.0)
 _F_HEADING_LSB = _f(9.99999975e-05)
-_F_HEAD_MAX = _f(0.785398185)
+_F_HEAD_MAX = _f(3.14159274)
 _F_HEAD_OVERRIDE = _f(1.0)
 _F_ALPHA = _f(0.600000024)
 _F_DT = _f(0.0833333358)
 _F_TWO_PI = _f(6.28318548)
 _F_OFFSET_SCALE = _f(0.300000012)
 _F_SERVO_PER_RAD = _f(10000.0)
+_F_YAW_TO_RAYS = _f(0.00190985936)
+_F_HALF_PI = _f(1.57079637)
+_F_GOAL_SCALE = _f(0.000199999995)
+_F_PHI0_SLEW = _f(0.300000012)
 
 
 FOLD_A = [
-    [_f(w) for w in (-61.6728096, -102.053406, -58.5115242, 157.22374, -3.92194748, -128.533981, 34.551712, -42.2843475, -18.5066357, 54.1829643, 16.1305885, -3.12212348, -182.443573, 42.4614296, 8.00862122, 42.0793762, 130.324554, 119.375153, -403.912964, -215.76767, 215.349701, -258.966095, -419.883667, 56.6113091, -111.65081, 570.876343, -28.8415337, 103.616867, 215.092285, -22.9947987, -156.038483, -0.55479455, 33.4722672, -32.9957771, -33.9916267, -477.193085, -98.449585, -1.73377848, 121.656227, -55.9234848, -47.1997299, 113.820389, 71.7580566, 285.445892, 389.106049, 30.5753517, 100.090958, 254.432785, 62.2052498, -169.489487, -19.7308769, 86.5109634, 40.6834526, -0.770344257, -144.132416, 32.7671356, -66.7772598, 147.574539, -51.5453491, 255.727692, -280.029327, 4.55932951, -46.9563103, -24.017004, -191.504532, -248.856995, -40.3541832, 190.930527, 254.710983, -56.3870544, -135.885406, 290.17807, 45.4473572, 200.641724, 72.609314, -199.318878, -50.590477, -47.8627548, -254.332077, -15.2817097, 4.5375948, 86.323555, 306.909546, 105.932831, -21.3084316, -90.4869385, 39.7405586, -77.179924, -20.7030106, -20.4369717, -163.435089, -8.38425732, -3.00029659, 329.030792, 103.198433, -95.5957413, 53.6525917, -8.21943474, 20.4079151, 60.7365417, -88.0439072, 61.1922798, -10.4429188, 21.779232, -257.731903, 172.010208, 166.337708, -104.428253, 21.4006081, -136.623795, 11.7316046, 18.6808224, 142.678207, -112.923843, -22.9217167, 142.922134, 50.298111, -42.7960243, 223.383575, -309.010071)],
-    [_f(w) for w in (-69.7248154, 26.7749996, 126.860298, -237.803894, 11.2270927, 742.804871, 213.422729, 450.199951, 823.223389, 609.479614, -1082.30725, 857.604736, 708.58429, 198.114212, -620.7771, -125.434509, 19.7151413, 1128.6875, 86.8267822, 497.933411, 210.185883, 51.0028572, 647.244507, 380.495544, -66.1966019, -19.3237095, 28.8368931, 405.825989, -529.236633, -477.798553, 1707.71326, 349.236633, -120.007736, 102.829575, -59.363781, 80.1362381, 180.471954, 42.9953651, -356.638, -116.43251, 122.50209, -161.953064, 330.955597, -373.485107, -386.148895, -22.4440899, -187.498291, -122.156754, -418.865936, -576.713501, -80.280098, -720.489807, 657.369934, -685.582214, 481.479919, -18.043787, 214.605057, -1032.95789, 5.2810359, -450.167358, 503.71814, 47.1458664, 96.0066071, 27.7386932, 378.709747, 204.734879, -22.5840855, -153.888855, 86.3655396, 96.702713, 83.6780396, 40.6665535, 16.9491329, -12.358427, -171.711624, 11.9944592, 143.079254, -103.826591, 269.468842, -67.6408844, 124.354309, -103.092667, -97.5003204, -933.15802, 8.27382851, -39.4960747, -155.733475, 160.807434, -195.206955, -316.158997, 799.891052, 294.30899, -461.774109, 12.0171871, -673.966553, 321.392059, -126.889587, -328.507446, -127.426811, -371.327637, -175.072433, 483.947723, -124.916527, -322.219849, -149.413712, -604.458679, -225.306183, 433.874725, -105.881538, -616.981079, -136.352097, -417.256012, -671.665771, -128.490601, -657.640991, -83.8000259, -50.7820282, 27.057312, -195.479874, -153.285706)],
+    [_f(w) for w in (-0.258145243, 0.0, -0.582610488, -0.762839139, -0.63932842, 1.77348793, -0.576133072, -1.60144556, 0.455262512, -0.141121268, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 2.00664043, 1.0842365, 0.0, 0.906648755, 2.5764308, 1.18195665, -1.21790123, 0.635056436, 0.360171705, -0.354955345, 0.0)],
+    [_f(w) for w in (0.0, -0.0023223327, 1.21895635, 0.0, 0.477669179, 1.59353614, 0.0100847688, 1.09780276, 1.12723148, -0.13060914, 0.0, -0.717399836, -0.361495644, 0.0, 0.0, 0.184240237, 0.0, -0.539972723, -0.648504436, 0.300489515, -0.719412327, -0.48311761, 0.0, -0.613658488, -0.968985736, -0.59393841, 0.0)],
 ]
-FOLD_C = [_f(c) for c in (5.23541069, 198.441742,)]
+FOLD_C = [_f(c) for c in (-1.70971227, -1.05127943,)]
 
 
 def net_eval(inputs):
-    """y = A x + c (the folded network): 120 floats in, 2 float32 out."""
-    if len(inputs) != 120:
-        raise ValueError("net_eval takes 120 inputs, not %d" % len(inputs))
+    """y = A x + c (the folded network): 27 floats in, 2 float32 out."""
+    if len(inputs) != 27:
+        raise ValueError("net_eval takes 27 inputs, not %d" % len(inputs))
     x = [_f(float(v)) for v in inputs]
     out = []
     for row, c in zip(FOLD_A, FOLD_C):
@@ -172,22 +176,42 @@ def net_eval(inputs):
 
 # The training task this controller was exported for (its sha256 is in the provenance):
 # the simulator side of snake-sil runs this task.
-TASK_JSON = '{"collision": {"separation_s": 1.0}, "episode": {"goal_radius_eval_m": 0.5, "goal_radius_train_m": 0.5, "max_collisions": 6, "max_steps": 20000, "no_progress_min_m": 0.2, "no_progress_window_steps": 120}, "fitness": {"beta_c": 3.0, "beta_p": 20.0, "epsilon_m": 0.005, "gamma": 20.0, "goal_bonus": 2000.0, "lambda_live": 0.05, "x_max_m": 3.5, "x_min_m": -0.5}, "gait": {"alpha_rad": 0.6, "delta_rad": 0.5235987755982988, "offset_joints": "all", "offset_scale": 0.3}, "head_angle": {"max_deg": 45.0, "override_phi0": 1.0}, "inputs": {"goal_range_m": 5.0, "sectors": 24, "set": "paper"}, "lidar": {"backend": "analytic", "max_range_m": 5.0, "mount_height_m": 0.1}, "mapping": {"a": 0.5, "b": 2.0, "phi0_slew": 0.0, "tau": 3.0}, "physics": {"control_period_s": 0.08333333333333333, "gravity_m_s2": 9.81, "physics_hz": 60, "routing_step_s": 0.01, "solver_iterations": 25}}'
-INPUT_SET = "paper"
+TASK_JSON = '{"collision": {"separation_s": 1.0}, "episode": {"goal_radius_eval_m": 0.5, "goal_radius_train_m": 0.5, "max_collisions": 6, "max_steps": 20000, "no_progress_min_m": 0.2, "no_progress_window_steps": 120}, "fitness": {"beta_c": 3.0, "beta_p": 20.0, "epsilon_m": 0.005, "gamma": 20.0, "goal_bonus": 2000.0, "lambda_live": 0.05, "x_max_m": 3.5, "x_min_m": -0.5}, "gait": {"alpha_rad": 0.6, "delta_rad": 0.5235987755982988, "offset_joints": "all", "offset_scale": 0.3}, "head_angle": {"max_deg": 180.0, "override_phi0": 1.0}, "inputs": {"goal_range_m": 5.0, "sectors": 24, "set": "nav"}, "lidar": {"backend": "analytic", "max_range_m": 5.0, "mount_height_m": 0.1}, "mapping": {"a": 0.5, "b": 2.0, "phi0_slew": 0.3, "tau": 1.0}, "physics": {"control_period_s": 0.08333333333333333, "gravity_m_s2": 9.81, "physics_hz": 60, "routing_step_s": 0.01, "solver_iterations": 25}}'
+INPUT_SET = "nav"
 MAX_RANGE_MM = 5000
 SERVO_LIMIT = 7853
 JOINT_PHASE = [_f(p) for p in (0.0, 0.52359879, 1.04719758, 1.57079637, 2.09439516, 2.61799383, 3.14159274, 3.66519141,)]
+SECTORS = 24
+RAYS_PER_SECTOR = 5
+GOAL_RANGE_MM = 5000
 
 
-def inputs_from_sensors(ranges_mm, goal=None):
-    """snake_ctrl_inputs of the C: proximity 1 - min(mm, max) * scale, in float32 (goal unused)."""
-    return [_f(1.0 - _f(float(min(int(mm), MAX_RANGE_MM)) * _F_INPUT_SCALE)) for mm in ranges_mm]
+def inputs_from_sensors(ranges_mm, goal):
+    """snake_ctrl_inputs of the C (input set nav): the used rays turned into the body frame
+    by the head's yaw, the minimum of each sector as a proximity; sin and cos of the goal
+    bearing; the goal distance over its range, capped at 1."""
+    bearing, distance, yaw = (int(v) for v in goal)
+    s = _f(float(yaw) * _F_YAW_TO_RAYS)
+    shift = _trunc(_f(s + (0.5 if s >= 0.0 else -0.5)))
+    out = []
+    for k in range(SECTORS):
+        m = MAX_RANGE_MM
+        for j in range(k * RAYS_PER_SECTOR - RAYS_PER_SECTOR // 2, (k + 1) * RAYS_PER_SECTOR - RAYS_PER_SECTOR // 2):
+            mm = int(ranges_mm[(j - shift) % 120])
+            if mm < m:
+                m = mm
+        out.append(_f(1.0 - _f(float(m) * _F_INPUT_SCALE)))
+    b = _f(float(bearing) * _F_HEADING_LSB)
+    out.append(sinf(b))
+    out.append(sinf(_f(b + _F_HALF_PI)))
+    out.append(_f(float(min(distance, GOAL_RANGE_MM)) * _F_GOAL_SCALE))
+    return out
 
 
 class Controller:
     """The controller layer of the C: ``step(ranges_mm, heading, goal) -> servo counts``.
 
-    ``goal`` is GOAL_VECTOR's (bearing, distance mm, head yaw), unused by this input set.
+    ``goal`` is GOAL_VECTOR's (bearing, distance mm, head yaw).
     ``net`` replaces this file's network by another that computes the same bits (the
     trainer's vectorised evaluation of a folded network); ``step(..., inputs=)`` takes the
     network inputs precomputed the way this file computes them.
@@ -203,15 +227,26 @@ class Controller:
         if len(ranges_mm) != 120:
             raise ValueError("step takes 120 ranges, not %d" % len(ranges_mm))
         if inputs is None:
-            inputs = inputs_from_sensors(ranges_mm)
+            if goal is None:
+                raise ValueError("this controller (input set nav) needs the goal vector")
+            inputs = inputs_from_sensors(ranges_mm, goal)
         o = [0.0 if v != v else v for v in self.net(inputs)]
         omega = _f(_F_MAP_A + _f(_F_MAP_B * _f(1.0 / _f(1.0 + expf(-_f(o[0] / _F_MAP_TAU))))))
         phi0 = tanhf(_f(o[1] / _F_MAP_TAU))
-        h = _f(float(int(heading)) * _F_HEADING_LSB)
-        if h > _F_HEAD_MAX:
-            phi0 = _F_HEAD_OVERRIDE
-        elif h < -_F_HEAD_MAX:
-            phi0 = -_F_HEAD_OVERRIDE
+        return self.gait_step(omega, phi0, heading)
+
+    def gait_step(self, omega, phi0, heading):
+        """The controller after the network: the slew limit, the gait phase,
+        the serpenoid and the servo counts. ``omega`` and ``phi0`` are rounded to float32 (the
+        network's own are already): the simulator's SnakeEnv.step(omega, phi0) enters here."""
+        omega = _f(omega)
+        phi0 = _f(phi0)
+        lo = _f(self.phi0 - _F_PHI0_SLEW)
+        hi = _f(self.phi0 + _F_PHI0_SLEW)
+        if phi0 < lo:
+            phi0 = lo
+        elif phi0 > hi:
+            phi0 = hi
         self.omega = omega
         self.phi0 = phi0
         self.theta = _f(self.theta + _f(omega * _F_DT))
