@@ -64,7 +64,7 @@ def run(model: Path, out: Path, log=print) -> dict:
     if sil is None or code:
         raise RuntimeError(f"snake-sil failed: {(sil or {}).get('error', 'see above')}")
     table = render(sil, size, target)
-    report = model.parent / "protocol.md"
+    report = model.parent / "protocol" / "protocol.md"
     if report.is_file():  # the controller's evaluation protocol, committed beside it
         table += f"\nThe evaluation protocol of this controller ({report.relative_to(ROOT) if report.is_relative_to(ROOT) else report}, " \
                  "held-out seeds; one episode above is one draw):\n\n" + _protocol_rows(report.read_text())

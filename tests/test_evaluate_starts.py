@@ -10,8 +10,8 @@ from snakeneat.neat_config import load_neat_config
 
 
 def _genome(cfg):
-    pop = neat.Population(cfg, seed=3)
-    return next(iter(pop.population.values()))
+    from exporting import genomes
+    return genomes(cfg, seed=3, count=1)[0]
 
 
 def _result(task, starts):
@@ -71,3 +71,18 @@ def test_training_collision_limit_ends_episodes_earlier_than_the_tasks():
     cfg = load_neat_config(PAPER_CONFIG)
     ev.init_worker(arena_mod.parse_arena_list("paper"), task, cfg, ev.TrainRule(max_collisions=1))
     assert ev._WORKER["envs"][0].max_collisions == 1
+
+
+def test_episode_offset_draws_another_generations_episodes():
+    """--episode-offset N: generation g of a fine-tune runs generation g+N's episodes (starts,
+    layouts, noise), none of those of the run it starts from."""
+    task = task_mod.load_preset("steer").replace(episode={"max_steps": 25})
+    cfg = load_neat_config(PAPER_CONFIG)
+    g = _genome(cfg)
+    arenas = arena_mod.parse_arena_list("paper")
+    rule = dict(starts=2, resample=True, nominal=False, gate=False, layouts=1, range_noise_mm=10.0, score="goal")
+    ev.init_worker(arenas, task, cfg, ev.TrainRule(**rule, episode_offset=1000))
+    offset = ev.evaluate(g, 3)
+    ev.init_worker(arenas, task, cfg, ev.TrainRule(**rule))
+    assert ev.evaluate(g, 1003) == offset
+    assert ev.evaluate(g, 3) != offset
