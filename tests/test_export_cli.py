@@ -8,10 +8,12 @@ import subprocess
 
 import pytest
 
-from conftest import run_cli
+from conftest import ROOT, run_cli
 from exporting import CFLAGS, config_file, export, genomes, save
 from snakeneat import genome_io
 from snakeneat.neat_config import load_neat_config
+
+ROOT_MODELS = ROOT / "models"
 
 
 @pytest.fixture()
@@ -167,3 +169,17 @@ def test_nav_genome_without_its_task_is_refused(tmp_path):
     assert ok.returncode == 0, ok.stderr
     assert "#define SNAKE_NEEDS_GOAL 1" in (tmp_path / "y" / "controller.h").read_text()
     assert load_preset("nav").num_inputs == 27
+
+
+def test_a_generation_file_becomes_a_shipped_controller(tmp_path):
+    """python -m snakeneat.genome_io: a run's generations/NNNN.json as best.pkl + best.json."""
+    import sys
+    src = ROOT_MODELS / "nav" / "stage1" / "best.json"
+    r = subprocess.run([sys.executable, "-m", "snakeneat.genome_io", str(src), str(tmp_path / "m")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    a = genome_io.load_controller(tmp_path / "m" / "best.pkl")
+    b = genome_io.load_controller(src)
+    assert genome_io.genome_to_dict(a[0]) == genome_io.genome_to_dict(b[0]) and a[3] == b[3]
+    bad = subprocess.run([sys.executable, "-m", "snakeneat.genome_io", str(tmp_path / "none.json"), str(tmp_path / "x")],
+                         capture_output=True, text=True)
+    assert bad.returncode == 2 and "no such file" in bad.stderr and not (tmp_path / "x").exists()
