@@ -1,0 +1,32 @@
+"""The task config's input sets and output handling: defaults for stored tasks, one-line errors."""
+
+import pytest
+
+from snakeneat import task as task_mod
+
+
+def test_nav_preset_and_stored_paper_tasks():
+    nav = task_mod.load_preset("nav")
+    assert (nav.inputs.set, nav.inputs.sectors, nav.num_inputs) == ("nav", 24, 27)
+    assert nav.mapping.phi0_slew == 0.3 and nav.mapping.tau == 1.0 and nav.head_angle.max_deg == 180.0
+    paper = task_mod.load_preset("paper")
+    assert paper.num_inputs == 120 and paper.mapping.phi0_slew == 0.0
+    stored = paper.to_dict()  # a task stored before [inputs] and phi0_slew existed
+    del stored["inputs"]
+    del stored["mapping"]["phi0_slew"]
+    assert task_mod.from_dict(stored, "old best.pkl") == paper
+
+
+@pytest.mark.parametrize("text,message", [
+    ('[inputs]\nset = "vision"\n', "inputs set must be one of paper, nav"),
+    ('[inputs]\nset = "nav"\nsectors = 7\n', "sectors must divide the 120 used rays"),
+    ('[mapping]\nphi0_slew = -0.1\n', "phi0_slew must be 0 (off) or positive"),
+    ('[inputs]\ngoal_range_m = 0.0\n', "goal_range_m must be in (0, 65.534]"),
+    ('[inputs]\nsectorz = 24\n', "unknown key 'sectorz' in [inputs]"),
+])
+def test_bad_input_set_values_are_one_line_errors(tmp_path, text, message):
+    path = tmp_path / "task.toml"
+    path.write_text(text)
+    with pytest.raises(task_mod.ConfigError) as e:
+        task_mod.load_task(str(path))
+    assert message in str(e.value) and "\n" not in str(e.value)
