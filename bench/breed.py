@@ -13,9 +13,8 @@ import time
 
 import neat
 
-from snakeneat.train.neat_setup import PAPER_CONFIG, fast_crossover
-
 from snakeneat.neat_config import load_neat_config
+from snakeneat.train.neat_setup import PAPER_CONFIG, fast_crossover
 
 
 def _fitness(genomes, _config):

@@ -11,7 +11,6 @@ import sys
 from snakeneat import SHIPPED_MODEL
 from snakeneat.cli_options import fail, parents
 
-
 DEFAULT_MODEL = SHIPPED_MODEL
 
 

@@ -10,10 +10,10 @@ from __future__ import annotations
 import tempfile
 from pathlib import Path
 
+from snakeneat import genome_io
+from snakeneat import task as task_mod
 from snakeneat.export.cli import main as export_main
 from snakeneat.export.twin_loader import TwinController
-from snakeneat import task as task_mod
-from snakeneat import genome_io
 from snakeneat.train.sim.env import SnakeEnv
 from snakeneat.train.sim.episode import run_episode
 

@@ -18,8 +18,8 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-from snakeneat.export.plan import build_plan
 from snakeneat import genome_io
+from snakeneat.export.plan import build_plan
 
 ROOT = Path(__file__).resolve().parents[1]
 FIRMWARE = ROOT / "firmware"

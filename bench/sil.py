@@ -11,10 +11,10 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+from snakeneat import task as task_mod
 from snakeneat.export.twin_loader import TwinController
 from snakeneat.hil_sim.harness import Faults, Harness
 from snakeneat.hil_sim.transport import open_link
-from snakeneat import task as task_mod
 from snakeneat.train.sim.env import SnakeEnv
 from snakeneat.train.sim.episode import run_episode
 

@@ -20,13 +20,13 @@ import neat
 import numpy as np
 
 from snakeneat import contract
-from snakeneat.train.sim import arena as arena_mod
 from snakeneat import task as task_mod
-from snakeneat.train.sim.gait import Serpenoid, head_angle_rule, map_outputs
-from snakeneat.train.sim.lidar import ALL_RAYS, USED_RAYS, AnalyticLidar, PyBulletLidar
+from snakeneat.neat_config import load_neat_config
 from snakeneat.train.neat_controller import NeatController
 from snakeneat.train.neat_setup import PAPER_CONFIG
-from snakeneat.neat_config import load_neat_config
+from snakeneat.train.sim import arena as arena_mod
+from snakeneat.train.sim.gait import Serpenoid, head_angle_rule, map_outputs
+from snakeneat.train.sim.lidar import ALL_RAYS, USED_RAYS, AnalyticLidar, PyBulletLidar
 from snakeneat.train.sim.world import World
 
 OMEGAS = (0.5, 1.5, 2.5)

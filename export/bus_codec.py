@@ -13,8 +13,8 @@ from pathlib import Path
 from cantools.database.can.c_source import generate
 
 from snakeneat import bus
-from snakeneat.cli_options import EXIT_BAD_INPUT
 from snakeneat.bus import database
+from snakeneat.cli_options import EXIT_BAD_INPUT
 from snakeneat.genome_io import write_atomic
 
 NAME = "snake_bus"

@@ -10,12 +10,11 @@ import sys
 import tempfile
 from pathlib import Path
 
+from snakeneat import __version__, genome_io
+from snakeneat import task as task_mod
 from snakeneat.cli_options import fail
-from snakeneat import __version__, contract
 from snakeneat.export.generate import generate
 from snakeneat.export.plan import ExportError, build_plan, fold_affine
-from snakeneat import task as task_mod
-from snakeneat import genome_io
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -14,7 +14,13 @@ import jinja2
 
 from snakeneat import __version__, contract
 from snakeneat.export import ops
-from snakeneat.export.plan import ACTIVATIONS, AGGREGATIONS, AffinePlan, NetPlan, fold_affine
+from snakeneat.export.plan import (
+    ACTIVATIONS,
+    AGGREGATIONS,
+    AffinePlan,
+    NetPlan,
+    fold_affine,
+)
 
 
 def f32(x: float) -> float:

@@ -20,6 +20,7 @@ import numpy as np
 from snakeneat import contract
 from snakeneat.export.generate import generate
 from snakeneat.export.plan import NetPlan, fold_affine
+from snakeneat.task import TaskConfig
 
 
 class FoldedNet:
@@ -46,6 +47,11 @@ def _layer_source(task_json: str) -> str:
     files = generate(empty, c_name="controller.c", header_name="controller.h", twin_name="controller_twin.py",
                      provenance=["controller layer for the trainer"], task=task, net_only=False, folded=False)
     return files["controller_twin.py"]
+
+
+def layer_of(task: TaskConfig) -> types.ModuleType:
+    """The controller layer of ``task`` (cached per task)."""
+    return controller_layer(json.dumps(task.to_dict(), sort_keys=True))
 
 
 @cache

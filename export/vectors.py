@@ -13,8 +13,8 @@ import struct
 import sys
 from pathlib import Path
 
-from snakeneat.cli_options import fail
 from snakeneat import contract
+from snakeneat.cli_options import fail
 from snakeneat.export.twin_loader import load_twin_module
 from snakeneat.genome_io import write_atomic
 

@@ -19,8 +19,8 @@ from pathlib import Path
 
 from snakeneat import SHIPPED_MODEL
 from snakeneat.bench import mcu as bench_mcu
-from snakeneat.hil_sim import cli as sil_cli
 from snakeneat.genome_io import controller_size, load_controller, write_atomic
+from snakeneat.hil_sim import cli as sil_cli
 from snakeneat.train.sim.results import PAPER_ROWS
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -9,12 +9,12 @@ from pathlib import Path
 
 import can
 
+from snakeneat import task as task_mod
 from snakeneat.cli_options import fail, parents
 from snakeneat.export.twin_loader import load_twin_module, twin_task
 from snakeneat.hil_sim.harness import Faults, FirmwareLost, Harness
 from snakeneat.hil_sim.transport import TransportError, open_link
 from snakeneat.train.sim import arena as arena_mod
-from snakeneat import task as task_mod
 from snakeneat.train.sim import plots
 from snakeneat.train.sim.env import SnakeEnv
 
@@ -93,7 +93,7 @@ def run(args: argparse.Namespace, err) -> tuple[int, dict | None]:
         if len(start) != 3:
             raise ValueError
     except ValueError:
-        return fail("snake-sil", f"--start takes DX,DY,DYAW (metres, metres, degrees), not {args.start!r}"), None, None
+        return fail("snake-sil", f"--start takes DX,DY,DYAW (metres, metres, degrees), not {args.start!r}"), None
     try:
         layout = arena_mod.load_layout(args.arena)
         task = exported_task(args.controller, args.task)

@@ -16,10 +16,10 @@ import sys
 from pathlib import Path
 
 from snakeneat.cli_options import fail
+from snakeneat.genome_io import write_atomic
+from snakeneat.hil_sim import cli as sil_cli
 from snakeneat.task import START_JITTER
 from snakeneat.train.sim.episode import jittered_start
-from snakeneat.hil_sim import cli as sil_cli
-from snakeneat.genome_io import write_atomic
 
 
 def _rates(text: str) -> list[float]:

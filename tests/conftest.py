@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from snakeneat.train.sim import arena
 from snakeneat import task as config
+from snakeneat.train.sim import arena
 
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent

@@ -10,10 +10,10 @@ from pathlib import Path
 import neat
 from neat.innovation import InnovationTracker
 
-from snakeneat.export.plan import ACTIVATIONS, AGGREGATIONS
 from snakeneat import genome_io
-from snakeneat.train.neat_setup import PAPER_CONFIG
+from snakeneat.export.plan import ACTIVATIONS, AGGREGATIONS
 from snakeneat.neat_config import load_neat_config
+from snakeneat.train.neat_setup import PAPER_CONFIG
 
 CFLAGS = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-Wdouble-promotion", "-Wconversion", "-Wshadow",
           "-ffp-contract=off"]

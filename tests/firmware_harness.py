@@ -5,8 +5,9 @@ from functools import cache
 
 import can
 
-from conftest import ROOT
 from snakeneat import bus
+
+from conftest import ROOT
 
 FIRMWARE = ROOT / "firmware"
 

@@ -1,12 +1,11 @@
 """The trainer's fitness over jittered starts: the extra starts run only after the nominal one reaches the goal."""
 
-import neat
 
-from snakeneat.train.sim import arena as arena_mod
 from snakeneat import task as task_mod
+from snakeneat.neat_config import load_neat_config
 from snakeneat.train import evaluate as ev
 from snakeneat.train.neat_setup import PAPER_CONFIG
-from snakeneat.neat_config import load_neat_config
+from snakeneat.train.sim import arena as arena_mod
 
 
 def _genome(cfg):

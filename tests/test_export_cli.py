@@ -8,10 +8,11 @@ import subprocess
 
 import pytest
 
-from conftest import ROOT, run_cli
-from exporting import CFLAGS, config_file, export, genomes, save
 from snakeneat import genome_io
 from snakeneat.neat_config import load_neat_config
+
+from conftest import ROOT, run_cli
+from exporting import CFLAGS, config_file, export, genomes, save
 
 ROOT_MODELS = ROOT / "models"
 
@@ -156,8 +157,8 @@ def test_header_comment_describes_the_mode_generated(tmp_path, paper_genome):
 def test_nav_genome_without_its_task_is_refused(tmp_path):
     """A nav genome stored without its task would be exported as a paper controller: refused."""
     from snakeneat.neat_config import load_neat_config
-    from snakeneat.train.neat_setup import CONFIGS_DIR
     from snakeneat.task import load_preset
+    from snakeneat.train.neat_setup import CONFIGS_DIR
     cfg = load_neat_config(CONFIGS_DIR / "nav.ini", num_inputs=27)
     g = genomes(cfg, seed=4, count=1)[0]
     bare = save(tmp_path, g, CONFIGS_DIR / "nav.ini", "nav.pkl", task=None)

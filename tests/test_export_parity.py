@@ -15,10 +15,21 @@ import neat
 import numpy as np
 import pytest
 
-from exporting import CtrlState, bits, build_shared, c_net, config_file, export, genomes, load_twin, save
 from snakeneat import contract
-from snakeneat.train.fastnet import FastNet
 from snakeneat.neat_config import load_neat_config
+from snakeneat.train.fastnet import FastNet
+
+from exporting import (
+    CtrlState,
+    bits,
+    build_shared,
+    c_net,
+    config_file,
+    export,
+    genomes,
+    load_twin,
+    save,
+)
 
 
 @pytest.fixture(scope="module")

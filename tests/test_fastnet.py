@@ -11,9 +11,9 @@ import neat
 import numpy as np
 import pytest
 
+from snakeneat.neat_config import load_neat_config
 from snakeneat.train.fastnet import FastNet
 from snakeneat.train.neat_setup import PAPER_CONFIG
-from snakeneat.neat_config import load_neat_config
 
 
 def evolved_genomes(config, seed, count):

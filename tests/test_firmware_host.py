@@ -5,10 +5,11 @@ import random
 import can
 import pytest
 
-from firmware_harness import FIRMWARE, GOAL, build, frame, replies, scan_frames, tick
-from exporting import load_twin
 from snakeneat import bus, contract
 from snakeneat.hil_sim.socketpair_bus import spawn_firmware
+
+from exporting import load_twin
+from firmware_harness import FIRMWARE, GOAL, build, frame, replies, scan_frames, tick
 
 
 @pytest.fixture()

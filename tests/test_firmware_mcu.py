@@ -11,8 +11,9 @@ from pathlib import Path
 
 import pytest
 
-from conftest import ROOT
 from snakeneat import SHIPPED_MODEL
+
+from conftest import ROOT
 
 TOOLS = ("arm-none-eabi-gcc", "arm-none-eabi-nm", "qemu-system-arm")
 needs_arm = pytest.mark.skipif(

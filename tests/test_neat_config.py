@@ -4,9 +4,8 @@ import configparser
 
 import pytest
 
-from snakeneat.train.neat_setup import PAPER_CONFIG
-
 from snakeneat.neat_config import NeatConfigError, load_neat_config
+from snakeneat.train.neat_setup import PAPER_CONFIG
 
 # Table tab:neat_config of the paper, key for key
 PAPER_TABLE = {

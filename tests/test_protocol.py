@@ -5,9 +5,10 @@ import json
 
 import pytest
 
-from conftest import run_cli
 from snakeneat.train import protocol, seeds
 from snakeneat.train.evaluate import start_offsets
+
+from conftest import run_cli
 
 
 def test_seed_ranges_are_disjoint():

@@ -9,8 +9,9 @@ import time
 import can
 import pytest
 
-from conftest import ROOT, run_cli
 from snakeneat import SHIPPED_MODEL
+
+from conftest import ROOT, run_cli
 from firmware_harness import build
 
 TWIN = ROOT / "firmware" / "generated" / "controller_twin.py"

@@ -8,9 +8,10 @@ import time
 import neat
 import pytest
 
-from conftest import BIN, ROOT, run_cli
-from snakeneat.train.neat_setup import PAPER_CONFIG, fast_crossover
 from snakeneat.neat_config import load_neat_config
+from snakeneat.train.neat_setup import PAPER_CONFIG, fast_crossover
+
+from conftest import BIN, ROOT, run_cli
 
 SMALL_TASK = """
 [episode]
@@ -170,11 +171,11 @@ def test_pick_ranks_candidates_on_the_same_held_out_starts(small, tmp_path):
 
 def test_accumulate_scores_a_survivor_on_the_mean_of_its_generations(small, tmp_path):
     """An elite's fitness is the mean of its evaluations on each generation's resampled starts."""
-    from snakeneat.train.sim import arena as arena_mod
     from snakeneat import task as task_mod
     from snakeneat.train import evaluate as ev
     from snakeneat.train.evaluate import TrainRule
     from snakeneat.train.executors import SerialExecutor
+    from snakeneat.train.sim import arena as arena_mod
     from snakeneat.train.trainer import train as run_training
 
     cfg = load_neat_config(small / "neat.ini")

@@ -10,21 +10,20 @@ interrupted ablation continues where it stopped when run again.
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from pathlib import Path
 
-from snakeneat.train.sim import arena as arena_mod
 from snakeneat import task as task_mod
-from snakeneat.neat_config import load_neat_config
-from snakeneat.train import neat_setup
-from snakeneat.train.sim.env import SnakeEnv
-from snakeneat.train.sim.episode import run_episode
-from snakeneat.train.evaluate import TrainRule
-from snakeneat.train.executors import local_executor
 from snakeneat.cli_options import fail, parents
 from snakeneat.genome_io import write_atomic
+from snakeneat.neat_config import load_neat_config
+from snakeneat.train import neat_setup
+from snakeneat.train.evaluate import TrainRule
+from snakeneat.train.executors import local_executor
 from snakeneat.train.neat_controller import NeatController
+from snakeneat.train.sim import arena as arena_mod
+from snakeneat.train.sim.env import SnakeEnv
+from snakeneat.train.sim.episode import run_episode
 from snakeneat.train.trainer import Interrupted, train
 
 PAPER = {30: (4, 1523, 2145.6), 45: (0, 1781, 2181.1), 60: (3, 2203, 1872.7), 90: (2, 1927, 1812.2), 180: (4, 2046, 1730.7)}

@@ -8,16 +8,14 @@ import statistics
 import sys
 from pathlib import Path
 
-from snakeneat.export.twin_loader import TwinController, twin_task
-from snakeneat.train.sim import arena as arena_mod
-from snakeneat import task as task_mod
 from snakeneat import genome_io
+from snakeneat.cli_options import fail, parents, parse_jitter
+from snakeneat.train.controllers import load
+from snakeneat.train.sim import arena as arena_mod
 from snakeneat.train.sim import plots, results
 from snakeneat.train.sim.baselines import BASELINES
 from snakeneat.train.sim.env import SnakeEnv
 from snakeneat.train.sim.episode import failure, outcome, representative, run_episode
-from snakeneat.cli_options import fail, parents, parse_jitter
-from snakeneat.train.neat_controller import NeatController
 
 SUMMARY_KEYS = ("steps", "routing_time_10ms_s", "collisions", "fitness", "final_distance_m", "path_length_m")
 
@@ -60,27 +58,11 @@ def main(argv: list[str] | None = None) -> int:
     try:
         layouts = arena_mod.parse_arena_list(args.arena)
         layout = layouts[0]
-        size = None
-        if args.controller and args.controller.startswith("twin:"):
-            controller = TwinController(args.controller[5:])
-            task = task_mod.resolve_task(args.task, twin_task(controller.module), args.controller[5:])
-            name = "twin"
-        elif args.controller:
-            if args.controller not in BASELINES:
-                raise ValueError(f"--controller must be one of {', '.join(sorted(BASELINES))} or twin:PATH, not {args.controller!r}")
-            task = task_mod.load_task(args.task or "paper")
-            controller = BASELINES[args.controller]()
-            name = args.controller
-        else:
-            genome, neat_config, _text, task_dict, _arena = genome_io.load_controller(args.genome, args.config)
-            task = task_mod.resolve_task(args.task, task_dict, args.genome)
-            gc = neat_config.genome_config
-            if gc.num_inputs != task.num_inputs or gc.num_outputs != 2:
-                raise genome_io.GenomeFileError(f"{args.genome}: config has {gc.num_inputs} inputs and {gc.num_outputs} outputs; "
-                                                f"a controller of input set {task.inputs.set} needs {task.num_inputs} and 2")
-            controller = NeatController(genome, neat_config, task)
-            size = genome_io.controller_size(genome, neat_config)
-            name = "neat"
+        if args.controller and not (args.controller in BASELINES or args.controller.startswith("twin:")):
+            raise ValueError(f"--controller must be one of {', '.join(sorted(BASELINES))} or twin:PATH, not {args.controller!r}")
+        controller, task = load(args.controller or args.genome, args.task, args.config)
+        name = controller.name
+        size = genome_io.controller_size(controller.genome, controller.neat_config) if args.genome else None
     except (ValueError, OSError) as e:
         return _fail(str(e))
 

@@ -8,11 +8,12 @@ import sys
 import time
 from pathlib import Path
 
-from snakeneat.train.sim import arena as arena_mod
 from snakeneat import genome_io
 from snakeneat.cli_options import fail, parents
-from snakeneat.train.sim import plots
 from snakeneat.train import protocol
+from snakeneat.train.controllers import load
+from snakeneat.train.sim import arena as arena_mod
+from snakeneat.train.sim import plots
 from snakeneat.train.sim.env import SnakeEnv
 from snakeneat.train.sim.episode import jittered_start, run_episode
 
@@ -39,21 +40,17 @@ def main(argv: list[str] | None = None) -> int:
     err = lambda s: print(s, file=sys.stderr, flush=True)  # noqa: E731
     if args.starts < 1 or args.layouts < 1 or args.workers < 1:
         return fail("snake-eval protocol", "--starts, --layouts and --workers must be at least 1")
-    try:
-        for spec in args.controllers:
-            protocol.load(spec)
-        protocol.plan(1, 1, args.layouts, args.seeds)
-    except (ValueError, OSError) as e:
-        return fail("snake-eval protocol", str(e))
     t0 = time.perf_counter()
-    n = len(protocol.plan(len(args.controllers), args.starts, args.layouts, args.seeds))
-    err(f"snake-eval protocol: {len(args.controllers)} controller(s), {n} episodes on {args.workers} worker(s), {args.seeds} seeds")
 
     def progress(done, total):
         dt = time.perf_counter() - t0
         err(f"  {done}/{total} episodes, {dt:.0f} s, ETA {dt / done * (total - done):.0f} s")
 
-    results = protocol.run(args.controllers, args.starts, args.layouts, args.seeds, args.workers, progress)
+    err(f"snake-eval protocol: {len(args.controllers)} controller(s) on {args.workers} worker(s), {args.seeds} seeds")
+    try:
+        results = protocol.run(args.controllers, args.starts, args.layouts, args.seeds, args.workers, progress)
+    except (ValueError, OSError) as e:  # a bad controller or layout count, before any episode runs
+        return fail("snake-eval protocol", str(e))
     rows = protocol.summarise(results, args.controllers)
     command = "snake-eval protocol " + " ".join(argv)
     md = protocol.table(rows, command, args.seeds)
@@ -80,7 +77,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def _draw_representative(spec: str, picks: dict, path: Path) -> None:
     """The chosen episodes again, recorded (episodes are deterministic), on one figure."""
-    controller, task = protocol.load(spec)
+    controller, task = load(spec)
     layout = arena_mod.load_layout("paper")
     env = SnakeEnv(layout, task, goal_radius="eval")
     cond = protocol.CONDITIONS[0]

@@ -6,13 +6,13 @@ import argparse
 import sys
 from pathlib import Path
 
-from snakeneat.train.sim import arena as arena_mod
 from snakeneat import task as task_mod
+from snakeneat.cli_options import fail, parents, parse_jitter
 from snakeneat.neat_config import load_neat_config
 from snakeneat.train import neat_setup
-from snakeneat.cli_options import fail, parents, parse_jitter
-from snakeneat.train.evaluate import TrainRule
+from snakeneat.train.evaluate import SCORES, TrainRule
 from snakeneat.train.executors import RayExecutor, local_executor
+from snakeneat.train.sim import arena as arena_mod
 from snakeneat.train.trainer import Interrupted, train
 
 
@@ -38,7 +38,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--accumulate", action="store_true",
                     help="with --resample-starts: a surviving genome's fitness is its mean over every generation it was "
                          "evaluated in, and best.pkl is the fittest by that mean among genomes evaluated in 3 or more")
-    ap.add_argument("--score", choices=["fitness", "goal"], default="fitness",
+    ap.add_argument("--score", choices=SCORES, default="fitness",
                     help="per-episode score: the paper's fitness (default), or 'goal': 2 for the goal + fraction of the "
                          "distance covered - 0.1 a collision - 0.1 per 1,000 steps of a successful run")
     ap.add_argument("--collision-penalty", type=float, default=0.1,

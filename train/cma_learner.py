@@ -26,18 +26,17 @@ from pathlib import Path
 
 import cma
 import neat
-from neat.innovation import InnovationTracker
 import numpy as np
+from neat.innovation import InnovationTracker
 
-from snakeneat import __version__
-from snakeneat.train.sim import arena as arena_mod
+from snakeneat import __version__, genome_io
 from snakeneat import task as task_mod
-from snakeneat import genome_io
+from snakeneat.cli_options import fail, parents, parse_jitter
 from snakeneat.neat_config import load_neat_config
 from snakeneat.train import neat_setup
-from snakeneat.cli_options import fail, parents, parse_jitter
 from snakeneat.train.evaluate import TrainRule
 from snakeneat.train.executors import local_executor
+from snakeneat.train.sim import arena as arena_mod
 from snakeneat.train.trainer import GENERATIONS_DIR, provenance
 
 CHECKPOINT = "cma-checkpoint.pkl"

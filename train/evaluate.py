@@ -41,13 +41,12 @@ import dataclasses
 import neat
 import numpy as np
 
+from snakeneat.task import START_JITTER, TaskConfig
 from snakeneat.train import seeds
-from snakeneat.train.sim.arena import generate_random
-from snakeneat.task import TaskConfig
-from snakeneat.task import START_JITTER
-from snakeneat.train.sim.env import SnakeEnv
-from snakeneat.train.sim.episode import run_episode
 from snakeneat.train.neat_controller import NeatController
+from snakeneat.train.sim.arena import generate_random
+from snakeneat.train.sim.env import SnakeEnv, draw_start
+from snakeneat.train.sim.episode import run_episode
 
 
 @dataclasses.dataclass(frozen=True)
@@ -85,9 +84,7 @@ def start_offsets(count: int, generation: int | None = None, nominal: bool = Tru
                   jitter: tuple[float, float] = START_JITTER) -> list[tuple[float, float, float]]:
     """The nominal start (unless not ``nominal``) and jittered ones up to ``count``: fixed, or ``generation``'s."""
     rng = np.random.default_rng(STARTS_SEED if generation is None else [STARTS_SEED, generation])
-    m, deg = jitter
-    jittered = [(float(rng.uniform(-m, m)), float(rng.uniform(-m, m)), float(rng.uniform(-deg, deg)))
-                for _ in range(count - int(nominal))]
+    jittered = [draw_start(rng, jitter) for _ in range(count - int(nominal))]
     return [(0.0, 0.0, 0.0)] * int(nominal) + jittered
 
 

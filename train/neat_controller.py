@@ -8,14 +8,12 @@ not bit-identical with, the exported table-driven C).
 
 from __future__ import annotations
 
-import json
-
-import numpy as np
 import neat
+import numpy as np
 
 from snakeneat import contract
 from snakeneat.export.plan import build_plan
-from snakeneat.export.runtime import FoldedNet, controller_layer
+from snakeneat.export.runtime import FoldedNet, layer_of
 from snakeneat.task import TaskConfig
 from snakeneat.train.fastnet import FastNet
 
@@ -24,6 +22,7 @@ class NeatController:
     name = "neat"
 
     def __init__(self, genome, neat_config: neat.Config, task: TaskConfig):
+        self.genome, self.neat_config = genome, neat_config
         plan = build_plan(genome, neat_config)
         self.bit_exact = plan.affine
         if plan.affine:
@@ -31,7 +30,7 @@ class NeatController:
         else:
             fast = FastNet(genome, neat_config)
             self.net = lambda x: [float(v) for v in fast.activate(x)]
-        self.layer = controller_layer(json.dumps(task.to_dict(), sort_keys=True))
+        self.layer = layer_of(task)
         self.max_range_mm = task.lidar.max_range_mm
         self.nav = task.inputs.set == "nav"
         self.reset()

@@ -13,7 +13,6 @@ from pathlib import Path
 
 import neat
 
-
 CONFIGS_DIR = Path(__file__).parent / "configs"
 PAPER_CONFIG = CONFIGS_DIR / "paper.ini"
 

@@ -35,13 +35,10 @@ def main(argv: list[str]) -> int:
     try:
         if min(args.starts, args.layouts, args.workers) < 1:
             raise ValueError("--starts, --layouts and --workers must be at least 1")
-        protocol.plan(1, 1, args.layouts, "select")
-        for spec in args.candidates:
-            protocol.load(spec)
-    except (ValueError, OSError) as e:
+        results = protocol.run(args.candidates, args.starts, args.layouts, "select", args.workers,
+                               progress=lambda d, t: err(f"  {d}/{t} episodes"))
+    except (ValueError, OSError) as e:  # a bad candidate or layout count, before any episode runs
         return fail("snake-train pick", str(e))
-    results = protocol.run(args.candidates, args.starts, args.layouts, "select", args.workers,
-                           progress=lambda d, t: err(f"  {d}/{t} episodes"))
     ranking = []
     for ci, spec in enumerate(args.candidates):
         rs = [r for r in results if r["controller"] == ci]

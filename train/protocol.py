@@ -31,19 +31,14 @@ import math
 import multiprocessing as mp
 import statistics
 
-import numpy as np
-
-from snakeneat.train.sim import arena as arena_mod
-from snakeneat import task as task_mod
-from snakeneat import genome_io
-from snakeneat.train import seeds
-from snakeneat.train.sim.baselines import BASELINES
 from snakeneat.task import START_JITTER
-from snakeneat.train.sim.env import SnakeEnv
+from snakeneat.train import seeds
+from snakeneat.train.controllers import load
+from snakeneat.train.sim import arena as arena_mod
 from snakeneat.train.sim import episode as episode_mod
+from snakeneat.train.sim.env import SnakeEnv
 from snakeneat.train.sim.episode import jittered_start, run_episode
 from snakeneat.train.sim.frame_loss import CommandLoss, FrameLoss
-from snakeneat.train.neat_controller import NeatController
 
 Z95 = 1.959963984540054
 
@@ -105,21 +100,7 @@ def plan(n_controllers: int, starts: int, layouts: int, which: str) -> list[Epis
     return out
 
 
-# -- controllers, built once per worker -------------------------------------------------------
-
-def load(spec: str):
-    """(controller, task) for a spec: a best.pkl / best.json, a baseline name, or twin:PATH."""
-    if spec in BASELINES:
-        cls = BASELINES[spec]
-        return cls(), task_mod.load_task(getattr(cls, "TASK", "paper"))
-    if spec.startswith("twin:"):
-        from snakeneat.export.twin_loader import TwinController, twin_task
-        c = TwinController(spec[5:])
-        return c, task_mod.from_dict(twin_task(c.module), spec)
-    genome, neat_config, _text, task_dict, _arena = genome_io.load_controller(spec)
-    task = task_mod.resolve_task(None, task_dict, spec)
-    return NeatController(genome, neat_config, task), task
-
+# -- episodes in worker processes, each controller built once per worker ------------------
 
 _W: dict = {}
 
@@ -155,10 +136,11 @@ def _run(ep: Episode) -> dict:
 
 
 def run(specs: list[str], starts: int, layouts: int, which: str = "report", workers: int = 1, progress=None) -> list[dict]:
-    """Every episode's outcome, in plan order (the same for any number of workers)."""
-    for spec in specs:
-        load(spec)  # fail here, on one line, before any worker starts
+    """Every episode's outcome, in plan order (the same for any number of workers). A bad
+    spec or layout count raises ValueError or OSError here, before any episode runs."""
     episodes = plan(len(specs), starts, layouts, which)
+    for spec in specs:
+        load(spec)
     out = []
     if workers <= 1:
         _init(specs)

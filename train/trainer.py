@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import functools
 import gzip
 import io
 import json
@@ -31,8 +32,7 @@ from pathlib import Path
 
 import neat
 
-from snakeneat import __version__
-from snakeneat import genome_io
+from snakeneat import __version__, genome_io
 from snakeneat.train.evaluate import GenomeResult
 from snakeneat.train.neat_setup import fast_crossover, seed_population
 
@@ -226,7 +226,7 @@ def _write_outputs(state: RunState, neat_config_text, task, arena_spec, seed, co
     for row in state.stats:
         w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
     genome_io.write_atomic(out_dir / "statistics.csv", buf.getvalue())
-    import numpy, pybullet  # noqa: F401  (versions for run.json)
+    import numpy  # noqa: F401  (versions for run.json)
     run = {
         "command": command,
         "seed": seed,
@@ -249,9 +249,11 @@ def _write_outputs(state: RunState, neat_config_text, task, arena_spec, seed, co
     fitness_curve(state.stats, out_dir / "fitness.png")
 
 
+@functools.cache
 def provenance() -> dict:
     """What run.json records of where a run came from: the git commit of the code (and whether
-    the tree had uncommitted changes) and a lock of every installed package."""
+    the tree had uncommitted changes) and a lock of every installed package, as they were
+    when the run (this process) began writing its outputs."""
     import subprocess
     from importlib.metadata import distributions
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 from typing import Any
 
@@ -10,13 +9,19 @@ import gymnasium as gym
 import numpy as np
 
 from snakeneat import contract
-from snakeneat.train.sim import arena as arena_mod
 from snakeneat import task as config_mod
+from snakeneat.export.runtime import layer_of
+from snakeneat.train.sim import arena as arena_mod
 from snakeneat.train.sim.collisions import CollisionCounter
 from snakeneat.train.sim.fitness import step_terms
-from snakeneat.export.runtime import controller_layer
 from snakeneat.train.sim.lidar import USED_RAYS, AnalyticLidar, PyBulletLidar
 from snakeneat.train.sim.world import BodyState, World
+
+
+def draw_start(rng: np.random.Generator, jitter: tuple[float, float]) -> tuple[float, float, float]:
+    """A start offset (dx m, dy m, dyaw deg), uniform within ``jitter`` (metres, degrees)."""
+    m, deg = jitter
+    return float(rng.uniform(-m, m)), float(rng.uniform(-m, m)), float(rng.uniform(-deg, deg))
 
 
 class SnakeEnv(gym.Env):
@@ -109,7 +114,7 @@ class SnakeEnv(gym.Env):
         self.range_noise_m = range_noise_mm / contract.MM_PER_M
         self.world = World(self.layout, self.task, visuals=visuals)
         # one step path, the deployed one: the export's own controller layer (float32, as the C)
-        self._layer_module = controller_layer(json.dumps(self.task.to_dict(), sort_keys=True))
+        self._layer_module = layer_of(self.task)
         self.collisions = CollisionCounter(self.task.collision.separation_s)
         if self.task.lidar.backend == "analytic":
             self.lidar = AnalyticLidar(self.layout, self.task.lidar.max_range_m)
@@ -129,14 +134,13 @@ class SnakeEnv(gym.Env):
     # -- gymnasium API ---------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
-        jp, jy = self.start_jitter
         offset = (0.0, 0.0, 0.0)
         if options and "start_offset" in options:
             dx, dy, dyaw_deg = (float(v) for v in options["start_offset"])
             offset = (dx, dy, math.radians(dyaw_deg))
-        elif jp or jy:
-            offset = (float(self.np_random.uniform(-jp, jp)), float(self.np_random.uniform(-jp, jp)),
-                      math.radians(float(self.np_random.uniform(-jy, jy))))
+        elif any(self.start_jitter):
+            dx, dy, dyaw_deg = draw_start(self.np_random, self.start_jitter)
+            offset = (dx, dy, math.radians(dyaw_deg))
         self.state = self.world.reset(offset)
         if self.task.lidar.backend == "pybullet":
             self.lidar = PyBulletLidar(self.world.client, self.task.lidar.max_range_m,

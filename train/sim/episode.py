@@ -9,7 +9,7 @@ from typing import Protocol
 
 import numpy as np
 
-from snakeneat.train.sim.env import SnakeEnv
+from snakeneat.train.sim.env import SnakeEnv, draw_start
 
 
 class Controller(Protocol):
@@ -115,9 +115,7 @@ def _record(trace: Trace, env: SnakeEnv, info: dict) -> None:
 def jittered_start(seed: int, jitter: tuple[float, float]) -> tuple[float, float, float]:
     """The start offset (dx m, dy m, dyaw deg) of episode ``seed``: uniform within ``jitter``
     (metres, degrees), the same for every controller run on that seed."""
-    rng = np.random.default_rng(seed)
-    m, deg = jitter
-    return float(rng.uniform(-m, m)), float(rng.uniform(-m, m)), float(rng.uniform(-deg, deg))
+    return draw_start(np.random.default_rng(seed), jitter)
 
 
 def failure(m: dict, max_collisions: int) -> str | None:

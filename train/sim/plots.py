@@ -11,8 +11,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.patches import Circle, Rectangle  # noqa: E402
 
-from snakeneat.train.sim.arena import Layout  # noqa: E402
 from snakeneat.genome_io import write_atomic  # noqa: E402
+from snakeneat.train.sim.arena import Layout  # noqa: E402
 
 
 def _save(fig, path: Path) -> None:

@@ -23,8 +23,7 @@ from pathlib import Path
 
 import jinja2
 
-from snakeneat import __version__
-from snakeneat import contract
+from snakeneat import __version__, contract
 
 
 @dataclasses.dataclass(frozen=True)

@@ -20,9 +20,9 @@ import pybullet as p
 import pybullet_data
 
 from snakeneat import contract
+from snakeneat.task import TaskConfig
 from snakeneat.train.sim import robot as robot_mod
 from snakeneat.train.sim.arena import Layout
-from snakeneat.task import TaskConfig
 
 
 @dataclasses.dataclass(frozen=True)
