@@ -27,7 +27,6 @@ in any order and number of workers.
 from __future__ import annotations
 
 import dataclasses
-import math
 import multiprocessing as mp
 import statistics
 
@@ -39,8 +38,7 @@ from snakeneat.train.sim import episode as episode_mod
 from snakeneat.train.sim.env import SnakeEnv
 from snakeneat.train.sim.episode import jittered_start, run_episode
 from snakeneat.train.sim.frame_loss import CommandLoss, FrameLoss
-
-Z95 = 1.959963984540054
+from snakeneat.train.sim.results import wilson
 
 
 @dataclasses.dataclass(frozen=True)
@@ -62,17 +60,6 @@ CONDITIONS = (
     Condition("loss-5%", "paper, 5% of LIDAR_SEG frames lost", drop_rate=0.05),
 )
 CONDITION_STRIDE = 100_000  # episode seeds of condition c: base + c * stride + episode
-
-
-def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
-    """The Wilson score interval of k successes in n trials."""
-    if n == 0:
-        return 0.0, 1.0
-    p = k / n
-    denom = 1 + z * z / n
-    centre = (p + z * z / (2 * n)) / denom
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    return max(0.0, centre - half), min(1.0, centre + half)
 
 
 @dataclasses.dataclass(frozen=True)

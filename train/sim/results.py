@@ -2,7 +2,21 @@
 
 from __future__ import annotations
 
+import math
 import statistics
+
+Z95 = 1.959963984540054
+
+
+def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
+    """The Wilson score interval of k successes in n trials."""
+    if n == 0:
+        return 0.0, 1.0
+    p = k / n
+    denom = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    return max(0.0, centre - half), min(1.0, centre + half)
 
 # Table III of the paper, as reported there (not measured here).
 PAPER_ROWS = [
@@ -25,7 +39,12 @@ def measured_row(label: str, runs: list[dict], size: dict | None) -> str:
     routing = f"{statistics.fmean(rt):.2f}{spread(rt)}" if rt else "- (not reached)"
     return (f"| {label} | {routing} | {statistics.fmean(col):.1f}{spread(col)} | "
             f"{_cell(size and size['size_kb'], '{:.2f}')} | {_cell(size and size['parameters'], '{}')} | "
-            f"{reached}/{len(runs)} | measured |")
+            f"{reached}/{len(runs)} ({_interval(reached, len(runs))}) | measured |")
+
+
+def _interval(k: int, n: int) -> str:
+    lo, hi = wilson(k, n)
+    return f"95%: {100 * lo:.0f}-{100 * hi:.0f}%"
 
 
 def table(measured: list[tuple[str, list[dict], dict | None]], arena: str, runs: int, command: str) -> str:
