@@ -28,17 +28,16 @@ def run(steps: int = 300, task: str = "steer", log=print) -> dict:
     t0 = time.perf_counter()
     m_twin, _ = run_episode(env, twin)
     twin_s = time.perf_counter() - t0
-    proc, bus, transport = open_link("socketpair", str(ROOT / "firmware" / "build" / "host" / "snake_ctrl"), log=lambda s: None)
-    harness = Harness(env, bus, proc, Faults(), 0.5, None)
+    link = open_link("socketpair", str(ROOT / "firmware" / "build" / "host" / "snake_ctrl"), log=lambda s: None)
+    harness = Harness(env, link.bus, link.proc, Faults(), 0.5, None)
     t0 = time.perf_counter()
     m_sil = harness.run()
     sil_s = time.perf_counter() - t0
-    bus.shutdown()
-    proc.wait(5)
+    link.close()
     env.close()
     rt = m_sil["round_trip_ms"]
     sim_ms = 1e3 * sil_s / m_sil["steps"] - (rt["p50"] or 0.0)
-    out = {"benchmark": "sil", "transport": transport, "steps": m_sil["steps"],
+    out = {"benchmark": "sil", "transport": link.name, "steps": m_sil["steps"],
            "twin_in_simulator": {"steps_per_s": m_twin["steps"] / twin_s},
            "sil": {"steps_per_s": m_sil["steps"] / sil_s, "round_trip_ms": rt, "compute_us": m_sil["compute_cost_us"]},
            "ratio_sil_over_twin": (m_sil["steps"] / sil_s) / (m_twin["steps"] / twin_s),

@@ -3,7 +3,10 @@
 # make -C firmware asan     the same with AddressSanitizer and UBSan (build/asan/snake_ctrl)
 # make -C firmware mcu      Cortex-M4F image for QEMU mps2-an386 (build/mcu/snake_mcu.elf)
 # make -C firmware mcu-test the parity vectors on the target, under qemu-system-arm
-# make -C firmware check    unit tests of the application core through a fake port (ASan, UBSan)
+# make -C firmware mcu-pil  the processor-in-the-loop image: SLCAN on UART0 (build/mcu/snake_pil.elf;
+#                           snake-sil --target mcu runs it)
+# make -C firmware check    unit tests of the application core through a fake port, and of the SLCAN
+#                           codec with a seeded random driver (ASan, UBSan)
 # make -C firmware generate re-export generated/ from the shipped model and the DBC
 CC ?= gcc
 PYTHON ?= ../.venv/bin/python
@@ -25,10 +28,16 @@ MCU_CFLAGS := $(WARN) $(MCU_FLAGS) -O2 -ffunction-sections -fdata-sections -fno-
 	-ffreestanding $(INC) -Iport/mcu -I$(BUILD)/mcu
 MCU_LDFLAGS := $(MCU_FLAGS) -nostdlib -nostartfiles -Wl,--gc-sections -T port/mcu/mps2_an386.ld
 MCU_SRC := $(CORE) port/mcu/startup.c port/mcu/main_mcu.c port/mcu/libc_min.c
-QEMU_RUN := -M mps2-an386 -cpu cortex-m4 -display none -monitor none -serial none \
-	-chardev stdio,id=sh0 -semihosting-config enable=on,target=native,chardev=sh0
+QEMU_MACHINE := -M mps2-an386 -cpu cortex-m4 -display none -monitor none
+QEMU_RUN := $(QEMU_MACHINE) -serial none -chardev stdio,id=sh0 -semihosting-config enable=on,target=native,chardev=sh0
+# PIL: QEMU's virtual clock advances 2^ICOUNT_SHIFT ns an instruction; the image turns SysTick
+# counts (25 MHz) back into instructions with the same shift. snake-sil adds the serial
+# socket (-serial tcp:...) and the chardev sh0 the semihosting profile lines go to.
+ICOUNT_SHIFT := 7
+QEMU_PIL := $(QEMU_MACHINE) -icount shift=$(ICOUNT_SHIFT) -semihosting-config enable=on,target=native,chardev=sh0
+PIL_SRC := $(CORE) port/mcu/startup.c port/mcu/main_pil.c port/mcu/libc_min.c port/mcu/uart_cmsdk.c port/mcu/slcan.c
 
-.PHONY: all host asan check mcu mcu-test generate check-arm qemu-args clean
+.PHONY: all host asan check mcu mcu-test mcu-pil generate check-arm qemu-args qemu-pil-args clean
 
 all: host
 
@@ -45,12 +54,18 @@ $(BUILD)/asan/snake_ctrl: $(CORE) port/host/main_host.c core/snake_app.h
 	$(CC) $(WARN) -O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer $(INC) \
 		-o $@ $(CORE) port/host/main_host.c
 
-check: $(BUILD)/check/test_snake_app
+check: $(BUILD)/check/test_snake_app $(BUILD)/check/test_slcan
 	$(BUILD)/check/test_snake_app
+	$(BUILD)/check/test_slcan
 
-$(BUILD)/check/test_snake_app: $(CORE) tests/test_snake_app.c core/snake_app.h $(CTRL)/controller.h generated/snake_bus.h
+$(BUILD)/check/test_snake_app: $(CORE) tests/test_snake_app.c tests/check.h core/snake_app.h $(CTRL)/controller.h generated/snake_bus.h
 	@mkdir -p $(@D)
 	$(CC) $(WARN) -O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all $(INC) -o $@ $(CORE) tests/test_snake_app.c
+
+# the SLCAN codec of the PIL image, on the host: unit tests and a seeded random driver
+$(BUILD)/check/test_slcan: port/mcu/slcan.c port/mcu/slcan.h tests/test_slcan.c tests/check.h
+	@mkdir -p $(@D)
+	$(CC) $(WARN) -O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all -Iport/mcu -o $@ port/mcu/slcan.c tests/test_slcan.c
 
 check-arm:
 	@command -v $(ARM_CC) >/dev/null || { echo "arm-none-eabi-gcc not found: apt-get install gcc-arm-none-eabi libnewlib-arm-none-eabi"; exit 1; }
@@ -74,6 +89,14 @@ mcu-test: mcu
 	@command -v $(QEMU) >/dev/null || { echo "qemu-system-arm not found: apt-get install qemu-system-arm"; exit 1; }
 	timeout 120 $(QEMU) $(QEMU_RUN) -kernel $(BUILD)/mcu/snake_mcu.elf
 
+mcu-pil: check-arm $(BUILD)/mcu/snake_pil.elf
+
+$(BUILD)/mcu/snake_pil.elf: $(PIL_SRC) port/mcu/mps2_an386.ld port/mcu/slcan.h port/mcu/uart_cmsdk.h core/snake_app.h
+	@mkdir -p $(@D)
+	$(ARM_CC) $(MCU_CFLAGS) -DSNAKE_PIL_ICOUNT_SHIFT=$(ICOUNT_SHIFT) $(MCU_LDFLAGS) -Wl,-Map,$(BUILD)/mcu/snake_pil.map \
+		-o $@ $(PIL_SRC) -lgcc
+	$(ARM_SIZE) -A $@ | head -6
+
 # the shipped firmware carries the folded network: it is what snake-train evaluated, bit for bit
 generate:
 	$(PYTHON) -m snakeneat.export.cli $(MODEL) --fold-affine -o generated/controller.c
@@ -82,6 +105,9 @@ generate:
 # the one definition of how the image runs under QEMU; snake-bench mcu reads it from here
 qemu-args:
 	@echo $(QEMU_RUN)
+
+qemu-pil-args:
+	@echo $(QEMU_PIL)
 
 clean:
 	rm -rf $(BUILD)

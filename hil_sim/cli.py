@@ -1,9 +1,15 @@
-"""snake-sil: the compiled controller drives the simulated snake over a CAN bus."""
+"""snake-sil: the compiled controller drives the simulated snake over a CAN bus.
+
+--target host (default) runs the host build of the firmware on a socketpair or SocketCAN;
+--target mcu runs the Cortex-M4F image itself under QEMU, on SLCAN over its UART.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
+import signal
+import statistics
 import sys
 from pathlib import Path
 
@@ -13,6 +19,7 @@ from snakeneat import task as task_mod
 from snakeneat.cli_options import fail, parents
 from snakeneat.export.twin_loader import load_twin_module, twin_task
 from snakeneat.hil_sim.harness import Faults, FirmwareLost, Harness
+from snakeneat.hil_sim import pil
 from snakeneat.hil_sim.transport import TransportError, open_link
 from snakeneat.train.sim import arena as arena_mod
 from snakeneat.train.sim import plots
@@ -39,6 +46,11 @@ def exported_task(controller_dir: Path, given: str | None) -> task_mod.TaskConfi
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="snake-sil", description=__doc__, parents=parents(arena="paper", seed=0, json=True),
                                  epilog="snake-sil loss-sweep --help: success rate under LiDAR frame loss over seeds")
+    ap.add_argument("--target", choices=["host", "mcu"], default="host",
+                    help="host: the host build (make -C firmware); mcu: the Cortex-M4F image under QEMU, on SLCAN "
+                         "(make -C firmware mcu-pil)")
+    ap.add_argument("--image", type=Path, default=pil.DEFAULT_IMAGE,
+                    help="with --target mcu: the PIL image (default: %(default)s)")
     ap.add_argument("--can", default="auto", help="auto (vcan0 if it exists, else socketpair), socketpair, or a SocketCAN interface")
     ap.add_argument("--firmware", default=str(DEFAULT_FIRMWARE), help=f"host firmware binary (default: {DEFAULT_FIRMWARE}; make -C firmware)")
     ap.add_argument("--controller", type=Path, default=DEFAULT_CONTROLLER,
@@ -54,8 +66,11 @@ def build_parser() -> argparse.ArgumentParser:
                          "arrives after the next scan (a stale tick to the firmware)")
     ap.add_argument("--delay-rate", type=float, default=1.0, help="fraction of scans whose tick is delayed (default: 1, every one)")
     ap.add_argument("--start", default="0,0,0", metavar="DX,DY,DYAW",
-                    help="start pose offset from the layout's start: metres, metres, degrees (default: 0,0,0)")
+                    help="start pose offset from the layout's start: metres, metres, degrees (default: 0,0,0; "
+                         "--start=-0.1,0,0 for a negative first value)")
     ap.add_argument("--range-noise-mm", type=float, default=0.0, help="Gaussian LiDAR range noise in the simulator (mm)")
+    ap.add_argument("--max-steps", type=int, default=None, metavar="N",
+                    help="end the episode after N control steps (default: the task's episode length)")
     ap.add_argument("--log", type=Path, default=Path("out/sil.log"), help="every frame, candump format (default: out/sil.log)")
     ap.add_argument("--plot", type=Path, default=Path("out/sil-trajectory.png"), help="trajectory PNG")
     return ap
@@ -68,7 +83,12 @@ def main(argv: list[str] | None = None) -> int:
         return sweep(argv[1:])
     args = build_parser().parse_args(argv)
     err = lambda s: print(s, file=sys.stderr, flush=True)  # noqa: E731
-    code, metrics = run(args, err)
+    signal.signal(signal.SIGTERM, _terminate)  # so that every finally (QEMU's teardown) runs
+    try:
+        code, metrics = run(args, err)
+    except KeyboardInterrupt:
+        err("snake-sil: interrupted")
+        return 130
     if metrics is None:
         return code
     if args.json:
@@ -81,13 +101,66 @@ def main(argv: list[str] | None = None) -> int:
     return code
 
 
+def _terminate(signum, frame):
+    raise KeyboardInterrupt
+
+
+def _open(args, err):
+    """(link, PilTarget or None) for ``--target``."""
+    if args.target == "host":
+        return open_link(args.can, args.firmware, log=err), None
+    if args.can != "auto":
+        raise TransportError("--can does not apply to --target mcu: the image speaks SLCAN on its UART")
+    target = pil.PilTarget(args.image)
+    try:
+        return target.open(), target
+    except BaseException:
+        target.cleanup()
+        raise
+
+
+def _episode(args, err, layout, task, link, target, start) -> tuple[dict, int]:
+    """Run the episode on the open link: (metrics, exit code)."""
+    args.log.parent.mkdir(parents=True, exist_ok=True)
+    logger = can.Logger(str(args.log))
+    env = SnakeEnv(layout, task, goal_radius="eval", range_noise_mm=args.range_noise_mm)
+    harness = Harness(env, link.bus, link.proc, Faults(args.drop_rate, args.corrupt_rate, args.delay_ms, args.seed, args.delay_rate),
+                      args.deadline_ms / 1000, logger,
+                      progress=lambda steps, d, coll: err(f"  step {steps}: {d:.2f} m to the goal, {coll} collisions"),
+                      channel="slcan0" if target else link.name.split()[-1], goal_vector=task.inputs.set == "nav",
+                      cost_unit="instructions" if target else "us")
+    err(f"snake-sil: {args.image if target else args.firmware} on {link.name}, arena {layout.name}")
+    try:
+        metrics, code = harness.run(start_offset=start, seed=args.seed), 0
+    except FirmwareLost as e:
+        metrics, code = harness.metrics(None), 1
+        metrics["error"] = str(e)
+    finally:
+        logger.stop()
+        env.close()
+    metrics["trace_xy"] = harness.trace_xy
+    return metrics, code
+
+
+def pil_figures(target: pil.PilTarget, steps: int) -> dict:
+    """What the image logged and the SLCAN bytes on its UART."""
+    calibration, rows = target.profile()
+    assembly, step = [r[1] for r in rows], [r[2] for r in rows]
+    spread = lambda v: {"min": min(v), "median": statistics.median(v), "max": max(v)} if v else None  # noqa: E731
+    return {"icount_shift": pil.icount_shift(), "self_check_1000_nops": calibration,
+            "instructions_step": spread(step), "instructions_scan_assembly": spread(assembly),
+            "instructions_total": spread([a + b for a, b in zip(assembly, step)]),
+            "slcan_bytes_per_step": {"to_target": target.port.bytes_written / max(steps, 1),
+                                     "from_target": target.port.bytes_read / max(steps, 1)}}
+
+
 def run(args: argparse.Namespace, err) -> tuple[int, dict | None]:
     """One episode over the bus: (exit code, metrics); metrics is None when nothing ran."""
     for name in ("drop_rate", "corrupt_rate", "delay_rate"):
         if not 0.0 <= getattr(args, name) <= 1.0:
             return fail("snake-sil", f"--{name.replace('_', '-')} must be in [0, 1]"), None
-    if args.delay_ms < 0 or args.deadline_ms <= 0 or args.range_noise_mm < 0:
-        return fail("snake-sil", "--delay-ms and --range-noise-mm must be >= 0 and --deadline-ms > 0"), None
+    if args.delay_ms < 0 or args.deadline_ms <= 0 or args.range_noise_mm < 0 or (args.max_steps is not None and args.max_steps < 1):
+        return fail("snake-sil", "--delay-ms and --range-noise-mm must be >= 0, --deadline-ms > 0 and --max-steps >= 1"), None
     try:
         start = tuple(float(v) for v in args.start.split(","))
         if len(start) != 3:
@@ -97,37 +170,23 @@ def run(args: argparse.Namespace, err) -> tuple[int, dict | None]:
     try:
         layout = arena_mod.load_layout(args.arena)
         task = exported_task(args.controller, args.task)
-        proc, can_bus, transport = open_link(args.can, args.firmware, log=err)
+        if args.max_steps is not None:
+            task = task.replace(episode={"max_steps": args.max_steps})
+        link, target = _open(args, err)
     except (ValueError, OSError, TransportError) as e:
         return fail("snake-sil", str(e)), None
-    args.log.parent.mkdir(parents=True, exist_ok=True)
-    logger = can.Logger(str(args.log))
-    env = SnakeEnv(layout, task, goal_radius="eval", range_noise_mm=args.range_noise_mm)
-    harness = Harness(env, can_bus, proc, Faults(args.drop_rate, args.corrupt_rate, args.delay_ms, args.seed, args.delay_rate),
-                      args.deadline_ms / 1000, logger,
-                      progress=lambda steps, d, coll: err(f"  step {steps}: {d:.2f} m to the goal, {coll} collisions"),
-                      channel=transport.split()[-1], goal_vector=task.inputs.set == "nav")
-    err(f"snake-sil: {args.firmware} on {transport}, arena {layout.name}")
-    code = 0
     try:
-        metrics = harness.run(start_offset=start, seed=args.seed)
-    except FirmwareLost as e:
-        code = 1
-        metrics = harness.metrics(None)
-        metrics["error"] = str(e)
+        metrics, code = _episode(args, err, layout, task, link, target, start)
+        if target:
+            metrics["pil"] = pil_figures(target, metrics["steps"])
     finally:
-        can_bus.shutdown()
-        logger.stop()
-        try:
-            rc = proc.wait(5)
-        except Exception:
-            proc.kill()
-            rc = proc.wait(5)
-        env.close()
-    metrics["transport"] = transport
+        rc = link.close()
+        if target:
+            target.cleanup()
+    metrics["transport"] = link.name
     metrics["firmware_exit_code"] = rc
     metrics["log"] = str(args.log)
-    plots.trajectory(layout, {"firmware over CAN": harness.trace_xy}, args.plot, title=f"snake-sil in {layout.name}")
+    plots.trajectory(layout, {"firmware over CAN": metrics.pop("trace_xy")}, args.plot, title=f"snake-sil in {layout.name}")
     metrics["trajectory_png"] = str(args.plot)
     return code, metrics
 

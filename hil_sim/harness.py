@@ -73,8 +73,10 @@ def _percentile(values: list[float], q: float) -> float | None:
 
 class Harness:
     def __init__(self, env: SnakeEnv, can_bus: can.BusABC, proc, faults: Faults, deadline_s: float,
-                 logger: can.Listener | None, progress=None, channel: str = "can0", goal_vector: bool = False):
+                 logger: can.Listener | None, progress=None, channel: str = "can0", goal_vector: bool = False,
+                 cost_unit: str = "us"):
         self.channel = channel
+        self.cost_unit = cost_unit  # of CTRL_STATUS compute_cost: "us" on the host, "instructions" on the target
         self.goal_vector = goal_vector  # the controller reads GOAL_VECTOR (input set nav)
         self._late_tick: can.Message | None = None
         self.env, self.bus, self.proc, self.faults = env, can_bus, proc, faults
@@ -249,7 +251,8 @@ class Harness:
             "bus": {"frames_to_controller": c.frames_out, "bytes_to_controller": c.bytes_out,
                     "frames_from_controller": c.frames_in, "bytes_from_controller": c.bytes_in,
                     "load_1mbit_worst_case": c.bits_worst_case / (1e6 * sim_s)},
-            "compute_cost_us": {"p50": _percentile(self.cost, 0.5), "p99": _percentile(self.cost, 0.99)},
+            f"compute_cost_{self.cost_unit}": {"p50": _percentile(self.cost, 0.5), "p99": _percentile(self.cost, 0.99),
+                                               "max": max(self.cost, default=None)},
             "round_trip_ms": {"p50": None if not self.round_trip_s else 1e3 * _percentile(self.round_trip_s, 0.5),
                               "p99": None if not self.round_trip_s else 1e3 * _percentile(self.round_trip_s, 0.99)},
             "faults_harness": dataclasses.asdict(c) | {"injected": dataclasses.asdict(self.faults)},

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import dataclasses
 import socket
 import subprocess
 import sys
 from pathlib import Path
+from typing import Callable
 
 import can
 
@@ -14,6 +16,32 @@ from snakeneat.hil_sim.socketpair_bus import spawn_firmware
 
 class TransportError(RuntimeError):
     """The transport or the firmware could not be set up; the message says how to fix it."""
+
+
+@dataclasses.dataclass
+class Link:
+    """The firmware's process and the bus to it. ``close`` ends both on every exit path and
+    returns the process's exit code."""
+
+    proc: subprocess.Popen
+    bus: can.BusABC
+    name: str
+    stop: Callable[[subprocess.Popen], int] = lambda proc: proc.wait(5)  # the host firmware ends when the bus closes
+
+    def close(self) -> int:
+        try:
+            self.bus.shutdown()
+        except can.CanError:
+            pass  # the other end is gone already
+        try:
+            return self.stop(self.proc)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            return self.proc.wait(5)
+        finally:
+            if self.proc.poll() is None:  # an exception (Ctrl-C) inside stop: never leave it running
+                self.proc.kill()
+                self.proc.wait(5)
 
 
 def kernel_can_interface(name: str) -> bool:
@@ -28,8 +56,8 @@ def kernel_can_interface(name: str) -> bool:
     return True
 
 
-def open_link(can_spec: str, firmware: str, log=lambda s: print(s, file=sys.stderr)):
-    """Start ``firmware`` and return (process, python-can bus, transport name)."""
+def open_link(can_spec: str, firmware: str, log=lambda s: print(s, file=sys.stderr)) -> Link:
+    """Start the host ``firmware`` on the transport ``can_spec``."""
     if not Path(firmware).is_file():
         raise TransportError(f"firmware {firmware} is not built: run make -C firmware")
     if can_spec == "auto":
@@ -37,7 +65,7 @@ def open_link(can_spec: str, firmware: str, log=lambda s: print(s, file=sys.stde
         log(f"snake-sil: --can auto chose {can_spec}" + ("" if can_spec == "vcan0" else " (no kernel CAN interface vcan0)"))
     if can_spec == "socketpair":
         proc, bus = spawn_firmware(firmware)
-        return proc, bus, "socketpair"
+        return Link(proc, bus, "socketpair")
     if not kernel_can_interface(can_spec):
         raise TransportError(f"no CAN interface {can_spec}: modprobe vcan; ip link add dev {can_spec} type vcan; "
                              f"ip link set up {can_spec} (or use --can socketpair)")
@@ -46,4 +74,4 @@ def open_link(can_spec: str, firmware: str, log=lambda s: print(s, file=sys.stde
     except (OSError, can.CanError) as e:
         raise TransportError(f"cannot open {can_spec}: {e}") from e
     proc = subprocess.Popen([firmware, "--can", can_spec], stdin=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    return proc, bus, f"socketcan {can_spec}"
+    return Link(proc, bus, f"socketcan {can_spec}")

@@ -11,6 +11,10 @@ from snakeneat.train.sim import arena
 
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
+ARM_TOOLS = ("arm-none-eabi-gcc", "arm-none-eabi-nm", "qemu-system-arm")
+needs_arm = pytest.mark.skipif(
+    any(shutil.which(t) is None for t in ARM_TOOLS),
+    reason="needs gcc-arm-none-eabi, libnewlib-arm-none-eabi and qemu-system-arm (apt-get install them)")
 
 
 @pytest.fixture(scope="session")

@@ -1,6 +1,8 @@
-"""The application core's C unit tests (firmware/tests/test_snake_app.c) through a fake port,
-under ASan and UBSan: reordered, late, duplicate and malformed frames, lost segments and
-goal vectors, late ticks, failed sends."""
+"""The firmware's C unit tests under ASan and UBSan (make -C firmware check): the application
+core through a fake port (firmware/tests/test_snake_app.c: reordered, late, duplicate and
+malformed frames, lost segments and goal vectors, late ticks, failed sends) and the PIL
+image's SLCAN codec (firmware/tests/test_slcan.c: commands, frames, and a seeded random
+driver of a million bytes)."""
 
 import subprocess
 
@@ -10,4 +12,6 @@ from conftest import ROOT
 def test_core_unit_tests_pass():
     r = subprocess.run(["make", "-s", "-C", str(ROOT / "firmware"), "check"], capture_output=True, text=True)
     assert r.returncode == 0, r.stdout + r.stderr
-    assert "all passed (0 failed checks)" in r.stdout
+    assert "snake_app core: all passed (0 failed checks)" in r.stdout
+    assert "slcan: all passed (0 failed checks)" in r.stdout
+    assert "0 crashes" in r.stdout and "1000013 bytes" in r.stdout  # the fuzz driver ran to its end

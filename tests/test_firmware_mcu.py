@@ -5,7 +5,6 @@ them (.ci/run).
 """
 
 import json
-import shutil
 import subprocess
 from pathlib import Path
 
@@ -13,12 +12,8 @@ import pytest
 
 from snakeneat import SHIPPED_MODEL
 
-from conftest import ROOT
+from conftest import ROOT, needs_arm
 
-TOOLS = ("arm-none-eabi-gcc", "arm-none-eabi-nm", "qemu-system-arm")
-needs_arm = pytest.mark.skipif(
-    any(shutil.which(t) is None for t in TOOLS),
-    reason="needs gcc-arm-none-eabi, libnewlib-arm-none-eabi and qemu-system-arm (apt-get install them)")
 FIRMWARE = ROOT / "firmware"
 
 

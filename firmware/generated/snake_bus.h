@@ -351,7 +351,7 @@ struct snake_bus_ctrl_status_t {
     uint8_t state;
 
     /**
-     * Cost of the control step as the port measures it: microseconds on the host, instructions / 16 on the target.
+     * Cost of the control step as the port measures it: microseconds on the host, instructions on the target (the PIL image under QEMU -icount), saturating at 65535.
      *
      * Range: 0..65535 (0..65535 -)
      * Scale: 1

@@ -47,15 +47,7 @@ static uint32_t fake_end(void *ctx, uint32_t begin)
     return begin + 1u;
 }
 
-static int failures;
-
-#define CHECK(cond)                                                             \
-    do {                                                                        \
-        if (!(cond)) {                                                          \
-            printf("  FAIL %s:%d: %s\n", __FILE__, __LINE__, #cond);            \
-            failures++;                                                         \
-        }                                                                       \
-    } while (0)
+#include "check.h"
 
 static fake_port_t port_state;
 static const snake_port_t port = { &port_state, fake_send, fake_begin, fake_end };

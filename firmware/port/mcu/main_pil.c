@@ -1,0 +1,180 @@
+/*
+ * Processor-in-the-loop: the Cortex-M4F image that steers the simulated snake. CAN frames
+ * arrive and leave as SLCAN lines on UART0 (QEMU puts it on a TCP socket; python-can's
+ * slcan interface is the other end); the application core handles them exactly as on the
+ * host. The core's cost of each control step (snake_ctrl_step: inputs, network, gait) is
+ * counted in instructions with SysTick under `-icount shift=SNAKE_PIL_ICOUNT_SHIFT`, where
+ * QEMU's virtual clock advances 2^shift ns per instruction; it goes out in CTRL_STATUS.
+ * Per scan, a semihosting line "pil SEQ ASSEMBLY STEP" gives the core's instructions on
+ * the scan's other frames (decode and assembly) and the step's.
+ */
+#include <stdint.h>
+
+#include "semihost.h"
+#include "slcan.h"
+#include "snake_app.h"
+#include "snake_bus.h"
+#include "uart_cmsdk.h"
+
+#ifndef SNAKE_PIL_ICOUNT_SHIFT
+#error "build with -DSNAKE_PIL_ICOUNT_SHIFT=N, the -icount shift QEMU runs the image with (make -C firmware mcu-pil)"
+#endif
+
+#define SNAKE_PIL_SYSCLK_HZ 25000000u /* the AN386's CPU clock, which SysTick counts */
+#define SNAKE_SYST_CSR (*(volatile uint32_t *)0xE000E010u)
+#define SNAKE_SYST_RVR (*(volatile uint32_t *)0xE000E014u)
+#define SNAKE_SYST_CVR (*(volatile uint32_t *)0xE000E018u)
+#define SNAKE_SYST_MASK 0x00FFFFFFu
+
+/* SysTick counts per instruction = SYSCLK * 2^shift ns; at shift 7 that is 3.2, so rounding
+ * ticks back to instructions is exact (a count is off by at most one tick). */
+#define SNAKE_PIL_NS_PER_INSTR (1u << SNAKE_PIL_ICOUNT_SHIFT)
+#define SNAKE_PIL_TICK_NS (1000000000u / SNAKE_PIL_SYSCLK_HZ)
+
+static uint32_t snake_pil_instructions(uint32_t ticks)
+{
+    uint64_t ns = (uint64_t)ticks * SNAKE_PIL_TICK_NS;
+    return (uint32_t)((ns + SNAKE_PIL_NS_PER_INSTR / 2u) / SNAKE_PIL_NS_PER_INSTR);
+}
+
+static uint32_t snake_pil_now(void *ctx)
+{
+    (void)ctx;
+    return SNAKE_SYST_CVR;
+}
+
+static uint32_t snake_pil_cost(void *ctx, uint32_t begin)
+{
+    (void)ctx;
+    return snake_pil_instructions((begin - SNAKE_SYST_CVR) & SNAKE_SYST_MASK); /* SysTick counts down */
+}
+
+typedef struct {
+    snake_app_t app;
+    snake_slcan_t slcan;
+    uint32_t assembly; /* instructions of the core on this scan's frames before its tick */
+} snake_pil_t;
+
+static snake_pil_t snake_pil;
+
+static void snake_pil_write(void *ctx, const char *bytes, uint32_t n)
+{
+    uint32_t k;
+    (void)ctx;
+    for (k = 0u; k < n; k++) {
+        snake_uart_put(SNAKE_UART0_BASE, (uint8_t)bytes[k]);
+    }
+}
+
+static int snake_pil_send(void *ctx, const snake_frame_t *frame)
+{
+    snake_slcan_frame_t f;
+    uint8_t k;
+    (void)ctx;
+    f.id = frame->id;
+    f.extended = 0u;
+    f.len = frame->len;
+    for (k = 0u; k < 8u; k++) {
+        f.data[k] = frame->data[k];
+    }
+    return snake_slcan_send(&snake_pil.slcan, &f);
+}
+
+static void snake_pil_write_uint(char *buf, uint32_t *n, uint32_t v)
+{
+    char digits[10];
+    uint32_t k = 0u;
+    do {
+        digits[k++] = (char)('0' + (char)(v % 10u));
+        v /= 10u;
+    } while (v != 0u);
+    while (k > 0u) {
+        buf[(*n)++] = digits[--k];
+    }
+}
+
+static void snake_pil_report(uint32_t seq, uint32_t assembly, uint32_t step)
+{
+    char line[48];
+    uint32_t n = 0u;
+    line[n++] = 'p';
+    line[n++] = 'i';
+    line[n++] = 'l';
+    line[n++] = ' ';
+    snake_pil_write_uint(line, &n, seq);
+    line[n++] = ' ';
+    snake_pil_write_uint(line, &n, assembly);
+    line[n++] = ' ';
+    snake_pil_write_uint(line, &n, step);
+    line[n++] = '\n';
+    line[n] = '\0';
+    snake_semihost_write(line);
+}
+
+static void snake_pil_on_frame(void *ctx, const snake_slcan_frame_t *frame)
+{
+    snake_pil_t *pil = (snake_pil_t *)ctx;
+    snake_frame_t f;
+    uint32_t computed = pil->app.faults.computed;
+    uint32_t begin;
+    uint8_t k;
+    if (frame->extended) {
+        pil->app.faults.bad_length++; /* not a frame of this bus, as on the host port */
+        return;
+    }
+    f.id = frame->id;
+    f.len = frame->len;
+    for (k = 0u; k < 8u; k++) {
+        f.data[k] = frame->data[k];
+    }
+    if (f.id == SNAKE_BUS_SIM_TICK_FRAME_ID) {
+        (void)snake_app_on_frame(&pil->app, &f); /* sends the replies: not counted */
+        if (pil->app.faults.computed != computed) {
+            snake_pil_report(pil->app.last_seq, pil->assembly, pil->app.last_cost);
+        }
+        pil->assembly = 0u;
+        return;
+    }
+    begin = snake_pil_now(0);
+    (void)snake_app_on_frame(&pil->app, &f);
+    pil->assembly += snake_pil_cost(0, begin);
+}
+
+static void snake_pil_on_malformed(void *ctx)
+{
+    snake_pil_t *pil = (snake_pil_t *)ctx;
+    pil->app.faults.bad_length++; /* a malformed SLCAN line is a frame fault */
+}
+
+/* 1,000 instructions measured the way a control step is: the image's self-check of its unit. */
+static uint32_t snake_pil_calibrate(void)
+{
+    uint32_t begin = snake_pil_now(0);
+    __asm__ volatile(".rept 1000\n\tnop\n\t.endr");
+    return snake_pil_cost(0, begin);
+}
+
+int main(void)
+{
+    static const snake_port_t port = { &snake_pil, snake_pil_send, snake_pil_now, snake_pil_cost };
+    static const snake_slcan_io_t io = { &snake_pil, snake_pil_write, snake_pil_on_frame, snake_pil_on_malformed };
+    char line[32];
+    uint32_t n = 0u;
+    uint8_t byte;
+    SNAKE_SYST_RVR = SNAKE_SYST_MASK;
+    SNAKE_SYST_CVR = 0u;
+    SNAKE_SYST_CSR = 0x5u; /* processor clock, no interrupt, enabled */
+    snake_uart_init(SNAKE_UART0_BASE, SNAKE_PIL_SYSCLK_HZ / 115200u);
+    snake_app_init(&snake_pil.app, &port);
+    snake_slcan_init(&snake_pil.slcan, &io);
+    snake_pil_write_uint(line, &n, snake_pil_calibrate());
+    line[n++] = '\n';
+    line[n] = '\0';
+    snake_semihost_write("pil ready: 1000 nops measure ");
+    snake_semihost_write(line);
+    for (;;) {
+        if (snake_uart_get(SNAKE_UART0_BASE, &byte)) {
+            snake_slcan_feed(&snake_pil.slcan, byte);
+        }
+    }
+}

@@ -1,0 +1,170 @@
+"""Processor-in-the-loop: the Cortex-M4F image (make -C firmware mcu-pil) under QEMU, its
+UART0 on a local TCP socket speaking SLCAN, and python-can's own ``slcan`` interface on
+the other end (pyserial's ``socket://`` URL handler). QEMU runs with ``-icount``, so the
+instructions the image counts per control step are the same on every run.
+
+QEMU is started so that it cannot outlive this process (it gets SIGTERM when its parent
+dies, PR_SET_PDEATHSIG) and is stopped by ``Link.close`` on every other exit path.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import functools
+import shutil
+import signal
+import socket
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+import can
+
+from snakeneat.hil_sim.transport import Link, TransportError
+
+ROOT = Path(__file__).resolve().parents[1]
+FIRMWARE = ROOT / "firmware"
+DEFAULT_IMAGE = Path("firmware/build/mcu/snake_pil.elf")  # as snake-sil's host default, from the project root
+PACKAGES = "apt-get install gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm"
+SLCAN_VERSION = (10, 13)  # what the image answers to V (slcan.c)
+
+
+@functools.cache
+def qemu_pil_args() -> list[str]:
+    """How the PIL image runs: the firmware Makefile's QEMU_PIL, its one definition."""
+    r = subprocess.run(["make", "-s", "-C", str(FIRMWARE), "qemu-pil-args"], capture_output=True, text=True, check=True)
+    return r.stdout.split()
+
+
+def icount_shift() -> int:
+    args = qemu_pil_args()
+    return int(args[args.index("-icount") + 1].split("=")[1])
+
+
+def require_qemu() -> None:
+    if shutil.which("qemu-system-arm") is None:
+        raise TransportError(f"qemu-system-arm not found: {PACKAGES}")
+
+
+def build_image(ctrl_dir: Path | None = None, build_dir: Path | None = None) -> Path:
+    """make -C firmware mcu-pil (for another exported controller with ``ctrl_dir``); the ELF."""
+    if shutil.which("arm-none-eabi-gcc") is None:
+        raise TransportError(f"arm-none-eabi-gcc not found: {PACKAGES}")
+    extra = [f"CTRL={Path(ctrl_dir).resolve()}"] if ctrl_dir else []
+    extra += [f"BUILD={Path(build_dir).resolve()}"] if build_dir else []
+    r = subprocess.run(["make", "-s", "-C", str(FIRMWARE), "mcu-pil", *extra], capture_output=True, text=True)
+    if r.returncode:
+        raise TransportError(f"make -C firmware mcu-pil failed: {(r.stdout + r.stderr).strip().splitlines()[-1]}")
+    return (Path(build_dir).resolve() if build_dir else FIRMWARE / "build") / "mcu" / "snake_pil.elf"
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _die_with_parent() -> None:
+    ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+
+
+class CountingPort:
+    """The serial port under python-can's slcan bus, counting the bytes each way."""
+
+    def __init__(self, port):
+        object.__setattr__(self, "_port", port)
+        object.__setattr__(self, "bytes_written", 0)
+        object.__setattr__(self, "bytes_read", 0)
+
+    def write(self, data):
+        object.__setattr__(self, "bytes_written", self.bytes_written + len(data))
+        return self._port.write(data)
+
+    def read(self, size=1):
+        data = self._port.read(size)
+        object.__setattr__(self, "bytes_read", self.bytes_read + len(data))
+        return data
+
+    def __getattr__(self, name):
+        return getattr(self._port, name)
+
+    def __setattr__(self, name, value):
+        setattr(self._port, name, value)
+
+
+class PilTarget:
+    """One QEMU run of the PIL image; ``open`` gives the Link, ``profile`` what the image logged."""
+
+    def __init__(self, image: Path = DEFAULT_IMAGE):
+        self.image = Path(image)
+        self._dir = tempfile.TemporaryDirectory(prefix="snake-pil-")
+        self.profile_path = Path(self._dir.name) / "profile.txt"
+        self.stderr_path = Path(self._dir.name) / "qemu.stderr"
+        self.port: CountingPort | None = None
+
+    def open(self, timeout_s: float = 20.0) -> Link:
+        require_qemu()
+        if not self.image.is_file():
+            raise TransportError(f"PIL image {self.image} is not built: run make -C firmware mcu-pil")
+        port = _free_port()
+        with open(self.stderr_path, "wb") as err:
+            proc = subprocess.Popen(["qemu-system-arm", *qemu_pil_args(), "-chardev", f"file,id=sh0,path={self.profile_path}",
+                                     "-serial", f"tcp:127.0.0.1:{port},server=on,wait=off", "-kernel", str(self.image)],
+                                    stdin=subprocess.DEVNULL, stdout=err, stderr=err, preexec_fn=_die_with_parent)
+        try:
+            bus = self._connect(proc, port, time.monotonic() + timeout_s)
+        except BaseException:
+            _stop_qemu(proc)
+            raise
+        return Link(proc, bus, f"slcan socket://127.0.0.1:{port} (QEMU mps2-an386)", stop=_stop_qemu)
+
+    def _connect(self, proc: subprocess.Popen, port: int, end: float) -> can.BusABC:
+        while True:
+            if proc.poll() is not None:
+                raise TransportError(f"QEMU exited with code {proc.returncode}: {self.qemu_stderr()}")
+            try:
+                bus = can.Bus(interface="slcan", channel=f"socket://127.0.0.1:{port}", sleep_after_open=0)
+                break
+            except can.CanError:
+                if time.monotonic() > end:
+                    raise TransportError(f"QEMU did not open its serial socket on port {port}") from None
+                time.sleep(0.02)
+        self.port = CountingPort(bus.serialPortOrig)
+        bus.serialPortOrig = self.port
+        version = bus.get_version(max(0.5, end - time.monotonic()))
+        if version != SLCAN_VERSION:
+            bus.shutdown()
+            raise TransportError(f"{self.image} does not answer on SLCAN (V gave {version}): is it the mcu-pil image?")
+        return bus
+
+    def qemu_stderr(self) -> str:
+        text = self.stderr_path.read_text(errors="replace").strip() if self.stderr_path.exists() else ""
+        return text.splitlines()[-1] if text else "no message"
+
+    def profile(self) -> tuple[int | None, list[tuple[int, int, int]]]:
+        """(the image's self-check: what 1,000 nops measure, [(scan_seq, assembly, step) per computed scan])."""
+        calib, rows = None, []
+        if not self.profile_path.exists():
+            return calib, rows
+        for line in self.profile_path.read_text().splitlines():
+            parts = line.split()
+            if line.startswith("pil ready:"):
+                calib = int(parts[-1])
+            elif parts[:1] == ["pil"] and len(parts) == 4:
+                rows.append(tuple(int(v) for v in parts[1:]))
+        return calib, rows
+
+    def cleanup(self) -> None:
+        self._dir.cleanup()
+
+
+def _stop_qemu(proc: subprocess.Popen) -> int:
+    """QEMU never ends by itself: SIGTERM, then SIGKILL."""
+    if proc.poll() is None:
+        proc.terminate()
+        try:
+            proc.wait(5)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+    return proc.wait(5)

@@ -1,0 +1,144 @@
+"""Processor-in-the-loop: the Cortex-M4F image itself, under QEMU, steers the simulated snake
+over SLCAN on its UART exactly as the host build and the twin do; its instruction counts,
+SLCAN bytes and fault counters are what they must be; QEMU never outlives snake-sil."""
+
+import json
+import os
+import signal
+import subprocess
+import time
+
+import pytest
+
+from snakeneat import task as task_mod
+from snakeneat.export.twin_loader import TwinController, load_twin_module, twin_task
+from snakeneat.train.sim.env import SnakeEnv
+from snakeneat.train.sim.episode import run_episode
+
+from conftest import BIN, ROOT, needs_arm, run_cli
+from firmware_harness import build
+
+STEPS = 150  # a short episode: PIL runs at about 15 control steps a second here
+STARTS = ["0.05,-0.03,4", "-0.08,0.06,-7"]  # jittered starts (m, m, deg)
+TWIN = ROOT / "firmware" / "generated" / "controller_twin.py"
+FIRMWARE = ROOT / "firmware"
+
+
+@pytest.fixture(scope="module")
+def image():
+    r = subprocess.run(["make", "-C", str(FIRMWARE), "mcu-pil"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
+    return str(FIRMWARE / "build" / "mcu" / "snake_pil.elf")
+
+
+def sil(tmp_path, name: str, *args: str) -> dict:
+    r = run_cli("snake-sil", "--max-steps", str(STEPS), "--json", "--log", str(tmp_path / f"{name}.log"),
+                "--plot", str(tmp_path / f"{name}.png"), *args)
+    assert r.returncode == 0, r.stderr
+    return json.loads(r.stdout)
+
+
+def twin_episode(start: str) -> dict:
+    task = task_mod.from_dict(twin_task(load_twin_module(TWIN)), str(TWIN))
+    env = SnakeEnv("paper", task.replace(episode={"max_steps": STEPS}), goal_radius="eval")
+    try:
+        m, _ = run_episode(env, TwinController(TWIN), start_offset=tuple(float(v) for v in start.split(",")))
+    finally:
+        env.close()
+    return m
+
+
+@needs_arm
+@pytest.mark.parametrize("start", STARTS)
+def test_pil_steers_exactly_as_the_host_build_and_the_twin(tmp_path, image, start):
+    mcu = sil(tmp_path, "mcu", "--target", "mcu", "--image", image, f"--start={start}")
+    host = sil(tmp_path, "host", "--can", "socketpair", "--firmware", build("host"), f"--start={start}")
+    twin = twin_episode(start)
+    for key in ("steps", "collisions", "reached_goal", "final_head_pose", "path_length_m"):
+        assert mcu[key] == host[key] == twin[key], key  # to the bit
+    assert mcu["steps"] == STEPS and mcu["faults_harness"]["deadline_misses"] == 0
+    p = mcu["pil"]
+    assert p["self_check_1000_nops"] == 1001  # 1,000 nops and the SysTick read: the unit is exact
+    # the instructions CTRL_STATUS carries are the image's own count of each step
+    assert mcu["compute_cost_instructions"]["p50"] == p["instructions_step"]["median"]
+    assert 1000 < p["instructions_step"]["min"] <= p["instructions_step"]["max"] < 20000
+    assert p["instructions_scan_assembly"]["min"] > 0
+    # every SLCAN byte accounted for (counted from the version query on): "V\r", then a line
+    # of 6 + 2 x DLC bytes a frame; back: "\r" (to python-can's "O"), "V1013\r", "z\r" for
+    # each frame received but the last tick's (the image sends it after its answer, unread
+    # when the episode ends), the image's own frame lines
+    bus = mcu["bus"]
+    assert p["slcan_bytes_per_step"]["to_target"] * STEPS == pytest.approx(2 + 6 * bus["frames_to_controller"]
+                                                                         + 2 * bus["bytes_to_controller"])
+    assert p["slcan_bytes_per_step"]["from_target"] * STEPS == pytest.approx(
+        7 + 2 * (bus["frames_to_controller"] - 1) + 6 * bus["frames_from_controller"] + 2 * bus["bytes_from_controller"])
+
+
+@needs_arm
+def test_faults_are_counted_alike_on_the_target(tmp_path, image):
+    faults = ("--drop-rate", "0.05", "--corrupt-rate", "0.02", "--seed", "3")
+    mcu = sil(tmp_path, "mcu", "--target", "mcu", "--image", image, *faults)
+    host = sil(tmp_path, "host", "--can", "socketpair", "--firmware", build("host"), *faults)
+    assert mcu["faults_harness"]["dropped"] > 0 and mcu["faults_harness"]["corrupted"] > 0
+    assert mcu["faults_harness"] == host["faults_harness"]
+    fw_mcu, fw_host = (dict(m["faults_firmware"], compute_cost=None) for m in (mcu, host))
+    assert fw_mcu == fw_host and fw_mcu["scan_faults"] > 0
+    assert (mcu["steps"], mcu["final_head_pose"]) == (host["steps"], host["final_head_pose"])
+
+
+def _children(pid: int) -> list[int]:
+    return [int(c) for c in (open(f"/proc/{pid}/task/{pid}/children").read().split())]
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+def _start_mid_run(tmp_path, image) -> tuple[subprocess.Popen, int]:
+    """snake-sil --target mcu, once its episode is under way; it and QEMU's pid."""
+    proc = subprocess.Popen([str(BIN / "snake-sil"), "--target", "mcu", "--image", image, "--json", "--deadline-ms", "2000",
+                             "--log", str(tmp_path / "k.log"), "--plot", str(tmp_path / "k.png")],
+                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    seen = []
+    deadline = time.monotonic() + 120
+    while not any("step 100:" in line for line in seen) and time.monotonic() < deadline:
+        seen.append(proc.stderr.readline())
+    qemu = [c for c in _children(proc.pid) if "qemu-system-arm" in open(f"/proc/{c}/cmdline").read()]
+    assert len(qemu) == 1, seen
+    return proc, qemu[0]
+
+
+@needs_arm
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_qemu_never_outlives_snake_sil(tmp_path, image, sig):
+    proc, qemu = _start_mid_run(tmp_path, image)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and err.strip().splitlines()[-1] == "snake-sil: interrupted"
+    assert not _alive(qemu)
+
+
+@needs_arm
+def test_qemu_killed_mid_run_is_a_clear_error(tmp_path, image):
+    proc, qemu = _start_mid_run(tmp_path, image)
+    os.kill(qemu, signal.SIGKILL)
+    out, err = proc.communicate(timeout=60)  # no hang
+    assert proc.returncode == 1
+    last = err.strip().splitlines()[-1]
+    assert last.startswith("snake-sil: error:") and "firmware" in last
+    m = json.loads(out)
+    assert m["steps"] >= 100 and "error" in m
+
+
+def test_missing_qemu_names_the_packages(tmp_path):
+    empty = tmp_path / "bin"
+    empty.mkdir()
+    r = subprocess.run([str(BIN / "snake-sil"), "--target", "mcu", "--json"], cwd=ROOT, capture_output=True, text=True,
+                       env={**os.environ, "PATH": str(empty)})
+    assert r.returncode == 2
+    assert r.stderr.strip().splitlines()[-1] == (
+        "snake-sil: error: qemu-system-arm not found: apt-get install gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm")
