@@ -29,6 +29,10 @@ def main(argv: list[str] | None = None) -> int:
     fold.add_argument("--arena", default="paper", help="layout of the episode (default: paper)")
     sil = sub.add_parser("sil", parents=common, help="snake-sil against the twin in the simulator: steps per second, bus round trip")
     sil.add_argument("--steps", type=int, default=300, help="control steps of each run (default: 300)")
+    pil = sub.add_parser("pil", parents=common, help="the Cortex-M4F image in the loop under QEMU against the host build")
+    pil.add_argument("--steps", type=int, default=300, help="control steps of each run (default: 300)")
+    pil.add_argument("--clock-mhz", type=float, default=168.0,
+                     help="M4F clock the worst scan is timed at, one instruction a cycle (default: 168, an STM32F407)")
     breed = sub.add_parser("breed", parents=common, help="breeding with neat-python's crossover against the fixed one: time and equality")
     breed.add_argument("--generations", type=int, default=3, help="generations bred by each (default: 3)")
     breed.add_argument("--seed", type=int, default=1, help="seed of both populations (default: 1)")
@@ -50,6 +54,15 @@ def main(argv: list[str] | None = None) -> int:
             result = bench_sil.run(steps=args.steps, log=log)
         except (RuntimeError, ValueError, OSError) as e:
             return fail("snake-bench", f"{e} (build the firmware: make -C firmware)")
+    elif args.what == "pil":
+        if args.steps < 1 or args.clock_mhz <= 0:
+            return fail("snake-bench", "--steps must be at least 1 and --clock-mhz positive")
+        from snakeneat.bench import pil as bench_pil
+        from snakeneat.hil_sim.transport import TransportError
+        try:
+            result = bench_pil.run(steps=args.steps, clock_mhz=args.clock_mhz, log=log)
+        except (TransportError, RuntimeError, ValueError, OSError) as e:
+            return fail("snake-bench", f"{e}")
     elif args.what == "fold":
         from pathlib import Path
 

@@ -3,7 +3,9 @@
 export (snake-export --fold-affine into out/firmware/ctrl) -> build (make -C firmware host
 CTRL=..., and the Cortex-M4F image where the ARM toolchain exists) -> size and instructions on
 the target (snake-bench mcu) -> one episode of snake-sil over the bus with that firmware and
-the task it was exported for -> a Markdown table beside the paper's rows. Every step uses
+the task it was exported for -> where the toolchain exists, the first PIL_STEPS steps of it
+with the Cortex-M4F image itself in the loop (snake-sil --target mcu), checked against the
+host build -> a Markdown table beside the paper's rows. Every step uses
 the one model given; firmware/generated (the committed export) is not touched.
 
 ``python -m snakeneat.hil_sim.chain [--model M] [--out DIR]``: the model is exported, built,
@@ -24,6 +26,7 @@ from snakeneat.hil_sim import cli as sil_cli
 from snakeneat.train.sim.results import PAPER_ROWS
 
 ROOT = Path(__file__).resolve().parents[1]
+PIL_STEPS = 100  # PIL runs about 14 control steps a second (QEMU's UART): a short check, not the episode
 
 
 def export_and_build(model: Path, work: Path, log=print) -> tuple[Path, Path]:
@@ -63,14 +66,32 @@ def run(model: Path, out: Path, log=print) -> dict:
     code, sil = sil_cli.run(args, log)
     if sil is None or code:
         raise RuntimeError(f"snake-sil failed: {(sil or {}).get('error', 'see above')}")
-    table = render(sil, size, target)
+    pil = run_pil(ctrl, binary.parents[1], out, log) if target is not None else None
+    table = render(sil, size, target, pil)
     report = model.parent / "protocol" / "protocol.md"
     if report.is_file():  # the controller's evaluation protocol, committed beside it
         table += f"\nThe evaluation protocol of this controller ({report.relative_to(ROOT) if report.is_relative_to(ROOT) else report}, " \
                  "held-out seeds; one episode above is one draw):\n\n" + _protocol_rows(report.read_text())
     write_atomic(out / "results.md", table)
     print(table)
-    return {"sil": sil, "size": size, "target": target}
+    return {"sil": sil, "size": size, "target": target, "pil": pil}
+
+
+def run_pil(ctrl: Path, build: Path, out: Path, log=print) -> dict:
+    """The first PIL_STEPS steps on the PIL image and on the host build: the same to the bit?"""
+    log(f"5. the Cortex-M4F image in the loop for {PIL_STEPS} steps (make -C firmware mcu-pil; snake-sil --target mcu "
+        f"--max-steps {PIL_STEPS}), against the host build")
+    _make("mcu-pil", f"CTRL={ctrl}", f"BUILD={build}")
+    runs = {}
+    for name, how in (("mcu", ["--target", "mcu", "--image", str(build / "mcu" / "snake_pil.elf")]),
+                      ("host", ["--firmware", str(build / "host" / "snake_ctrl")])):
+        args = sil_cli.build_parser().parse_args([*how, "--controller", str(ctrl), "--max-steps", str(PIL_STEPS),
+                                                  "--log", str(out / f"pil-{name}.log"), "--plot", str(out / f"pil-{name}.png")])
+        code, runs[name] = sil_cli.run(args, log)
+        if runs[name] is None or code:
+            raise RuntimeError(f"snake-sil --target {name} failed: {(runs[name] or {}).get('error', 'see above')}")
+    key = lambda m: (m["steps"], m["collisions"], m["final_head_pose"])  # noqa: E731
+    return {"steps": runs["mcu"]["steps"], "same_as_host": key(runs["mcu"]) == key(runs["host"]), **runs["mcu"]["pil"]}
 
 
 def _protocol_rows(md: str) -> str:
@@ -78,7 +99,7 @@ def _protocol_rows(md: str) -> str:
     return "\n".join(line for line in md.splitlines() if line.startswith("|")) + "\n"
 
 
-def render(sil: dict, size: dict, target: dict | None) -> str:
+def render(sil: dict, size: dict, target: dict | None, pil: dict | None = None) -> str:
     t = target or {}
     flash = f"{t['flash_bytes'] / 1024:.1f}" if t else "-"
     instr = f"{t['instructions']['controller_step']}" if t else "-"
@@ -95,6 +116,11 @@ def render(sil: dict, size: dict, target: dict | None) -> str:
               f"of 1 Mbit/s with worst-case stuffing; controller compute p50 {sil['compute_cost_us']['p50']} us on the host; "
               f"harness round trip p50 {sil['round_trip_ms']['p50']:.2f} ms. Target figures are the shipped (folded) "
               "controller's flash and instructions per control step under QEMU, not cycles."]
+    if pil:
+        lines += ["", f"Processor-in-the-loop: the Cortex-M4F image itself under QEMU steered the first {pil['steps']} steps over "
+                  f"SLCAN on its UART {'exactly as the host build (the same pose, to the bit)' if pil['same_as_host'] else 'DIFFERENTLY from the host build'}; "
+                  f"it counted {pil['instructions_step']['median']:.0f} instructions a control step (median; at most "
+                  f"{pil['instructions_step']['max']}) and {pil['instructions_total']['median']:.0f} a scan through the core."]
     return "\n".join(lines) + "\n"
 
 

@@ -9,7 +9,6 @@ from __future__ import annotations
 import argparse
 import json
 import signal
-import statistics
 import sys
 from pathlib import Path
 
@@ -142,18 +141,6 @@ def _episode(args, err, layout, task, link, target, start) -> tuple[dict, int]:
     return metrics, code
 
 
-def pil_figures(target: pil.PilTarget, steps: int) -> dict:
-    """What the image logged and the SLCAN bytes on its UART."""
-    calibration, rows = target.profile()
-    assembly, step = [r[1] for r in rows], [r[2] for r in rows]
-    spread = lambda v: {"min": min(v), "median": statistics.median(v), "max": max(v)} if v else None  # noqa: E731
-    return {"icount_shift": pil.icount_shift(), "self_check_1000_nops": calibration,
-            "instructions_step": spread(step), "instructions_scan_assembly": spread(assembly),
-            "instructions_total": spread([a + b for a, b in zip(assembly, step)]),
-            "slcan_bytes_per_step": {"to_target": target.port.bytes_written / max(steps, 1),
-                                     "from_target": target.port.bytes_read / max(steps, 1)}}
-
-
 def run(args: argparse.Namespace, err) -> tuple[int, dict | None]:
     """One episode over the bus: (exit code, metrics); metrics is None when nothing ran."""
     for name in ("drop_rate", "corrupt_rate", "delay_rate"):
@@ -178,7 +165,7 @@ def run(args: argparse.Namespace, err) -> tuple[int, dict | None]:
     try:
         metrics, code = _episode(args, err, layout, task, link, target, start)
         if target:
-            metrics["pil"] = pil_figures(target, metrics["steps"])
+            metrics["pil"] = target.figures(metrics["steps"])
     finally:
         rc = link.close()
         if target:

@@ -14,6 +14,7 @@ import functools
 import shutil
 import signal
 import socket
+import statistics
 import subprocess
 import tempfile
 import time
@@ -57,6 +58,14 @@ def build_image(ctrl_dir: Path | None = None, build_dir: Path | None = None) -> 
     if r.returncode:
         raise TransportError(f"make -C firmware mcu-pil failed: {(r.stdout + r.stderr).strip().splitlines()[-1]}")
     return (Path(build_dir).resolve() if build_dir else FIRMWARE / "build") / "mcu" / "snake_pil.elf"
+
+
+def image_size(elf: Path) -> dict:
+    """Flash (code, constants, initialised data) and static RAM (data, bss; the stack is not
+    counted) of an image, from arm-none-eabi-size -A."""
+    out = subprocess.run(["arm-none-eabi-size", "-A", str(elf)], capture_output=True, text=True, check=True).stdout
+    sec = {p[0]: int(p[1]) for p in (line.split() for line in out.splitlines()) if len(p) == 3 and p[0].startswith(".")}
+    return {"flash_bytes": sec.get(".text", 0) + sec.get(".data", 0), "ram_bytes": sec.get(".data", 0) + sec.get(".bss", 0)}
 
 
 def _free_port() -> int:
@@ -154,6 +163,17 @@ class PilTarget:
             elif parts[:1] == ["pil"] and len(parts) == 4:
                 rows.append(tuple(int(v) for v in parts[1:]))
         return calib, rows
+
+    def figures(self, steps: int) -> dict:
+        """What the image counted during the run, and the SLCAN bytes on its UART per step."""
+        calibration, rows = self.profile()
+        assembly, step = [r[1] for r in rows], [r[2] for r in rows]
+        spread = lambda v: {"min": min(v), "median": statistics.median(v), "max": max(v)} if v else None  # noqa: E731
+        return {"icount_shift": icount_shift(), "self_check_1000_nops": calibration,
+                "instructions_step": spread(step), "instructions_scan_assembly": spread(assembly),
+                "instructions_total": spread([a + b for a, b in zip(assembly, step)]),
+                "slcan_bytes_per_step": {"to_target": self.port.bytes_written / max(steps, 1),
+                                         "from_target": self.port.bytes_read / max(steps, 1)}}
 
     def cleanup(self) -> None:
         self._dir.cleanup()

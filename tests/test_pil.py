@@ -63,6 +63,9 @@ def test_pil_steers_exactly_as_the_host_build_and_the_twin(tmp_path, image, star
     assert mcu["compute_cost_instructions"]["p50"] == p["instructions_step"]["median"]
     assert 1000 < p["instructions_step"]["min"] <= p["instructions_step"]["max"] < 20000
     assert p["instructions_scan_assembly"]["min"] > 0
+    budget = json.loads((FIRMWARE / "budgets.json").read_text())["pil"]  # deterministic under -icount: hard bounds
+    assert p["instructions_step"]["max"] <= budget["instructions_step"]
+    assert p["instructions_total"]["max"] <= budget["instructions_scan"]
     # every SLCAN byte accounted for (counted from the version query on): "V\r", then a line
     # of 6 + 2 x DLC bytes a frame; back: "\r" (to python-can's "O"), "V1013\r", "z\r" for
     # each frame received but the last tick's (the image sends it after its answer, unread
@@ -72,6 +75,14 @@ def test_pil_steers_exactly_as_the_host_build_and_the_twin(tmp_path, image, star
                                                                          + 2 * bus["bytes_to_controller"])
     assert p["slcan_bytes_per_step"]["from_target"] * STEPS == pytest.approx(
         7 + 2 * (bus["frames_to_controller"] - 1) + 6 * bus["frames_from_controller"] + 2 * bus["bytes_from_controller"])
+
+
+@needs_arm
+def test_pil_image_within_budget(image):
+    from snakeneat.hil_sim.pil import image_size
+    budget = json.loads((FIRMWARE / "budgets.json").read_text())["pil"]
+    size = image_size(image)
+    assert 4000 < size["flash_bytes"] <= budget["flash_bytes"] and 0 < size["ram_bytes"] <= budget["ram_bytes"], size
 
 
 @needs_arm
