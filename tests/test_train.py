@@ -266,3 +266,25 @@ def _nav_small(tmp_path):
     path = tmp_path / "nav-small.toml"
     path.write_text(NAV_SMALL + '\n[inputs]\nset = "nav"\n')
     return path
+
+
+def test_cma_starts_from_the_folded_weights_of_a_neat_genome(tmp_path):
+    """--init-from: the distribution mean is the NEAT genome's folded form, whose linear
+    genome computes exactly what the NEAT genome does (hidden nodes folded away)."""
+    import numpy as np
+
+    from snakeneat import SHIPPED_MODEL
+    from snakeneat.export.plan import build_plan, fold_affine
+    from snakeneat.genome_io import load_controller
+    from snakeneat.neat_config import load_neat_config
+    from snakeneat.train.cma_learner import initial_mean, linear_genome
+
+    cfg = load_neat_config(ROOT / "train" / "configs" / "nav.ini", num_inputs=27)
+    x0, info = initial_mean(ROOT / SHIPPED_MODEL, cfg)
+    assert x0.shape == (56,) and info["init_from"]["sha256"]
+    neat_genome = load_controller(ROOT / SHIPPED_MODEL)[0]
+    assert any(k not in cfg.genome_config.output_keys for k in neat_genome.nodes)  # it has hidden nodes
+    a, b = (fold_affine(build_plan(g, cfg)) for g in (linear_genome(cfg, x0), neat_genome))
+    assert np.array_equal(a.A, b.A) and np.array_equal(a.c, b.c)
+    bad = run_cli("snake-train", "cma", "--out", str(tmp_path / "x"), "--init-from", str(ROOT / "models" / "paper" / "best.pkl"))
+    assert bad.returncode == 2 and bad.stderr.strip().splitlines()[-1].startswith("snake-train cma: error: --init-from")

@@ -32,6 +32,7 @@ from neat.innovation import InnovationTracker
 from snakeneat import __version__, genome_io
 from snakeneat import task as task_mod
 from snakeneat.cli_options import fail, parents, parse_jitter
+from snakeneat.export.plan import build_plan, fold_affine
 from snakeneat.neat_config import load_neat_config
 from snakeneat.train import neat_setup
 from snakeneat.train.evaluate import TrainRule
@@ -61,6 +62,20 @@ def linear_genome(config: neat.Config, x: np.ndarray, key: int = 1):
     return g
 
 
+def initial_mean(path: Path, neat_config: neat.Config) -> tuple[np.ndarray, dict]:
+    """The weight vector of an affine genome (its folded form: the same outputs, exactly as
+    the firmware computes them) and what run.json records of it."""
+    try:
+        genome, run_info = neat_setup.load_seed_genome(path, neat_config)
+        folded = fold_affine(build_plan(genome, neat_config))
+    except ValueError as e:
+        raise ValueError(str(e) if str(e).startswith("--init-from") else f"--init-from {path}: {e}") from None
+    if folded.num_outputs != 2:
+        raise ValueError(f"--init-from {path}: {folded.num_outputs} outputs, the policy has 2")
+    x0 = np.concatenate([np.append(folded.A[j], folded.c[j]) for j in range(folded.num_outputs)])
+    return x0, run_info
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="snake-train cma", description=__doc__.splitlines()[0],
                                  parents=parents(task="nav", arena="paper", jitter=True, seed=1, workers=True))
@@ -76,6 +91,11 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--range-noise-mm", type=float, default=0.0)
     ap.add_argument("--collision-penalty", type=float, default=0.05,
                     help="subtracted per collision from an episode's goal score (default: 0.05, as NOTES.md's spike)")
+    ap.add_argument("--init-from", type=Path, default=None, metavar="GENOME",
+                    help="start the distribution mean at this affine genome's folded weights (best.pkl or a "
+                         "generations/NNNN.json of snake-train): CMA-ES tuning the weights of a topology NEAT found")
+    ap.add_argument("--episode-offset", type=int, default=0, metavar="N",
+                    help="draw generation g's episodes as generation g+N's (a fine-tune meets episodes its seed never saw)")
     ap.add_argument("--resume", action="store_true")
     return ap
 
@@ -92,8 +112,10 @@ def main(argv: list[str]) -> int:
         arenas = arena_mod.parse_arena_list(args.arena)
         rule = TrainRule(args.starts, resample=True, nominal=False, gate=False, jitter=parse_jitter(args.jitter),
                          score="goal", layouts=args.train_layouts, range_noise_mm=args.range_noise_mm,
-                         collision_penalty=args.collision_penalty)
-    except (ValueError, OSError) as e:
+                         collision_penalty=args.collision_penalty, episode_offset=args.episode_offset)
+        x0, run_info = (initial_mean(args.init_from, neat_config) if args.init_from
+                        else (np.eye(1, 2 * (task.num_inputs + 1), task.num_inputs)[0] * args.omega_bias, {}))
+    except (ValueError, OSError) as e:  # GenomeFileError and ExportError are ValueErrors
         return fail("snake-train cma", str(e))
     n_in = task.num_inputs
     out = args.out
@@ -104,8 +126,6 @@ def main(argv: list[str]) -> int:
             es, stats = pickle.load(fh)  # our own file
         err(f"resumed from {out / CHECKPOINT} at generation {len(stats)}")
     else:
-        x0 = np.zeros(2 * (n_in + 1))
-        x0[n_in] = args.omega_bias
         es = cma.CMAEvolutionStrategy(x0, args.sigma, {"popsize": args.popsize, "seed": args.seed, "verbose": -9})
     executor = local_executor(arenas, task, neat_config, args.workers, rule)
     command = ["snake-train", "cma", *argv]
@@ -131,7 +151,7 @@ def main(argv: list[str]) -> int:
             genome_io.save_controller(out, mean_genome, neat_text, task.to_dict(), args.arena)
             genome_io.write_atomic(out / CHECKPOINT, pickle.dumps((es, stats)))
             run = {"command": command, "learner": "cma-es", "seed": args.seed, "generations_run": len(stats),
-                   "wall_s": round(wall, 1), "stats": stats,
+                   "wall_s": round(wall, 1), "stats": stats, **run_info,
                    "versions": {"snake-neat": __version__, "python": platform.python_version(), "cma": cma.__version__},
                    **provenance()}
             genome_io.write_atomic(out / "run.json", json.dumps(run, indent=1) + "\n")
