@@ -116,6 +116,8 @@ def generate(plan: NetPlan, *, c_name: str, header_name: str, twin_name: str, pr
         "weights_py": _rows([py_float(w) for w in weights], 8),
         "output_index": ", ".join(str(i) for i in plan.outputs),
         "agg_needs_x": any(a in aggs for a in ("max", "min", "maxabs", "median")),
+        "agg_needs_loop": any(a not in ops.AGG_WEIGHTED_SUM for a in aggs),
+        "agg_weighted_sum": any(a in ops.AGG_WEIGHTED_SUM for a in aggs),
         "median_max": max([len(n.sources) for n in plan.nodes if n.aggregation == "median"] or [1]),
         "c": {k: c_float(v) for k, v in MATH_CONSTANTS.items()},
         "guard": guard, "joints": contract.NUM_JOINTS, "servo_limit": contract.SERVO_LIMIT_COUNTS,
@@ -124,7 +126,9 @@ def generate(plan: NetPlan, *, c_name: str, header_name: str, twin_name: str, pr
     constants = dict(MATH_CONSTANTS)
     if folded:
         fp: AffinePlan = fold_affine(plan)
-        ctx["fold_rows"] = [_rows([c_float(a) for a in row], 6) for row in fp.A]
+        # input-major (A transposed): one input's weights to every output side by side, so
+        # the C loads each input once for all outputs
+        ctx["fold_rows"] = [", ".join(c_float(fp.A[j][i]) for j in range(fp.num_outputs)) for i in range(fp.num_inputs)]
         ctx["fold_c"] = ", ".join(c_float(c) for c in fp.c)
         ctx["fold_rows_py"] = [", ".join(py_float(a) for a in row) for row in fp.A]
         ctx["fold_c_py"] = ", ".join(py_float(c) for c in fp.c)

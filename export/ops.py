@@ -67,8 +67,9 @@ MATH = {
 }
 
 _LOOP = "for (k = node->first; k < end; k++) {"
+AGG_WEIGHTED_SUM = ("sum", "mean")  # through snake_weighted_sum, the unrolled loop; the others loop over k themselves
 AGG_C = {
-    "sum": ["s = 0.0f;", _LOOP, "    s = s + v[snake_source[k]] * snake_weight[k];", "}", "return s;"],
+    "sum": ["return snake_weighted_sum(node, v);"],
     "product": ["s = 1.0f;", _LOOP, "    s = s * (v[snake_source[k]] * snake_weight[k]);", "}", "return s;"],
     "max": ["if (node->count == 0u) {", "    return 0.0f;", "}", "s = v[snake_source[node->first]] * snake_weight[node->first];",
             _LOOP, "    x = v[snake_source[k]] * snake_weight[k];", "    if (x > s) {", "        s = x;", "    }", "}", "return s;"],
@@ -77,8 +78,7 @@ AGG_C = {
     "maxabs": ["if (node->count == 0u) {", "    return 0.0f;", "}", "s = v[snake_source[node->first]] * snake_weight[node->first];",
                _LOOP, "    x = v[snake_source[k]] * snake_weight[k];", "    if ((x < 0.0f ? -x : x) > (s < 0.0f ? -s : s)) {",
                "        s = x;", "    }", "}", "return s;"],
-    "mean": ["if (node->count == 0u) {", "    return 0.0f;", "}", "s = 0.0f;", _LOOP,
-             "    s = s + v[snake_source[k]] * snake_weight[k];", "}", "return s / (float)node->count;"],
+    "mean": ["if (node->count == 0u) {", "    return 0.0f;", "}", "return snake_weighted_sum(node, v) / (float)node->count;"],
     "median": ["if (node->count == 0u) {", "    return 0.0f;", "}", "s = 0.0f;",
                "for (i = 0u; i < node->count; i++) {", "    k = (uint16_t)(node->first + i);",
                "    x = v[snake_source[k]] * snake_weight[k];", "    s = s + x;",

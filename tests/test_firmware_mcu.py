@@ -41,6 +41,8 @@ def test_within_budget(measured, mode):
     for key in ("network", "controller_step", "scan_through_core"):
         assert got["instructions"][key] <= budget[key], (key, got["instructions"])
     assert got["instructions"]["network"] > 0 and got["flash_bytes"] > 1000  # the measurement measured something
+    if mode == "fold_affine":  # issue 14: at most 4 instructions a multiply-add (deterministic: a hard bound)
+        assert got["instructions_per_connection"] <= 4.0, got
 
 
 def test_committed_sources_equal_a_fresh_generation(tmp_path):

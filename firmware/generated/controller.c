@@ -9,7 +9,7 @@
  * Network: 27 inputs, 2 outputs, 8 nodes, 44 connections, folded to y = A x + c.
  * Evaluation is the folded affine form: the genome is affine (identity nodes, sum
  * aggregation), so its nodes compose into one 2 x 27 matrix and an offset, evaluated
- * row by row as a running float32 sum from the offset, in input order.
+ * as running float32 sums from the offset, in input order.
  * Build with -ffp-contract=off: contracting a * b + c into an FMA changes the float32
  * result, and controller_twin.py computes exactly what this does.
  */
@@ -111,36 +111,76 @@ static float snake_sinf(float x)
 }
 
 
-/* y = A x + c, the network composed in float64 and rounded once to float32. */
-static const float snake_a[SNAKE_NET_OUTPUTS][SNAKE_NET_INPUTS] = {
-    {
-        -0.258145243f, 0.0f, -0.582610488f, -0.762839139f, -0.63932842f, 1.77348793f,
-        -0.576133072f, -1.60144556f, 0.455262512f, -0.141121268f, 0.0f, 0.0f,
-        0.0f, 0.0f, 0.0f, 0.0f, 2.00664043f, 1.0842365f,
-        0.0f, 0.906648755f, 2.5764308f, 1.18195665f, -1.21790123f, 0.635056436f,
-        0.360171705f, -0.354955345f, 0.0f,
-    },
-    {
-        0.0f, -0.0023223327f, 1.21895635f, 0.0f, 0.477669179f, 1.59353614f,
-        0.0100847688f, 1.09780276f, 1.12723148f, -0.13060914f, 0.0f, -0.717399836f,
-        -0.361495644f, 0.0f, 0.0f, 0.184240237f, 0.0f, -0.539972723f,
-        -0.648504436f, 0.300489515f, -0.719412327f, -0.48311761f, 0.0f, -0.613658488f,
-        -0.968985736f, -0.59393841f, 0.0f,
-    },
+/* y = A x + c, the network composed in float64 and rounded once to float32; stored input
+ * by input (row i: the weights of input i to each output), so one load of an input serves
+ * every output. */
+static const float snake_a[SNAKE_NET_INPUTS][SNAKE_NET_OUTPUTS] = {
+    { -0.258145243f, 0.0f }, /* input 0 */
+    { 0.0f, -0.0023223327f }, /* input 1 */
+    { -0.582610488f, 1.21895635f }, /* input 2 */
+    { -0.762839139f, 0.0f }, /* input 3 */
+    { -0.63932842f, 0.477669179f }, /* input 4 */
+    { 1.77348793f, 1.59353614f }, /* input 5 */
+    { -0.576133072f, 0.0100847688f }, /* input 6 */
+    { -1.60144556f, 1.09780276f }, /* input 7 */
+    { 0.455262512f, 1.12723148f }, /* input 8 */
+    { -0.141121268f, -0.13060914f }, /* input 9 */
+    { 0.0f, 0.0f }, /* input 10 */
+    { 0.0f, -0.717399836f }, /* input 11 */
+    { 0.0f, -0.361495644f }, /* input 12 */
+    { 0.0f, 0.0f }, /* input 13 */
+    { 0.0f, 0.0f }, /* input 14 */
+    { 0.0f, 0.184240237f }, /* input 15 */
+    { 2.00664043f, 0.0f }, /* input 16 */
+    { 1.0842365f, -0.539972723f }, /* input 17 */
+    { 0.0f, -0.648504436f }, /* input 18 */
+    { 0.906648755f, 0.300489515f }, /* input 19 */
+    { 2.5764308f, -0.719412327f }, /* input 20 */
+    { 1.18195665f, -0.48311761f }, /* input 21 */
+    { -1.21790123f, 0.0f }, /* input 22 */
+    { 0.635056436f, -0.613658488f }, /* input 23 */
+    { 0.360171705f, -0.968985736f }, /* input 24 */
+    { -0.354955345f, -0.59393841f }, /* input 25 */
+    { 0.0f, 0.0f }, /* input 26 */
 };
 
 static const float snake_c[SNAKE_NET_OUTPUTS] = { -1.70971227f, -1.05127943f };
 
+/* Each output is a running float32 sum from its offset, in input order (the twin's order);
+ * the outputs' sums advance together, eight inputs a pass, the last 3 written out. */
 void snake_net_eval(const float in[], float out[])
 {
-    uint16_t i, j;
-    for (j = 0u; j < SNAKE_NET_OUTPUTS; j++) {
-        float s = snake_c[j];
-        for (i = 0u; i < SNAKE_NET_INPUTS; i++) {
-            s = s + snake_a[j][i] * in[i];
-        }
-        out[j] = s;
+    float s0 = snake_c[0];
+    float s1 = snake_c[1];
+    uint16_t i;
+    for (i = 0u; i < SNAKE_NET_INPUTS / 8u; i++) {
+        const float *a = snake_a[8u * i];
+        const float *x = &in[8u * i];
+        s0 = s0 + a[0] * x[0];
+        s1 = s1 + a[1] * x[0];
+        s0 = s0 + a[2] * x[1];
+        s1 = s1 + a[3] * x[1];
+        s0 = s0 + a[4] * x[2];
+        s1 = s1 + a[5] * x[2];
+        s0 = s0 + a[6] * x[3];
+        s1 = s1 + a[7] * x[3];
+        s0 = s0 + a[8] * x[4];
+        s1 = s1 + a[9] * x[4];
+        s0 = s0 + a[10] * x[5];
+        s1 = s1 + a[11] * x[5];
+        s0 = s0 + a[12] * x[6];
+        s1 = s1 + a[13] * x[6];
+        s0 = s0 + a[14] * x[7];
+        s1 = s1 + a[15] * x[7];
     }
+    s0 = s0 + snake_a[24][0] * in[24];
+    s1 = s1 + snake_a[24][1] * in[24];
+    s0 = s0 + snake_a[25][0] * in[25];
+    s1 = s1 + snake_a[25][1] * in[25];
+    s0 = s0 + snake_a[26][0] * in[26];
+    s1 = s1 + snake_a[26][1] * in[26];
+    out[0] = s0;
+    out[1] = s1;
 }
 
 /* Gait and deployment contract, from the training config (alpha 0.6, delta 0.523599, phi0 on all; input set nav). */
