@@ -17,6 +17,7 @@ answer to it. Both sides count the same late scans.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 import random
 import time
@@ -78,12 +79,16 @@ class Harness:
         self.channel = channel
         self.cost_unit = cost_unit  # of CTRL_STATUS compute_cost: "us" on the host, "instructions" on the target
         self.goal_vector = goal_vector  # the controller reads GOAL_VECTOR (input set nav)
-        self._late_tick: can.Message | None = None
+        self._late_tick: tuple[int, bytes] | None = None
         self.env, self.bus, self.proc, self.faults = env, can_bus, proc, faults
         self.deadline_s = deadline_s
         self.logger = logger
         self.progress = progress
-        self.db = busdef.database()
+        self._seg = busdef.layout("LIDAR_SEG")
+        self._seg_struct = self._seg.repeated(busdef.SEGMENTS)
+        self._replies = {busdef.layout(n).frame_id: busdef.layout(n) for n in ("SERVO_CMD_A", "SERVO_CMD_B", "CTRL_STATUS")}
+        self._send_batch = getattr(can_bus, "send_batch", None)  # SocketPairBus: a scan in one system call
+        self._out: list[tuple[int, bytes]] = []
         self.rng = random.Random(faults.seed)
         self.c = Counters()
         self.cost: list[int] = []
@@ -94,71 +99,87 @@ class Harness:
         self._sim_t0 = time.time()
 
     # -- frames ------------------------------------------------------------------------------
-    def _msg(self, name: str, **signals) -> can.Message:
-        """Encoded with the DBC's codec. Without cantools' per-signal range check: every value
-        is in range by construction (ranges are the contract's u16 millimetres, indices and
-        sequence numbers are counted modulo their width), and the check was a third of the
-        harness's cost per scan (43 frames)."""
-        m = self.db.get_message_by_name(name)
-        return can.Message(arbitration_id=m.frame_id, is_extended_id=False, data=m.encode(signals, scaling=False, strict=False))
+    # A frame is (identifier, payload). Payloads are packed with the DBC's struct layouts
+    # (snakeneat.bus.layout: the bytes cantools gives, checked in tests/test_bus_contract.py,
+    # at a tenth of its cost) and a scan goes out in one batch (SocketPairBus.send_batch:
+    # one sendmmsg) where the bus offers one. can.Message objects are made only for the log.
+    def _frame(self, name: str, **raw: int) -> tuple[int, bytes]:
+        layout = busdef.layout(name)
+        return layout.frame_id, layout.pack(**raw)
 
-    def _log(self, msg: can.Message, sent: bool) -> None:
+    def _log(self, frame_id: int, data: bytes, sent: bool) -> None:
         if self.logger is not None:
-            msg.timestamp = self._sim_t0 + self.env.world.t_s  # the log's clock is simulation time
-            msg.channel = self.channel
-            msg.is_rx = not sent
-            self.logger(msg)
+            self.logger(can.Message(timestamp=self._sim_t0 + self.env.world.t_s,  # the log's clock is simulation time
+                                    arbitration_id=frame_id, is_extended_id=False, data=data, channel=self.channel,
+                                    is_rx=not sent))
 
-    def _send(self, msg: can.Message) -> bool:
-        """False when the fault injection dropped it."""
-        if msg.arbitration_id == busdef.LIDAR_SEG:
+    def _queue(self, frame: tuple[int, bytes]) -> bool:
+        """Queue a frame for the next ``_flush``; False when the fault injection dropped it."""
+        frame_id, data = frame
+        if frame_id == busdef.LIDAR_SEG:
             if self.faults.drop_rate and self.rng.random() < self.faults.drop_rate:
                 self.c.dropped += 1
                 return False
             if self.faults.corrupt_rate and self.rng.random() < self.faults.corrupt_rate:
-                data = bytearray(msg.data)
-                data[self.rng.randrange(len(data))] ^= 1 << self.rng.randrange(8)
-                msg = can.Message(arbitration_id=msg.arbitration_id, is_extended_id=False, data=bytes(data))
+                flipped = bytearray(data)
+                flipped[self.rng.randrange(len(flipped))] ^= 1 << self.rng.randrange(8)
+                data = bytes(flipped)
                 self.c.corrupted += 1
+        self._out.append((frame_id, data))
+        self.c.frames_out += 1
+        self.c.bytes_out += len(data)
+        self.c.bits_worst_case += frame_bits_worst_case(len(data))
+        self._log(frame_id, data, sent=True)
+        return True
+
+    def _flush(self) -> None:
+        frames, self._out = self._out, []
         try:
-            self.bus.send(msg)
+            if self._send_batch is not None:
+                self._send_batch(frames)
+            else:
+                for frame_id, data in frames:
+                    self.bus.send(can.Message(arbitration_id=frame_id, is_extended_id=False, data=data))
         except can.CanError as e:
             raise FirmwareLost(f"the firmware's end of the bus is gone ({e})") from None
-        self.c.frames_out += 1
-        self.c.bytes_out += len(msg.data)
-        self.c.bits_worst_case += frame_bits_worst_case(len(msg.data))
-        self._log(msg, sent=True)
-        return True
+
+    def _segments(self, seq: int, scan_mm) -> list[tuple[int, bytes]]:
+        """The scan's LIDAR_SEG frames, packed in one struct call in the DBC's signal order."""
+        n, ranges = busdef.RANGES_PER_SEGMENT, [int(v) for v in scan_mm] if isinstance(scan_mm, list) else scan_mm.tolist()
+        columns = {"seg_idx": range(busdef.SEGMENTS), "scan_seq": [seq] * busdef.SEGMENTS,
+                   **{f"range{j}": ranges[j::n] for j in range(n)}}
+        packed = self._seg_struct.pack(*itertools.chain.from_iterable(zip(*(columns[name] for name in self._seg.signals))))
+        size = self._seg.length
+        return [(self._seg.frame_id, packed[k * size:(k + 1) * size]) for k in range(busdef.SEGMENTS)]
 
     def _send_scan(self, seq: int, scan_mm, heading: int, goal, first: bool, deadline: float) -> None:
         """The scan's frames, then its tick: at once, after a delay inside the deadline window,
         or (delayed past the deadline) held back until the next scan's segments are out."""
         complete = True
-        n = busdef.RANGES_PER_SEGMENT
-        for k in range(busdef.SEGMENTS):
-            r = scan_mm[n * k: n * k + n]
-            complete &= self._send(self._msg("LIDAR_SEG", seg_idx=k, range0=int(r[0]), range1=int(r[1]), range2=int(r[2]),
-                                             scan_seq=seq))
+        for frame in self._segments(seq, scan_mm):
+            complete &= self._queue(frame)
         self.c.scans_with_drops += not complete
         if self._late_tick is not None:  # the last scan's tick, arriving late
-            self._send(self._late_tick)
+            self._queue(self._late_tick)
             self._late_tick = None
             self.c.late_ticks += 1
-        self._send(self._msg("BODY_HEADING", heading=int(heading), scan_seq=seq))
+        self._queue(self._frame("BODY_HEADING", heading=int(heading), scan_seq=seq))
         if self.goal_vector:
             bearing, distance, yaw = goal
-            self._send(self._msg("GOAL_VECTOR", bearing=int(bearing), distance=int(distance), head_yaw=int(yaw), scan_seq=seq))
+            self._queue(self._frame("GOAL_VECTOR", bearing=int(bearing), distance=int(distance), head_yaw=int(yaw), scan_seq=seq))
         t_us = round(self.env.world.t_s * 1e6) & 0xFFFFFFFF
-        tick = self._msg("SIM_TICK", sim_time_us=t_us, scan_seq=seq, flags=busdef.TICK_FLAG_EPISODE_START if first else 0)
+        tick = self._frame("SIM_TICK", sim_time_us=t_us, scan_seq=seq, flags=busdef.TICK_FLAG_EPISODE_START if first else 0)
         f = self.faults
         if f.delay_ms and self.rng.random() < f.delay_rate:
+            self._flush()
             self.c.delayed_scans += 1
             wait = min(f.delay_ms / 1000, max(0.0, deadline - time.monotonic()))
             time.sleep(wait)
             if time.monotonic() + 1e-4 >= deadline:
                 self._late_tick = tick
                 return
-        self._send(tick)
+        self._queue(tick)
+        self._flush()
 
     def _await_commands(self, seq: int, end: float) -> list[int] | None:
         """Servo counts of this scan's SERVO_CMD_A and B (then its CTRL_STATUS is read too),
@@ -179,10 +200,13 @@ class Harness:
             self.c.frames_in += 1
             self.c.bytes_in += len(msg.data)
             self.c.bits_worst_case += frame_bits_worst_case(len(msg.data))
-            self._log(msg, sent=False)
+            self._log(msg.arbitration_id, bytes(msg.data), sent=False)
+            layout = self._replies.get(msg.arbitration_id)
             try:
-                decoded = self.db.decode_message(msg.arbitration_id, msg.data, scaling=False, decode_choices=False)
-            except Exception:  # an unknown id or a wrong length from the firmware: counted, ignored
+                decoded = layout.unpack(bytes(msg.data)) if layout is not None and not msg.is_extended_id else None
+            except ValueError:
+                decoded = None
+            if decoded is None:  # an unknown id or a wrong length from the firmware: counted, ignored
                 self.c.garbage_in += 1
                 continue
             if msg.arbitration_id == busdef.SERVO_CMD_A:
@@ -200,8 +224,6 @@ class Harness:
                 elif counts is not None:
                     self.cost.append(decoded["compute_cost"])
                     return counts
-            else:
-                self.c.garbage_in += 1
 
     # -- the episode: the harness is the episode's controller, its commands come over the bus --
     name = "firmware"
@@ -254,7 +276,8 @@ class Harness:
             f"compute_cost_{self.cost_unit}": {"p50": _percentile(self.cost, 0.5), "p99": _percentile(self.cost, 0.99),
                                                "max": max(self.cost, default=None)},
             "round_trip_ms": {"p50": None if not self.round_trip_s else 1e3 * _percentile(self.round_trip_s, 0.5),
-                              "p99": None if not self.round_trip_s else 1e3 * _percentile(self.round_trip_s, 0.99)},
+                              "p99": None if not self.round_trip_s else 1e3 * _percentile(self.round_trip_s, 0.99),
+                              "mean": None if not self.round_trip_s else 1e3 * sum(self.round_trip_s) / len(self.round_trip_s)},
             "faults_harness": dataclasses.asdict(c) | {"injected": dataclasses.asdict(self.faults)},
             "faults_firmware": firmware,
         }

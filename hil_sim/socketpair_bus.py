@@ -2,14 +2,16 @@
 
 For machines without kernel CAN (``socket(AF_CAN)`` fails with errno 97, no vcan): the
 harness creates a socketpair, hands one end to the firmware process as an inherited fd
-(``--can fd:N``) and wraps the other in ``SocketPairBus``. Records are exactly Linux's
-``struct can_frame``, so the firmware's read/write code is the same as for CAN_RAW.
+(``--can fd:N``) and wraps the other in ``SocketPairBus``. A record is one or more (up to
+BATCH_MAX) Linux ``struct can_frame``: ``send`` writes one frame a record, as CAN_RAW does;
+``send_batch`` a scan's frames in one record, which the firmware reads in one call.
 Registered as the ``socketpair`` interface (``can.interface`` entry point), so
 ``python -m can.logger -i socketpair -c fd:N`` and any python-can code work with it.
 """
 
 from __future__ import annotations
 
+import collections
 import os
 import select
 import socket
@@ -24,6 +26,9 @@ CAN_EFF_FLAG = 0x80000000
 CAN_RTR_FLAG = 0x40000000
 CAN_ERR_FLAG = 0x20000000
 CAN_EFF_MASK = 0x1FFFFFFF
+
+
+BATCH_MAX = 64  # frames in one record at most (the firmware's read buffer)
 
 
 def _fd_from_channel(channel) -> int:
@@ -76,23 +81,28 @@ class SocketPairBus(can.BusABC):
         self._sock = sock
         self.channel_info = f"socketpair {channel or 'fd:%d' % sock.fileno()}"
         self._closed = False
+        self._pending: collections.deque[can.Message] = collections.deque()  # the rest of a batch record
         super().__init__(channel=channel or f"fd:{sock.fileno()}", **kwargs)
 
     def _recv_internal(self, timeout: float | None):
         if self._closed:
             raise can.CanOperationError("bus is shut down")
+        if self._pending:
+            return self._pending.popleft(), False
         try:
             ready, _, _ = select.select([self._sock], [], [], timeout)
             if not ready:
                 return None, False
-            record = self._sock.recv(64)
+            record = self._sock.recv(BATCH_MAX * CAN_FRAME.size + 1)
         except OSError as e:
             raise can.CanOperationError(f"socketpair receive failed: {e.strerror}", e.errno) from e
         if not record:
             raise can.CanOperationError("the other end of the socketpair closed it")
-        if len(record) != CAN_FRAME.size:
-            raise can.CanOperationError(f"record of {len(record)} bytes is not a struct can_frame")
-        return unpack_frame(record), False
+        size = CAN_FRAME.size
+        if len(record) % size:
+            raise can.CanOperationError(f"record of {len(record)} bytes is not a whole number of struct can_frame")
+        self._pending.extend(unpack_frame(record[k:k + size]) for k in range(size, len(record), size))
+        return unpack_frame(record[:size]), False
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
         record = pack_frame(msg)  # raises CanOperationError for a frame this bus cannot carry
@@ -102,6 +112,20 @@ class SocketPairBus(can.BusABC):
                 if not ready:
                     raise can.CanOperationError("socketpair send timed out")
             self._sock.send(record)
+        except OSError as e:
+            raise can.CanOperationError(f"socketpair send failed: {e.strerror}", e.errno) from e
+
+    def send_batch(self, frames: list[tuple[int, bytes]]) -> None:
+        """Classic 11-bit data frames (identifier, 0-8 bytes), in order, as one record of up to
+        BATCH_MAX struct can_frame: a scan's 43 frames in one system call and one wake-up of the
+        firmware instead of 43 (most of the harness's cost per step)."""
+        if self._closed:
+            raise can.CanOperationError("bus is shut down")
+        if any(len(d) > 8 or i > 0x7FF for i, d in frames):
+            raise can.CanOperationError("send_batch carries classic 11-bit frames of 0-8 bytes")
+        try:
+            for start in range(0, len(frames), BATCH_MAX):
+                self._sock.send(b"".join(CAN_FRAME.pack(i, len(d), d) for i, d in frames[start:start + BATCH_MAX]))
         except OSError as e:
             raise can.CanOperationError(f"socketpair send failed: {e.strerror}", e.errno) from e
 

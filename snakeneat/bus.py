@@ -8,6 +8,8 @@ the state and flag values from its VAL_ tables.
 
 from __future__ import annotations
 
+import dataclasses
+import struct
 from functools import cache
 from pathlib import Path
 
@@ -19,6 +21,50 @@ DBC_PATH = Path(__file__).with_name("snake_bus.dbc")
 @cache
 def database() -> cantools.database.can.Database:
     return cantools.database.load_file(str(DBC_PATH))
+
+
+@dataclasses.dataclass(frozen=True)
+class Layout:
+    """A message whose signals all fill whole little-endian bytes (8, 16 or 32 bits), packed
+    and unpacked by one precompiled struct: the same bytes as cantools' codec, raw values
+    (tests/test_bus_contract.py), at a tenth of its cost. ``signals``: the signal names in
+    the order of their bytes, the order ``pack`` takes them."""
+
+    name: str
+    frame_id: int
+    length: int
+    signals: tuple[str, ...]
+    struct: struct.Struct
+
+    def pack(self, **raw: int) -> bytes:
+        return self.struct.pack(*(raw[n] for n in self.signals))
+
+    def unpack(self, data: bytes) -> dict[str, int]:
+        """Raw signal values; ValueError when ``data`` is not the message's length."""
+        if len(data) != self.length:
+            raise ValueError(f"{self.name} has {self.length} bytes, not {len(data)}")
+        return dict(zip(self.signals, self.struct.unpack(data)))
+
+    def repeated(self, count: int) -> struct.Struct:
+        """The struct of ``count`` payloads back to back (a scan's LIDAR_SEG frames in one call)."""
+        return struct.Struct("<" + self.struct.format[1:] * count)
+
+
+@cache
+def layout(name: str) -> Layout:
+    """The struct layout of message ``name``, read from the DBC; ValueError if a signal is not
+    whole little-endian bytes."""
+    m = database().get_message_by_name(name)
+    fmt, at, names = "<", 0, []
+    for sig in sorted(m.signals, key=lambda s: s.start):
+        if sig.byte_order != "little_endian" or sig.start % 8 or sig.length not in (8, 16, 32) or sig.is_float:
+            raise ValueError(f"{name}.{sig.name} is not whole little-endian bytes: no struct layout")
+        code = {8: "b", 16: "h", 32: "i"}[sig.length]
+        fmt += "x" * (sig.start // 8 - at) + (code if sig.is_signed else code.upper())
+        at = sig.start // 8 + sig.length // 8
+        names.append(sig.name)
+    fmt += "x" * (m.length - at)
+    return Layout(name, m.frame_id, m.length, tuple(names), struct.Struct(fmt))
 
 
 def _id(name: str) -> int:

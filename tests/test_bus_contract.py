@@ -43,3 +43,28 @@ def test_no_identifier_is_typed_outside_the_dbc():
         for n, line in enumerate(path.read_text().splitlines(), 1):
             for m in literal.finditer(line):
                 assert int(m.group(1), 16) not in ids, f"{path.relative_to(ROOT)}:{n}: {line.strip()}"
+
+
+def test_struct_layouts_pack_and_unpack_as_cantools():
+    """The harness's precompiled struct layouts (bus.layout) give cantools' bytes for every
+    message, from the DBC alone, over random raw values to each signal's limits."""
+    import random
+
+    import pytest
+
+    rng = random.Random(14)
+    for m in bus.database().messages:
+        layout = bus.layout(m.name)
+        assert layout.frame_id == m.frame_id and layout.length == m.length
+        assert sorted(layout.signals) == sorted(s.name for s in m.signals)
+        for _ in range(500):
+            raw = {s.name: rng.randint(-(1 << s.length - 1), (1 << s.length - 1) - 1) if s.is_signed
+                   else rng.randint(0, (1 << s.length) - 1) for s in m.signals}
+            data = layout.pack(**raw)
+            assert data == m.encode(raw, scaling=False, strict=False), (m.name, raw)
+            assert layout.unpack(data) == m.decode(data, scaling=False, decode_choices=False)
+        with pytest.raises(ValueError):
+            layout.unpack(bytes(m.length + 1))
+    seg = bus.layout("LIDAR_SEG")
+    rows = [dict(zip(seg.signals, (k, 1000 + k, 2000 + k, 3000 + k, 7))) for k in range(3)]
+    assert seg.repeated(3).pack(*[r[n] for r in rows for n in seg.signals]) == b"".join(seg.pack(**r) for r in rows)

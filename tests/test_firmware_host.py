@@ -122,6 +122,26 @@ def test_duplicates_unknown_ids_bad_lengths_and_indices_are_counted(firmware):
     assert all(abs(c) <= contract.SERVO_LIMIT_COUNTS for c in counts)
 
 
+def test_a_scan_in_one_record_and_records_that_are_not_whole_frames(firmware):
+    """send_batch: a scan's frames as one record, the replies as one record back (split by the
+    bus into frames); a record that is not whole struct can_frame is dropped and counted."""
+    import socket
+
+    proc, b = firmware
+    ranges = [2500] * 120
+    b.send_batch([(f.arbitration_id, bytes(f.data)) for f in scan_frames(1, ranges) + [tick(1, first=True)]])
+    counts, status = replies(b)
+    assert status["state"] == bus.STATE_RUNNING and status["frame_faults"] == 0
+    raw = socket.socket(fileno=b.fileno())  # the bus's own socket: a record of 20 bytes
+    raw.send(bytes(20))
+    raw.detach()
+    b.send_batch([(f.arbitration_id, bytes(f.data)) for f in scan_frames(2, ranges) + [tick(2)]])
+    counts2, status2 = replies(b)
+    assert status2["frame_faults"] == 1 and status2["scan_seq"] == 2
+    with pytest.raises(can.CanOperationError):
+        b.send_batch([(0x123, bytes(9))])
+
+
 def test_estop_latches_a_straight_body(firmware):
     _p, b = firmware
     ranges = [800] * 120

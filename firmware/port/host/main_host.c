@@ -1,8 +1,10 @@
 /*
  * Host port: the controller as a process on a CAN transport, for software-in-the-loop.
  *
- *   snake_ctrl --can fd:N     an inherited SOCK_SEQPACKET socket whose records are Linux
- *                             16-byte struct can_frame (no kernel CAN needed)
+ *   snake_ctrl --can fd:N     an inherited SOCK_SEQPACKET socket whose records are one or
+ *                             more (up to SNAKE_BATCH_MAX) Linux 16-byte struct can_frame (no
+ *                             kernel CAN needed); the replies to a record go out as one record
+ *                             too, so a scan costs one read and one write each way
  *   snake_ctrl --can vcan0    a SocketCAN CAN_RAW socket on that interface
  *
  * Reads frames until the peer closes the transport (exit 0) or SIGTERM; the cost in
@@ -23,18 +25,36 @@
 
 #include "snake_app.h"
 
+#define SNAKE_BATCH_MAX 64 /* frames a record, as hil_sim/socketpair_bus.py's BATCH_MAX */
+
 static int snake_fd = -1;
+static int snake_batching;                          /* socketpair: replies are gathered */
+static struct can_frame snake_out[SNAKE_BATCH_MAX]; /* replies gathered while a record is handled */
+static size_t snake_out_count;
+
+/* Write the gathered replies as one record; the number of frames that did not go out (a
+ * short write: the peer is gone or the bus is full). */
+static uint32_t host_flush(void)
+{
+    size_t count = snake_out_count;
+    size_t n = count * sizeof(struct can_frame);
+    snake_out_count = 0u;
+    return n == 0u || write(snake_fd, snake_out, n) == (ssize_t)n ? 0u : (uint32_t)count;
+}
 
 static int host_send(void *ctx, const snake_frame_t *f)
 {
-    struct can_frame cf;
+    struct can_frame *cf;
     (void)ctx;
-    memset(&cf, 0, sizeof(cf));
-    cf.can_id = f->id & CAN_SFF_MASK;
-    cf.can_dlc = f->len;
-    memcpy(cf.data, f->data, 8u);
-    /* a short write: the peer is gone or the bus is full; the core counts it */
-    return write(snake_fd, &cf, sizeof(cf)) == (ssize_t)sizeof(cf) ? 0 : -1;
+    if (snake_out_count == SNAKE_BATCH_MAX && host_flush() != 0u) {
+        return -1;
+    }
+    cf = &snake_out[snake_out_count++];
+    memset(cf, 0, sizeof(*cf));
+    cf->can_id = f->id & CAN_SFF_MASK;
+    cf->can_dlc = f->len;
+    memcpy(cf->data, f->data, 8u);
+    return snake_batching || host_flush() == 0u ? 0 : -1; /* CAN_RAW: one frame a write; the core counts a failure */
 }
 
 static uint32_t host_now_us(void *ctx)
@@ -86,10 +106,11 @@ static void usage(void)
 int main(int argc, char **argv)
 {
     static snake_app_t app;
+    static struct can_frame in[SNAKE_BATCH_MAX];
     snake_port_t port;
-    struct can_frame cf;
     snake_frame_t f;
     ssize_t n;
+    size_t k;
     if (argc != 3 || strcmp(argv[1], "--can") != 0) {
         usage();
         return 2;
@@ -102,6 +123,7 @@ int main(int argc, char **argv)
             return 2;
         }
         snake_fd = (int)v;
+        snake_batching = 1;
     } else {
         snake_fd = open_socketcan(argv[2]);
         if (snake_fd < 0) {
@@ -114,7 +136,7 @@ int main(int argc, char **argv)
     port.cost_end = host_cost_us;
     snake_app_init(&app, &port);
     for (;;) {
-        n = read(snake_fd, &cf, sizeof(cf));
+        n = read(snake_fd, in, snake_batching ? sizeof(in) : sizeof(in[0]));
         if (n == 0) {
             return 0; /* the harness closed the bus */
         }
@@ -128,13 +150,20 @@ int main(int argc, char **argv)
             fprintf(stderr, "snake_ctrl: read: %s\n", strerror(errno));
             return 1;
         }
-        if (n != (ssize_t)sizeof(cf) || (cf.can_id & (CAN_EFF_FLAG | CAN_RTR_FLAG | CAN_ERR_FLAG)) != 0u) {
-            app.faults.bad_length++; /* not a classic data frame of this bus */
+        if ((size_t)n % sizeof(in[0]) != 0u) {
+            app.faults.bad_length++; /* not whole struct can_frame: the record is dropped */
             continue;
         }
-        f.id = cf.can_id & CAN_SFF_MASK;
-        f.len = cf.can_dlc;
-        memcpy(f.data, cf.data, 8u);
-        (void)snake_app_on_frame(&app, &f);
+        for (k = 0u; k < (size_t)n / sizeof(in[0]); k++) {
+            if ((in[k].can_id & (CAN_EFF_FLAG | CAN_RTR_FLAG | CAN_ERR_FLAG)) != 0u) {
+                app.faults.bad_length++; /* not a classic data frame of this bus */
+                continue;
+            }
+            f.id = in[k].can_id & CAN_SFF_MASK;
+            f.len = in[k].can_dlc;
+            memcpy(f.data, in[k].data, 8u);
+            (void)snake_app_on_frame(&app, &f);
+        }
+        app.faults.tx_failures += host_flush(); /* the record's replies that did not go out */
     }
 }
