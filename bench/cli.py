@@ -24,6 +24,8 @@ def main(argv: list[str] | None = None) -> int:
     sim.add_argument("--repeats", type=int, default=3, help="interleaved repeats of each path; the best counts (default: 3)")
     mcu = sub.add_parser("mcu", parents=common, help="flash, RAM and instructions of the controller on the Cortex-M4F under QEMU")
     mcu.add_argument("--model", default=DEFAULT_MODEL, help=f"trained controller (default: {DEFAULT_MODEL})")
+    mcu.add_argument("--peers", action="store_true",
+                     help="also the same folded network exported by emlearn (and onnx2c where it builds), on the same QEMU")
     fold = sub.add_parser("fold", parents=common, help="the folded network against the unfolded one: output deviation and episode outcome")
     fold.add_argument("--model", default=DEFAULT_MODEL, help=f"trained controller (default: {DEFAULT_MODEL})")
     fold.add_argument("--arena", default="paper", help="layout of the episode (default: paper)")
@@ -80,6 +82,9 @@ def main(argv: list[str] | None = None) -> int:
         from snakeneat.bench import mcu as bench_mcu
         try:
             result = bench_mcu.run(Path(args.model), log=log)
+            if args.peers:
+                from snakeneat.bench import peers as bench_peers
+                result["peers"] = bench_peers.run(Path(args.model), log=log)
         except (bench_mcu.ToolMissing, RuntimeError, ValueError, OSError) as e:
             return fail("snake-bench", f"{e}")
     result["machine"] = {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version()}

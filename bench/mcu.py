@@ -58,15 +58,15 @@ def build(ctrl_dir: Path, build_dir: Path) -> None:
         raise RuntimeError(f"make -C firmware mcu failed: {(r.stdout + r.stderr).strip().splitlines()[-1]}")
 
 
-def symbol_sizes(elf: Path) -> dict:
+def symbol_sizes(elf: Path, groups: dict = GROUPS) -> dict:
     out = subprocess.run(["arm-none-eabi-nm", "-S", "--size-sort", str(elf)], capture_output=True, text=True, check=True).stdout
-    sizes = {g: {"flash": 0, "ram": 0} for g in GROUPS}
+    sizes = {g: {"flash": 0, "ram": 0} for g in groups}
     for line in out.splitlines():
         parts = line.split()
         if len(parts) != 4:
             continue
         size, kind, name = int(parts[1], 16), parts[2].lower(), parts[3]
-        for group, pattern in GROUPS.items():
+        for group, pattern in groups.items():
             if pattern.match(name):
                 if kind in ("t", "r"):
                     sizes[group]["flash"] += size
@@ -80,14 +80,14 @@ def symbol_sizes(elf: Path) -> dict:
     return {"by_part": sizes, **{f"{k}_bytes": v for k, v in total.items()}}
 
 
-def count_instructions(elf: Path, workdir: Path) -> dict:
+def marked_regions(elf: Path, workdir: Path, regions: int) -> tuple[list[int], str]:
+    """Instructions between the pairs of snake_mark calls of an image run under QEMU
+    -singlestep (region 0 first: the markers' own cost, taken off the others), and its stdout."""
     nm = subprocess.run(["arm-none-eabi-nm", str(elf)], capture_output=True, text=True, check=True).stdout
     mark = next(int(line.split()[0], 16) for line in nm.splitlines() if line.endswith(" snake_mark"))
     log = workdir / "exec.log"
     run = subprocess.run(["qemu-system-arm", *qemu_args(), "-kernel", str(elf), "-singlestep", "-d", "exec,nochain", "-D", str(log)],
                          capture_output=True, text=True, timeout=300, check=True)
-    if "1 scan computed through the core" not in run.stdout:  # else region 3 counted a scan that was refused
-        raise RuntimeError(f"the measured scan was not computed by the core: {run.stdout.strip()!r}")
     pat = re.compile(r"\[[0-9a-f]+/([0-9a-f]+)/")
     hits, n = [], 0
     with open(log) as fh:
@@ -98,12 +98,17 @@ def count_instructions(elf: Path, workdir: Path) -> dict:
             if int(m.group(1), 16) == mark:
                 hits.append(n)
             n += 1
-    if len(hits) != 8:
-        raise RuntimeError(f"expected 8 marker hits in the instruction log, found {len(hits)}")
-    raw = [hits[2 * k + 1] - hits[2 * k] for k in range(4)]
-    overhead = raw[0]
-    return {"network": raw[1] - overhead, "controller_step": raw[2] - overhead, "scan_through_core": raw[3] - overhead,
-            "marker_overhead": overhead}
+    if len(hits) != 2 * regions:
+        raise RuntimeError(f"expected {2 * regions} marker hits in the instruction log, found {len(hits)}")
+    raw = [hits[2 * k + 1] - hits[2 * k] for k in range(regions)]
+    return [r - raw[0] for r in raw[1:]], run.stdout
+
+
+def count_instructions(elf: Path, workdir: Path) -> dict:
+    (network, step, scan), stdout = marked_regions(elf, workdir, 4)
+    if "1 scan computed through the core" not in stdout:  # else region 3 counted a scan that was refused
+        raise RuntimeError(f"the measured scan was not computed by the core: {stdout.strip()!r}")
+    return {"network": network, "controller_step": step, "scan_through_core": scan}
 
 
 def measure(model: Path, fold: bool, log=print) -> dict:

@@ -37,7 +37,7 @@ ICOUNT_SHIFT := 7
 QEMU_PIL := $(QEMU_MACHINE) -icount shift=$(ICOUNT_SHIFT) -semihosting-config enable=on,target=native,chardev=sh0
 PIL_SRC := $(CORE) port/mcu/startup.c port/mcu/main_pil.c port/mcu/libc_min.c port/mcu/uart_cmsdk.c port/mcu/slcan.c
 
-.PHONY: all host asan check mcu mcu-test mcu-pil generate check-arm qemu-args qemu-pil-args clean
+.PHONY: all host asan check mcu mcu-test mcu-pil mcu-peer generate check-arm qemu-args qemu-pil-args mcu-cflags clean
 
 all: host
 
@@ -89,6 +89,19 @@ mcu-test: mcu
 	@command -v $(QEMU) >/dev/null || { echo "qemu-system-arm not found: apt-get install qemu-system-arm"; exit 1; }
 	timeout 120 $(QEMU) $(QEMU_RUN) -kernel $(BUILD)/mcu/snake_mcu.elf
 
+# snake-bench mcu --peers: PEER=DIR holds peer_net.h (another tool's export of the same
+# network), PEER_INC its headers; built with the same flags, linked with newlib's libm (a
+# peer may call expf). Not a deliverable: a measurement.
+PEER ?= $(BUILD)/peer
+PEER_INC ?= $(PEER)
+PEER_FLAGS ?= $(MCU_CFLAGS)
+$(BUILD)/mcu/snake_peer.elf: port/mcu/main_peer.c $(PEER)/peer_net.h $(BUILD)/mcu/vectors.h $(CTRL)/controller.c
+	@mkdir -p $(@D)
+	$(ARM_CC) $(PEER_FLAGS) -I$(PEER) -isystem $(PEER_INC) $(MCU_LDFLAGS) -o $@ \
+		port/mcu/main_peer.c $(CTRL)/controller.c port/mcu/startup.c port/mcu/libc_min.c -lm -lc -lgcc
+
+mcu-peer: check-arm $(BUILD)/mcu/snake_peer.elf
+
 mcu-pil: check-arm $(BUILD)/mcu/snake_pil.elf
 
 $(BUILD)/mcu/snake_pil.elf: $(PIL_SRC) port/mcu/mps2_an386.ld port/mcu/slcan.h port/mcu/uart_cmsdk.h core/snake_app.h
@@ -108,6 +121,10 @@ qemu-args:
 
 qemu-pil-args:
 	@echo $(QEMU_PIL)
+
+# the target's compiler flags, for tools that compile against them (snake-bench mcu --peers)
+mcu-cflags:
+	@echo $(MCU_CFLAGS)
 
 clean:
 	rm -rf $(BUILD)

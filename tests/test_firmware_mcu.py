@@ -66,3 +66,16 @@ def test_committed_sources_equal_a_fresh_generation(tmp_path):
     assert r.returncode == 0, r.stderr
     for name in ("controller.c", "controller.h", "controller_twin.py"):
         assert (fw / "generated" / name).read_bytes() == (FIRMWARE / "generated" / name).read_bytes(), name
+
+
+@needs_arm
+def test_peer_table_measures_emlearn_on_the_same_qemu():
+    """snake-bench mcu --peers: emlearn's eml_net of the same folded network, side by side with
+    ours in one image: it runs without error, nearly the same outputs, and more instructions."""
+    from snakeneat.bench import peers
+    emlearn, onnx2c = peers.run(ROOT / SHIPPED_MODEL, log=lambda s: None)
+    assert emlearn["name"].startswith("emlearn") and emlearn["instructions"] > 100
+    assert emlearn["max_abs_output_deviation"] < 1e-4  # six printed digits of each weight, the bias added last
+    assert emlearn["ours"]["instructions_per_connection"] <= 4.0
+    assert emlearn["ratio_peer_over_ours_instructions"] > 1.0
+    assert onnx2c["name"] == "onnx2c" and (onnx2c["available"] or "not in" in onnx2c["why"])

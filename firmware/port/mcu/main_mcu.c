@@ -11,12 +11,6 @@
 #include "snake_bus.h"
 #include "vectors.h"
 
-/* An empty, never-inlined function: its address in the instruction log marks region edges. */
-__attribute__((noinline)) void snake_mark(uint32_t region)
-{
-    __asm__ volatile("" : : "r"(region) : "memory");
-}
-
 static uint32_t snake_bits(float f)
 {
     union {
@@ -25,18 +19,6 @@ static uint32_t snake_bits(float f)
     } b;
     b.f = f;
     return b.u;
-}
-
-static void snake_write_uint(uint32_t v)
-{
-    char buf[12];
-    int i = 11;
-    buf[i] = '\0';
-    do {
-        buf[--i] = (char)('0' + (char)(v % 10u));
-        v /= 10u;
-    } while (v != 0u && i > 0);
-    snake_semihost_write(&buf[i]);
 }
 
 static uint32_t snake_no_cost(void *ctx)
@@ -129,15 +111,14 @@ int main(void)
         bad += 1u - ok;
     }
     snake_semihost_write("parity: ");
-    snake_write_uint(SNAKE_VECTOR_STEPS - bad);
+    snake_semihost_write_uint(SNAKE_VECTOR_STEPS - bad);
     snake_semihost_write(" of ");
-    snake_write_uint(SNAKE_VECTOR_STEPS);
+    snake_semihost_write_uint(SNAKE_VECTOR_STEPS);
     snake_semihost_write(" steps bit-exact\n");
 #else
     (void)step;
     (void)j;
     (void)snake_bits;
-    (void)snake_write_uint;
 #endif
 
     /* Marked regions for instruction counting: 0 empty, 1 the network, 2 one controller step,
@@ -159,7 +140,7 @@ int main(void)
         (void)snake_app_on_frame(&app, &frames[j]);
     }
     snake_mark(3u);
-    snake_write_uint(app.faults.computed);
+    snake_semihost_write_uint(app.faults.computed);
     snake_semihost_write(" scan computed through the core\n");
     return (int)bad;
 }

@@ -1,8 +1,16 @@
-/* Semihosting on the target: text to the host's stdout, and the exit code QEMU passes on. */
+/* Semihosting on the target: text to the host's stdout, and the exit code QEMU passes on;
+ * and the marker whose calls snake-bench counts instructions between. */
 #ifndef SNAKE_SEMIHOST_H
 #define SNAKE_SEMIHOST_H
 
+#include <stdint.h>
+
 void snake_semihost_write(const char *text);
+void snake_semihost_write_uint(uint32_t value); /* in decimal */
 void snake_semihost_exit(int code) __attribute__((noreturn));
+
+/* An empty, never-inlined function: its address in QEMU's instruction log marks region
+ * edges (snake-bench mcu counts the instructions between two calls). */
+void snake_mark(uint32_t region);
 
 #endif /* SNAKE_SEMIHOST_H */

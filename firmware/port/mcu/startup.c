@@ -1,6 +1,6 @@
 /*
  * Startup for the Cortex-M4F on QEMU mps2-an386: vector table, reset handler (FPU on,
- * .data copied, .bss zeroed), semihosting output and exit. No newlib, no libm.
+ * .data copied, .bss zeroed), semihosting output and exit, the region marker. No newlib, no libm.
  */
 #include <stdint.h>
 
@@ -52,6 +52,23 @@ static uint32_t snake_semihost_call(uint32_t op, const void *arg)
 void snake_semihost_write(const char *text)
 {
     (void)snake_semihost_call(0x04u, text); /* SYS_WRITE0 */
+}
+
+void snake_semihost_write_uint(uint32_t value)
+{
+    char buf[12];
+    int i = 11;
+    buf[i] = '\0';
+    do {
+        buf[--i] = (char)('0' + (char)(value % 10u));
+        value /= 10u;
+    } while (value != 0u && i > 0);
+    snake_semihost_write(&buf[i]);
+}
+
+__attribute__((noinline)) void snake_mark(uint32_t region)
+{
+    __asm__ volatile("" : : "r"(region) : "memory");
 }
 
 void snake_semihost_exit(int code)
