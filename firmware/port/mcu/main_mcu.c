@@ -11,16 +11,6 @@
 #include "snake_bus.h"
 #include "vectors.h"
 
-static uint32_t snake_bits(float f)
-{
-    union {
-        float f;
-        uint32_t u;
-    } b;
-    b.f = f;
-    return b.u;
-}
-
 static uint32_t snake_no_cost(void *ctx)
 {
     (void)ctx;
@@ -103,7 +93,7 @@ int main(void)
         snake_net_eval(in, out);
         snake_ctrl_step(&ctrl, vi->ranges, vi->heading, &vi->goal, servo);
         for (j = 0u; j < SNAKE_NET_OUTPUTS; j++) {
-            ok &= (uint32_t)(snake_bits(out[j]) == vo->out_bits[j]);
+            ok &= (uint32_t)(snake_float_bits(out[j]) == vo->out_bits[j]);
         }
         for (j = 0u; j < SNAKE_JOINTS; j++) {
             ok &= (uint32_t)(servo[j] == vo->servo[j]);

@@ -12,16 +12,6 @@
 #include "semihost.h"
 #include "vectors.h"
 
-static uint32_t snake_bits(float f)
-{
-    union {
-        float f;
-        uint32_t u;
-    } b;
-    b.f = f;
-    return b.u;
-}
-
 int main(void)
 {
     float in[SNAKE_NET_INPUTS];
@@ -36,11 +26,11 @@ int main(void)
         snake_semihost_write_uint(step);
         for (j = 0u; j < SNAKE_NET_OUTPUTS; j++) {
             snake_semihost_write(" ");
-            snake_semihost_write_uint(snake_bits(ours[j]));
+            snake_semihost_write_uint(snake_float_bits(ours[j]));
         }
         for (j = 0u; j < SNAKE_NET_OUTPUTS; j++) {
             snake_semihost_write(" ");
-            snake_semihost_write_uint(snake_bits(peer[j]));
+            snake_semihost_write_uint(snake_float_bits(peer[j]));
         }
         snake_semihost_write("\n");
     }

@@ -13,4 +13,15 @@ void snake_semihost_exit(int code) __attribute__((noreturn));
  * edges (snake-bench mcu counts the instructions between two calls). */
 void snake_mark(uint32_t region);
 
+/* The bits of a float, to compare and print outputs exactly. */
+static inline uint32_t snake_float_bits(float f)
+{
+    union {
+        float f;
+        uint32_t u;
+    } b;
+    b.f = f;
+    return b.u;
+}
+
 #endif /* SNAKE_SEMIHOST_H */
