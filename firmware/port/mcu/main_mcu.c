@@ -108,7 +108,6 @@ int main(void)
 #else
     (void)step;
     (void)j;
-    (void)snake_bits;
 #endif
 
     /* Marked regions for instruction counting: 0 empty, 1 the network, 2 one controller step,
