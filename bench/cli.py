@@ -32,6 +32,7 @@ def main(argv: list[str] | None = None) -> int:
     sil = sub.add_parser("sil", parents=common, help="snake-sil against the twin in the simulator: steps per second, bus round trip")
     sil.add_argument("--steps", type=int, default=300, help="control steps of each run (default: 300)")
     sil.add_argument("--repeats", type=int, default=3, help="alternating runs of each; the fastest counts (default: 3)")
+    sil.add_argument("--pin-cpu", type=int, default=None, help="CPU of the pinned runs (default: the last one)")
     pil = sub.add_parser("pil", parents=common, help="the Cortex-M4F image in the loop under QEMU against the host build")
     pil.add_argument("--steps", type=int, default=300, help="control steps of each run (default: 300)")
     pil.add_argument("--clock-mhz", type=float, default=168.0,
@@ -56,7 +57,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             if args.steps < 1 or args.repeats < 1:
                 return fail("snake-bench", "--steps and --repeats must be at least 1")
-            result = bench_sil.run(steps=args.steps, repeats=args.repeats, log=log)
+            result = bench_sil.run(steps=args.steps, repeats=args.repeats, pin_cpu=args.pin_cpu, log=log)
         except (RuntimeError, ValueError, OSError) as e:
             return fail("snake-bench", f"{e} (build the firmware: make -C firmware)")
     elif args.what == "pil":

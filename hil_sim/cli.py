@@ -19,7 +19,7 @@ from snakeneat.cli_options import fail, parents
 from snakeneat.export.twin_loader import load_twin_module, twin_task
 from snakeneat.hil_sim.harness import Faults, FirmwareLost, Harness
 from snakeneat.hil_sim import pil
-from snakeneat.hil_sim.transport import TransportError, open_link
+from snakeneat.hil_sim.transport import TransportError, open_link, pin_to_cpu
 from snakeneat.train.sim import arena as arena_mod
 from snakeneat.train.sim import plots
 from snakeneat.train.sim.env import SnakeEnv
@@ -68,6 +68,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="start pose offset from the layout's start: metres, metres, degrees (default: 0,0,0; "
                          "--start=-0.1,0,0 for a negative first value)")
     ap.add_argument("--range-noise-mm", type=float, default=0.0, help="Gaussian LiDAR range noise in the simulator (mm)")
+    ap.add_argument("--pin-cpu", type=int, default=None, metavar="CPU",
+                    help="run snake-sil and the host firmware on this one CPU: in lockstep they never run at once, "
+                         "and the bus round trip drops by about half on an idle machine (default: no pinning)")
     ap.add_argument("--max-steps", type=int, default=None, metavar="N",
                     help="end the episode after N control steps (default: the task's episode length)")
     ap.add_argument("--log", type=Path, default=Path("out/sil.log"), help="every frame, candump format (default: out/sil.log)")
@@ -107,7 +110,16 @@ def _terminate(signum, frame):
 def _open(args, err):
     """(link, PilTarget or None) for ``--target``."""
     if args.target == "host":
-        return open_link(args.can, args.firmware, log=err), None
+        link = open_link(args.can, args.firmware, log=err)
+        if args.pin_cpu is not None:
+            try:
+                pin_to_cpu(link, args.pin_cpu)
+            except (TransportError, OSError):
+                link.close()
+                raise
+        return link, None
+    if args.pin_cpu is not None:
+        raise TransportError("--pin-cpu applies to the host build (QEMU runs the target)")
     if args.can != "auto":
         raise TransportError("--can does not apply to --target mcu: the image speaks SLCAN on its UART")
     target = pil.PilTarget(args.image)

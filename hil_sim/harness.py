@@ -17,12 +17,12 @@ answer to it. Both sides count the same late scans.
 from __future__ import annotations
 
 import dataclasses
-import itertools
 import math
 import random
 import time
 
 import can
+import numpy as np
 
 from snakeneat import bus as busdef
 from snakeneat import contract
@@ -85,7 +85,8 @@ class Harness:
         self.logger = logger
         self.progress = progress
         self._seg = busdef.layout("LIDAR_SEG")
-        self._seg_struct = self._seg.repeated(busdef.SEGMENTS)
+        self._seg_records = np.zeros(busdef.SEGMENTS, dtype=self._seg.dtype())
+        self._seg_records["seg_idx"] = np.arange(busdef.SEGMENTS)
         self._replies = {busdef.layout(n).frame_id: busdef.layout(n) for n in ("SERVO_CMD_A", "SERVO_CMD_B", "CTRL_STATUS")}
         self._send_batch = getattr(can_bus, "send_batch", None)  # SocketPairBus: a scan in one system call
         self._out: list[tuple[int, bytes]] = []
@@ -144,20 +145,28 @@ class Harness:
             raise FirmwareLost(f"the firmware's end of the bus is gone ({e})") from None
 
     def _segments(self, seq: int, scan_mm) -> list[tuple[int, bytes]]:
-        """The scan's LIDAR_SEG frames, packed in one struct call in the DBC's signal order."""
-        n, ranges = busdef.RANGES_PER_SEGMENT, [int(v) for v in scan_mm] if isinstance(scan_mm, list) else scan_mm.tolist()
-        columns = {"seg_idx": range(busdef.SEGMENTS), "scan_seq": [seq] * busdef.SEGMENTS,
-                   **{f"range{j}": ranges[j::n] for j in range(n)}}
-        packed = self._seg_struct.pack(*itertools.chain.from_iterable(zip(*(columns[name] for name in self._seg.signals))))
-        size = self._seg.length
+        """The scan's LIDAR_SEG frames: one numpy array of the DBC's payload record, filled
+        column by column (signal by signal)."""
+        n, rec = busdef.RANGES_PER_SEGMENT, self._seg_records
+        ranges = np.asarray(scan_mm, dtype=np.uint16).reshape(busdef.SEGMENTS, n)
+        rec["scan_seq"] = seq
+        for j in range(n):
+            rec[f"range{j}"] = ranges[:, j]
+        packed, size = rec.tobytes(), self._seg.length
         return [(self._seg.frame_id, packed[k * size:(k + 1) * size]) for k in range(busdef.SEGMENTS)]
 
     def _send_scan(self, seq: int, scan_mm, heading: int, goal, first: bool, deadline: float) -> None:
         """The scan's frames, then its tick: at once, after a delay inside the deadline window,
         or (delayed past the deadline) held back until the next scan's segments are out."""
-        complete = True
-        for frame in self._segments(seq, scan_mm):
-            complete &= self._queue(frame)
+        segments = self._segments(seq, scan_mm)
+        if self.faults.drop_rate or self.faults.corrupt_rate or self.logger is not None:
+            complete = all([self._queue(frame) for frame in segments])  # a list: every frame is queued
+        else:  # nothing to inject or log: the same counts, without a call a frame
+            self._out.extend(segments)
+            self.c.frames_out += len(segments)
+            self.c.bytes_out += len(segments) * self._seg.length
+            self.c.bits_worst_case += len(segments) * frame_bits_worst_case(self._seg.length)
+            complete = True
         self.c.scans_with_drops += not complete
         if self._late_tick is not None:  # the last scan's tick, arriving late
             self._queue(self._late_tick)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import os
 import socket
 import subprocess
 import sys
@@ -42,6 +43,16 @@ class Link:
             if self.proc.poll() is None:  # an exception (Ctrl-C) inside stop: never leave it running
                 self.proc.kill()
                 self.proc.wait(5)
+
+
+def pin_to_cpu(link: Link, cpu: int) -> None:
+    """Run this process and the firmware's on CPU ``cpu``. In lockstep they never run at once,
+    and a wake-up on the same CPU is a plain context switch where one across CPUs waits for
+    the other CPU to leave its idle state: most of the round trip on an idle machine."""
+    if cpu not in os.sched_getaffinity(0):
+        raise TransportError(f"--pin-cpu {cpu}: this process may run on CPUs {sorted(os.sched_getaffinity(0))} only")
+    os.sched_setaffinity(0, {cpu})
+    os.sched_setaffinity(link.proc.pid, {cpu})
 
 
 def kernel_can_interface(name: str) -> bool:

@@ -14,6 +14,7 @@ from functools import cache
 from pathlib import Path
 
 import cantools
+import numpy as np
 
 DBC_PATH = Path(__file__).with_name("snake_bus.dbc")
 
@@ -45,9 +46,17 @@ class Layout:
             raise ValueError(f"{self.name} has {self.length} bytes, not {len(data)}")
         return dict(zip(self.signals, self.struct.unpack(data)))
 
-    def repeated(self, count: int) -> struct.Struct:
-        """The struct of ``count`` payloads back to back (a scan's LIDAR_SEG frames in one call)."""
-        return struct.Struct("<" + self.struct.format[1:] * count)
+    def dtype(self) -> np.dtype:
+        """The numpy record of one payload (the same bytes): a scan's 40 LIDAR_SEG payloads are
+        one array of it, filled column by column."""
+        codes = [c for c in self.struct.format[1:] if c != "x"]
+        offsets, at = [], 0
+        for c in self.struct.format[1:]:
+            if c != "x":
+                offsets.append(at)
+            at += struct.calcsize("<" + c)
+        return np.dtype({"names": list(self.signals), "formats": ["<" + c for c in codes], "offsets": offsets,
+                         "itemsize": self.length})
 
 
 @cache

@@ -65,6 +65,12 @@ def test_struct_layouts_pack_and_unpack_as_cantools():
             assert layout.unpack(data) == m.decode(data, scaling=False, decode_choices=False)
         with pytest.raises(ValueError):
             layout.unpack(bytes(m.length + 1))
-    seg = bus.layout("LIDAR_SEG")
-    rows = [dict(zip(seg.signals, (k, 1000 + k, 2000 + k, 3000 + k, 7))) for k in range(3)]
-    assert seg.repeated(3).pack(*[r[n] for r in rows for n in seg.signals]) == b"".join(seg.pack(**r) for r in rows)
+    import numpy as np
+
+    for m in bus.database().messages:  # the numpy record of each payload: the same bytes
+        layout = bus.layout(m.name)
+        rows = [{s.name: k + i for i, s in enumerate(m.signals)} for k in range(3)]
+        arr = np.zeros(3, dtype=layout.dtype())
+        for name in layout.signals:
+            arr[name] = [r[name] for r in rows]
+        assert arr.tobytes() == b"".join(layout.pack(**r) for r in rows), m.name

@@ -193,3 +193,16 @@ def test_main_job_builds_and_runs_the_model_it_is_given(tmp_path):
     assert "(key 826," in header  # models/paper-trial1's genome, not the shipped one
     assert str(other) in header  # the command line in the provenance names the model given
     assert {p.name: p.read_bytes() for p in (ROOT / "firmware" / "generated").iterdir()} == before
+
+
+def test_pin_cpu_runs_the_same_episode_and_refuses_a_cpu_it_cannot_use(tmp_path, firmware):
+    import os
+    cpu = max(os.sched_getaffinity(0))
+    runs = [run_cli("snake-sil", "--can", "socketpair", "--firmware", firmware, "--max-steps", "120", "--json",
+                    "--log", str(tmp_path / f"{k}.log"), "--plot", str(tmp_path / f"{k}.png"), *extra)
+            for k, extra in (("free", []), ("pinned", ["--pin-cpu", str(cpu)]))]
+    assert all(r.returncode == 0 for r in runs), runs[1].stderr
+    free, pinned = (json.loads(r.stdout) for r in runs)
+    assert (free["steps"], free["final_head_pose"]) == (pinned["steps"], pinned["final_head_pose"]) and free["steps"] == 120
+    bad = run_cli("snake-sil", "--can", "socketpair", "--firmware", firmware, "--pin-cpu", "4095", "--json")
+    assert bad.returncode == 2 and "--pin-cpu 4095: this process may run on CPUs" in bad.stderr.strip().splitlines()[-1]
