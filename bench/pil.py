@@ -3,8 +3,8 @@
 The same episode (the shipped export, firmware/generated, in the paper arena, limited to
 ``steps``) runs on the host build over the socketpair and on the PIL image under QEMU over
 SLCAN. Reported: the image's instructions per control step during the episode (the core's
-scan assembly and the controller step, as the image marks them; the network inside the step
-is measured apart by ``snake-bench mcu``), the worst scan's time at a stated clock against
+scan assembly and the controller step, and the step's inputs, network and gait: the image
+measures the two pure parts again on each scan it computed), the worst scan's time at a stated clock against
 the control period (instructions are not cycles: an M4F takes 1 to 14 cycles an
 instruction, so this is a lower bound of the real time), the image's flash and RAM, control
 steps per second of each target and their ratio, and the SLCAN bytes per step.
@@ -63,6 +63,7 @@ def run(steps: int = 300, clock_mhz: float = 168.0, log=print) -> dict:
     out = {"benchmark": "pil", "steps": m_pil["steps"], "unit": "instructions (QEMU -icount, counted by the image), not cycles",
            "instructions_step": figures["instructions_step"], "instructions_scan_assembly": figures["instructions_scan_assembly"],
            "instructions_total": figures["instructions_total"], "self_check_1000_nops": figures["self_check_1000_nops"],
+           "instructions_step_split": {part: figures[f"instructions_step_{part}"] for part in ("inputs", "network", "gait")},
            "worst_scan_at_clock": {"clock_mhz": clock_mhz, "ms_at_one_instruction_a_cycle": worst / (1e3 * clock_mhz),
                                    "control_period_ms": period_ms, "share_of_period": worst / (1e3 * clock_mhz) / period_ms},
            "image": pil.image_size(elf),
@@ -75,8 +76,9 @@ def run(steps: int = 300, clock_mhz: float = 168.0, log=print) -> dict:
            "pil_round_trip_ms": m_pil["round_trip_ms"],
            "same_episode": (m_pil["steps"], m_pil["collisions"], m_pil["final_head_pose"])
            == (m_host["steps"], m_host["collisions"], m_host["final_head_pose"])}
+    split = ", ".join(f"{part} {v['median']:.0f}" for part, v in out["instructions_step_split"].items())
     log(f"  PIL: {out['steps']} steps, instructions per scan {figures['instructions_total']} (step "
-        f"{figures['instructions_step']['median']}, assembly {figures['instructions_scan_assembly']['median']}); worst "
+        f"{figures['instructions_step']['median']}: {split}; assembly {figures['instructions_scan_assembly']['median']}); worst "
         f"{100 * out['worst_scan_at_clock']['share_of_period']:.3f}% of the {period_ms:.1f} ms period at {clock_mhz:g} MHz "
         f"(one instruction a cycle); image {out['image']}; {out['steps_per_s']['pil']:.1f} steps/s against "
         f"{out['steps_per_s']['host_sil']:.0f} on the host (ratio {out['ratio_pil_over_host']:.3f}); "

@@ -151,8 +151,9 @@ class PilTarget:
         text = self.stderr_path.read_text(errors="replace").strip() if self.stderr_path.exists() else ""
         return text.splitlines()[-1] if text else "no message"
 
-    def profile(self) -> tuple[int | None, list[tuple[int, int, int]]]:
-        """(the image's self-check: what 1,000 nops measure, [(scan_seq, assembly, step) per computed scan])."""
+    def profile(self) -> tuple[int | None, list[tuple[int, ...]]]:
+        """(the image's self-check: what 1,000 nops measure, [(scan_seq, assembly, step, inputs,
+        network) per computed scan])."""
         calib, rows = None, []
         if not self.profile_path.exists():
             return calib, rows
@@ -160,18 +161,21 @@ class PilTarget:
             parts = line.split()
             if line.startswith("pil ready:"):
                 calib = int(parts[-1])
-            elif parts[:1] == ["pil"] and len(parts) == 4:
+            elif parts[:1] == ["pil"] and len(parts) == 6:
                 rows.append(tuple(int(v) for v in parts[1:]))
         return calib, rows
 
     def figures(self, steps: int) -> dict:
         """What the image counted during the run, and the SLCAN bytes on its UART per step."""
         calibration, rows = self.profile()
-        assembly, step = [r[1] for r in rows], [r[2] for r in rows]
+        _, assembly, step, inputs, network = (list(col) for col in zip(*rows)) if rows else ([],) * 5
         spread = lambda v: {"min": min(v), "median": statistics.median(v), "max": max(v)} if v else None  # noqa: E731
         return {"icount_shift": icount_shift(), "self_check_1000_nops": calibration,
                 "instructions_step": spread(step), "instructions_scan_assembly": spread(assembly),
                 "instructions_total": spread([a + b for a, b in zip(assembly, step)]),
+                # the step's parts, measured apart on the same scans (the gait is the rest of the step)
+                "instructions_step_inputs": spread(inputs), "instructions_step_network": spread(network),
+                "instructions_step_gait": spread([s - i - n for s, i, n in zip(step, inputs, network)]),
                 "slcan_bytes_per_step": {"to_target": self.port.bytes_written / max(steps, 1),
                                          "from_target": self.port.bytes_read / max(steps, 1)}}
 

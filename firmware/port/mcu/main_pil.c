@@ -5,8 +5,11 @@
  * host. The core's cost of each control step (snake_ctrl_step: inputs, network, gait) is
  * counted in instructions with SysTick under `-icount shift=SNAKE_PIL_ICOUNT_SHIFT`, where
  * QEMU's virtual clock advances 2^shift ns per instruction; it goes out in CTRL_STATUS.
- * Per scan, a semihosting line "pil SEQ ASSEMBLY STEP" gives the core's instructions on
- * the scan's other frames (decode and assembly) and the step's.
+ * Per scan, a semihosting line "pil SEQ ASSEMBLY STEP INPUTS NETWORK" gives the core's
+ * instructions on the scan's other frames (decode and assembly), the step's, and, measured
+ * apart right after the step on the same scan, those of its two pure parts: the network's
+ * inputs (snake_ctrl_inputs) and the network (snake_net_eval). The rest of the step is the
+ * gait (output mapping, slew limit, serpenoid, servo counts).
  */
 #include <stdint.h>
 
@@ -93,9 +96,9 @@ static void snake_pil_write_uint(char *buf, uint32_t *n, uint32_t v)
     }
 }
 
-static void snake_pil_report(uint32_t seq, uint32_t assembly, uint32_t step)
+static void snake_pil_report(uint32_t seq, uint32_t assembly, uint32_t step, uint32_t inputs, uint32_t network)
 {
-    char line[48];
+    char line[64];
     uint32_t n = 0u;
     line[n++] = 'p';
     line[n++] = 'i';
@@ -106,6 +109,10 @@ static void snake_pil_report(uint32_t seq, uint32_t assembly, uint32_t step)
     snake_pil_write_uint(line, &n, assembly);
     line[n++] = ' ';
     snake_pil_write_uint(line, &n, step);
+    line[n++] = ' ';
+    snake_pil_write_uint(line, &n, inputs);
+    line[n++] = ' ';
+    snake_pil_write_uint(line, &n, network);
     line[n++] = '\n';
     line[n] = '\0';
     snake_semihost_write(line);
@@ -130,7 +137,16 @@ static void snake_pil_on_frame(void *ctx, const snake_slcan_frame_t *frame)
     if (f.id == SNAKE_BUS_SIM_TICK_FRAME_ID) {
         (void)snake_app_on_frame(&pil->app, &f); /* sends the replies: not counted */
         if (pil->app.faults.computed != computed) {
-            snake_pil_report(pil->app.last_seq, pil->assembly, pil->app.last_cost);
+            float in[SNAKE_NET_INPUTS];
+            float out[SNAKE_NET_OUTPUTS];
+            uint32_t inputs, network;
+            begin = snake_pil_now(0); /* the step's pure parts again, on the scan it computed */
+            snake_ctrl_inputs(pil->app.ranges, &pil->app.goal, in);
+            inputs = snake_pil_cost(0, begin);
+            begin = snake_pil_now(0);
+            snake_net_eval(in, out);
+            network = snake_pil_cost(0, begin);
+            snake_pil_report(pil->app.last_seq, pil->assembly, pil->app.last_cost, inputs, network);
         }
         pil->assembly = 0u;
         return;
