@@ -219,22 +219,26 @@ void snake_ctrl_init(snake_ctrl_t *ctrl)
 void snake_ctrl_inputs(const uint16_t ranges_mm[SNAKE_RANGES], const snake_goal_t *goal, float in[SNAKE_NET_INPUTS])
 {
     /* The used rays turned into the body frame: body ray j is head ray j - shift, shift the
-     * head's yaw relative to the body in rays; each sector's minimum range as a proximity. */
+     * head's yaw relative to the body in rays; each sector's minimum range as a proximity.
+     * Sector k covers body rays k * SNAKE_RAYS_PER_SECTOR - SNAKE_RAYS_PER_SECTOR / 2 on, so
+     * the sectors follow each other and one running head-ray index walks them all, wrapping
+     * at SNAKE_RANGES: one division for the scan instead of one a ray. */
     float s = (float)goal->head_yaw * SNAKE_YAW_TO_RAYS;
     const int32_t shift = (int32_t)(s + (s >= 0.0f ? 0.5f : -0.5f));
     float b;
-    int32_t j, idx;
+    int32_t j, idx = (-(SNAKE_RAYS_PER_SECTOR / 2) - shift) % SNAKE_RANGES;
     uint16_t k, m, d;
+    if (idx < 0) {
+        idx += SNAKE_RANGES;
+    }
     for (k = 0u; k < SNAKE_SECTORS; k++) {
-        const int32_t first = (int32_t)k * SNAKE_RAYS_PER_SECTOR - SNAKE_RAYS_PER_SECTOR / 2;
         m = (uint16_t)SNAKE_MAX_RANGE_MM;
-        for (j = first; j < first + SNAKE_RAYS_PER_SECTOR; j++) {
-            idx = (j - shift) % SNAKE_RANGES;
-            if (idx < 0) {
-                idx += SNAKE_RANGES;
-            }
+        for (j = 0; j < SNAKE_RAYS_PER_SECTOR; j++) {
             if (ranges_mm[idx] < m) {
                 m = ranges_mm[idx];
+            }
+            if (++idx == SNAKE_RANGES) {
+                idx = 0;
             }
         }
         in[k] = 1.0f - (float)m * SNAKE_INPUT_SCALE;
