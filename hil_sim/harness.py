@@ -44,6 +44,7 @@ class Faults:
     delay_rate: float = 1.0  # fraction of scans whose tick is delayed by delay_ms
 
 
+_FRAME_BITS = [frame_bits_worst_case(n) for n in range(9)]  # by data length
 ROLLING_COUNTERS = ("scan_faults", "frame_faults", "holds", "safe_stops")  # 8-bit, rolling, in CTRL_STATUS
 
 
@@ -102,8 +103,9 @@ class Harness:
     # -- frames ------------------------------------------------------------------------------
     # A frame is (identifier, payload). Payloads are packed with the DBC's struct layouts
     # (snakeneat.bus.layout: the bytes cantools gives, checked in tests/test_bus_contract.py,
-    # at a tenth of its cost) and a scan goes out in one batch (SocketPairBus.send_batch:
-    # one sendmmsg) where the bus offers one. can.Message objects are made only for the log.
+    # at a tenth of its cost) and a scan goes out in one batch (SocketPairBus.send_batch: one
+    # record, one system call) where the bus offers one. can.Message objects are made only
+    # for the log.
     def _frame(self, name: str, **raw: int) -> tuple[int, bytes]:
         layout = busdef.layout(name)
         return layout.frame_id, layout.pack(**raw)
@@ -114,24 +116,36 @@ class Harness:
                                     arbitration_id=frame_id, is_extended_id=False, data=data, channel=self.channel,
                                     is_rx=not sent))
 
-    def _queue(self, frame: tuple[int, bytes]) -> bool:
-        """Queue a frame for the next ``_flush``; False when the fault injection dropped it."""
+    def _inject(self, frame: tuple[int, bytes]) -> tuple[int, bytes] | None:
+        """A LIDAR_SEG frame through the fault injection: dropped (None), bit-flipped or as is."""
         frame_id, data = frame
-        if frame_id == busdef.LIDAR_SEG:
-            if self.faults.drop_rate and self.rng.random() < self.faults.drop_rate:
-                self.c.dropped += 1
-                return False
-            if self.faults.corrupt_rate and self.rng.random() < self.faults.corrupt_rate:
-                flipped = bytearray(data)
-                flipped[self.rng.randrange(len(flipped))] ^= 1 << self.rng.randrange(8)
-                data = bytes(flipped)
-                self.c.corrupted += 1
-        self._out.append((frame_id, data))
-        self.c.frames_out += 1
-        self.c.bytes_out += len(data)
-        self.c.bits_worst_case += frame_bits_worst_case(len(data))
-        self._log(frame_id, data, sent=True)
-        return True
+        f = self.faults
+        if frame_id != busdef.LIDAR_SEG:
+            return frame
+        if f.drop_rate and self.rng.random() < f.drop_rate:
+            self.c.dropped += 1
+            return None
+        if f.corrupt_rate and self.rng.random() < f.corrupt_rate:
+            flipped = bytearray(data)
+            flipped[self.rng.randrange(len(flipped))] ^= 1 << self.rng.randrange(8)
+            self.c.corrupted += 1
+            return frame_id, bytes(flipped)
+        return frame
+
+    def _queue(self, frames: list[tuple[int, bytes]]) -> bool:
+        """Queue frames for the next ``_flush``, through the fault injection when it is on;
+        False when it dropped one of them."""
+        kept = frames
+        if self.faults.drop_rate or self.faults.corrupt_rate:
+            kept = [fr for fr in map(self._inject, frames) if fr is not None]
+        self._out.extend(kept)
+        self.c.frames_out += len(kept)
+        self.c.bytes_out += sum(len(d) for _, d in kept)
+        self.c.bits_worst_case += sum(_FRAME_BITS[len(d)] for _, d in kept)
+        if self.logger is not None:
+            for frame_id, data in kept:
+                self._log(frame_id, data, sent=True)
+        return len(kept) == len(frames)
 
     def _flush(self) -> None:
         frames, self._out = self._out, []
@@ -158,24 +172,16 @@ class Harness:
     def _send_scan(self, seq: int, scan_mm, heading: int, goal, first: bool, deadline: float) -> None:
         """The scan's frames, then its tick: at once, after a delay inside the deadline window,
         or (delayed past the deadline) held back until the next scan's segments are out."""
-        segments = self._segments(seq, scan_mm)
-        if self.faults.drop_rate or self.faults.corrupt_rate or self.logger is not None:
-            complete = all([self._queue(frame) for frame in segments])  # a list: every frame is queued
-        else:  # nothing to inject or log: the same counts, without a call a frame
-            self._out.extend(segments)
-            self.c.frames_out += len(segments)
-            self.c.bytes_out += len(segments) * self._seg.length
-            self.c.bits_worst_case += len(segments) * frame_bits_worst_case(self._seg.length)
-            complete = True
+        complete = self._queue(self._segments(seq, scan_mm))
         self.c.scans_with_drops += not complete
         if self._late_tick is not None:  # the last scan's tick, arriving late
-            self._queue(self._late_tick)
+            self._queue([self._late_tick])
             self._late_tick = None
             self.c.late_ticks += 1
-        self._queue(self._frame("BODY_HEADING", heading=int(heading), scan_seq=seq))
+        self._queue([self._frame("BODY_HEADING", heading=int(heading), scan_seq=seq)])
         if self.goal_vector:
             bearing, distance, yaw = goal
-            self._queue(self._frame("GOAL_VECTOR", bearing=int(bearing), distance=int(distance), head_yaw=int(yaw), scan_seq=seq))
+            self._queue([self._frame("GOAL_VECTOR", bearing=int(bearing), distance=int(distance), head_yaw=int(yaw), scan_seq=seq)])
         t_us = round(self.env.world.t_s * 1e6) & 0xFFFFFFFF
         tick = self._frame("SIM_TICK", sim_time_us=t_us, scan_seq=seq, flags=busdef.TICK_FLAG_EPISODE_START if first else 0)
         f = self.faults
@@ -187,7 +193,7 @@ class Harness:
             if time.monotonic() + 1e-4 >= deadline:
                 self._late_tick = tick
                 return
-        self._queue(tick)
+        self._queue([tick])
         self._flush()
 
     def _await_commands(self, seq: int, end: float) -> list[int] | None:
@@ -208,7 +214,7 @@ class Harness:
                 return counts
             self.c.frames_in += 1
             self.c.bytes_in += len(msg.data)
-            self.c.bits_worst_case += frame_bits_worst_case(len(msg.data))
+            self.c.bits_worst_case += _FRAME_BITS[min(len(msg.data), 8)]
             self._log(msg.arbitration_id, bytes(msg.data), sent=False)
             layout = self._replies.get(msg.arbitration_id)
             try:

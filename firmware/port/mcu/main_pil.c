@@ -83,39 +83,16 @@ static int snake_pil_send(void *ctx, const snake_frame_t *frame)
     return snake_slcan_send(&snake_pil.slcan, &f);
 }
 
-static void snake_pil_write_uint(char *buf, uint32_t *n, uint32_t v)
-{
-    char digits[10];
-    uint32_t k = 0u;
-    do {
-        digits[k++] = (char)('0' + (char)(v % 10u));
-        v /= 10u;
-    } while (v != 0u);
-    while (k > 0u) {
-        buf[(*n)++] = digits[--k];
-    }
-}
-
 static void snake_pil_report(uint32_t seq, uint32_t assembly, uint32_t step, uint32_t inputs, uint32_t network)
 {
-    char line[64];
-    uint32_t n = 0u;
-    line[n++] = 'p';
-    line[n++] = 'i';
-    line[n++] = 'l';
-    line[n++] = ' ';
-    snake_pil_write_uint(line, &n, seq);
-    line[n++] = ' ';
-    snake_pil_write_uint(line, &n, assembly);
-    line[n++] = ' ';
-    snake_pil_write_uint(line, &n, step);
-    line[n++] = ' ';
-    snake_pil_write_uint(line, &n, inputs);
-    line[n++] = ' ';
-    snake_pil_write_uint(line, &n, network);
-    line[n++] = '\n';
-    line[n] = '\0';
-    snake_semihost_write(line);
+    const uint32_t values[5] = { seq, assembly, step, inputs, network };
+    uint32_t k;
+    snake_semihost_write("pil");
+    for (k = 0u; k < 5u; k++) {
+        snake_semihost_write(" ");
+        snake_semihost_write_uint(values[k]);
+    }
+    snake_semihost_write("\n");
 }
 
 static void snake_pil_on_frame(void *ctx, const snake_slcan_frame_t *frame)
@@ -174,8 +151,6 @@ int main(void)
 {
     static const snake_port_t port = { &snake_pil, snake_pil_send, snake_pil_now, snake_pil_cost };
     static const snake_slcan_io_t io = { &snake_pil, snake_pil_write, snake_pil_on_frame, snake_pil_on_malformed };
-    char line[32];
-    uint32_t n = 0u;
     uint8_t byte;
     SNAKE_SYST_RVR = SNAKE_SYST_MASK;
     SNAKE_SYST_CVR = 0u;
@@ -183,11 +158,9 @@ int main(void)
     snake_uart_init(SNAKE_UART0_BASE, SNAKE_PIL_SYSCLK_HZ / 115200u);
     snake_app_init(&snake_pil.app, &port);
     snake_slcan_init(&snake_pil.slcan, &io);
-    snake_pil_write_uint(line, &n, snake_pil_calibrate());
-    line[n++] = '\n';
-    line[n] = '\0';
     snake_semihost_write("pil ready: 1000 nops measure ");
-    snake_semihost_write(line);
+    snake_semihost_write_uint(snake_pil_calibrate());
+    snake_semihost_write("\n");
     for (;;) {
         if (snake_uart_get(SNAKE_UART0_BASE, &byte)) {
             snake_slcan_feed(&snake_pil.slcan, byte);
