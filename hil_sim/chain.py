@@ -23,6 +23,7 @@ from snakeneat import SHIPPED_MODEL
 from snakeneat.bench import mcu as bench_mcu
 from snakeneat.genome_io import controller_size, load_controller, write_atomic
 from snakeneat.hil_sim import cli as sil_cli
+from snakeneat.hil_sim import pil
 from snakeneat.train.sim.results import PAPER_ROWS
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -81,9 +82,9 @@ def run_pil(ctrl: Path, build: Path, out: Path, log=print) -> dict:
     """The first PIL_STEPS steps on the PIL image and on the host build: the same to the bit?"""
     log(f"5. the Cortex-M4F image in the loop for {PIL_STEPS} steps (make -C firmware mcu-pil; snake-sil --target mcu "
         f"--max-steps {PIL_STEPS}), against the host build")
-    _make("mcu-pil", f"CTRL={ctrl}", f"BUILD={build}")
+    image = pil.build_image(ctrl, build)
     runs = {}
-    for name, how in (("mcu", ["--target", "mcu", "--image", str(build / "mcu" / "snake_pil.elf")]),
+    for name, how in (("mcu", ["--target", "mcu", "--image", str(image)]),
                       ("host", ["--firmware", str(build / "host" / "snake_ctrl")])):
         args = sil_cli.build_parser().parse_args([*how, "--controller", str(ctrl), "--max-steps", str(PIL_STEPS),
                                                   "--log", str(out / f"pil-{name}.log"), "--plot", str(out / f"pil-{name}.png")])
