@@ -136,15 +136,16 @@ def generate(plan: NetPlan, *, c_name: str, header_name: str, twin_name: str, pr
         if task is None:
             raise ValueError("a controller export needs the training task config")
         g, m, h, ph, li = task["gait"], task["mapping"], task["head_angle"], task["physics"], task["lidar"]
-        max_mm = round(li["max_range_m"] * contract.MM_PER_M)
+        inputs = task.get("inputs") or {"set": "paper"}
+        nav = inputs["set"] == "nav"
+        # a proximity is 1 - min(mm, range) / range: the LiDAR's range, or a nav sector's
+        prox_mm = round((inputs.get("sector_range_m", li["max_range_m"]) if nav else li["max_range_m"]) * contract.MM_PER_M)
         ctrl = {
-            "INPUT_SCALE": float(contract.input_scale(max_mm)), "MAP_A": m["a"], "MAP_B": m["b"], "MAP_TAU": m["tau"],
+            "INPUT_SCALE": float(contract.input_scale(prox_mm)), "MAP_A": m["a"], "MAP_B": m["b"], "MAP_TAU": m["tau"],
             "HEADING_LSB": contract.HEADING_LSB_RAD, "HEAD_MAX": math.radians(h["max_deg"]),
             "HEAD_OVERRIDE": h["override_phi0"], "ALPHA": g["alpha_rad"], "DT": ph["control_period_s"],
             "TWO_PI": 2 * math.pi, "OFFSET_SCALE": g["offset_scale"], "SERVO_PER_RAD": 1 / contract.SERVO_LSB_RAD,
         }
-        inputs = task.get("inputs") or {"set": "paper"}
-        nav = inputs["set"] == "nav"
         head_rule = h["max_deg"] < 180.0  # 180 degrees: the rule is off
         slew = m.get("phi0_slew", 0.0) > 0.0
         if nav:
@@ -161,7 +162,7 @@ def generate(plan: NetPlan, *, c_name: str, header_name: str, twin_name: str, pr
         phases = [i * g["delta_rad"] for i in range(contract.NUM_JOINTS)]
         ctx.update({
             "task_name": f"alpha {g['alpha_rad']}, delta {g['delta_rad']:.6g}, phi0 on {g['offset_joints']}",
-            "max_range_mm": max_mm, "head_max_deg": h["max_deg"], "offset_all": g["offset_joints"] == "all",
+            "proximity_range_mm": prox_mm, "head_max_deg": h["max_deg"], "offset_all": g["offset_joints"] == "all",
             "dt_ms": "%.1f" % (1000 * ph["control_period_s"]),
             "joint_phase": ", ".join(c_float(x) for x in phases), "joint_phase_py": ", ".join(py_float(x) for x in phases) + ",",
             **{k.lower(): ("(" + c_float(v) + ")" if f32(v) < 0 else c_float(v)) for k, v in ctrl.items()},

@@ -72,12 +72,20 @@ class Inputs:
     ``paper``: the 120 used rays as proximities. ``nav``: ``sectors`` sectors of the used
     rays turned into the body frame (the minimum range of each, as a proximity), the sine and
     cosine of the goal's bearing relative to the body heading, and the goal's distance over
-    ``goal_range_m`` (capped at 1). Tasks stored before this section existed are ``paper``.
+    ``goal_range_m`` (capped at 1). A sector's proximity is ``1 - min(range, sector_range_m) /
+    sector_range_m``: below the LiDAR's range, it spends the input's span on the obstacles
+    near enough to hit. Tasks stored before this section existed are ``paper``; before
+    ``sector_range_m`` existed, 5 m (the LiDAR's range).
     """
 
     set: str = "paper"
     sectors: int = 24
     goal_range_m: float = 5.0
+    sector_range_m: float = 5.0
+
+    @property
+    def sector_range_mm(self) -> int:
+        return round(self.sector_range_m * contract.MM_PER_M)
 
     @property
     def goal_range_mm(self) -> int:
@@ -199,6 +207,8 @@ def _validate(cfg: TaskConfig, source: str) -> None:
         (cfg.inputs.sectors > 0 and contract.LIDAR_USED_RAYS % cfg.inputs.sectors == 0,
          f"inputs sectors must divide the {contract.LIDAR_USED_RAYS} used rays, not {cfg.inputs.sectors}"),
         (0 < cfg.inputs.goal_range_m <= 65.534, "inputs goal_range_m must be in (0, 65.534]"),
+        (0 < cfg.inputs.sector_range_m <= cfg.lidar.max_range_m,
+         f"inputs sector_range_m must be in (0, {cfg.lidar.max_range_m:g}] (the LiDAR's max_range_m)"),
         (cfg.episode.max_steps > 0, "episode max_steps must be positive"),
         (cfg.fitness.x_min_m < cfg.fitness.x_max_m, "fitness x_min_m must be below x_max_m"),
     ]

@@ -168,6 +168,7 @@ def test_gait_10000_steps_identical(tmp_path):
         task = load_preset("paper").replace(gait={"offset_joints": placement, "offset_scale": 0.3}).to_dict()
         code, c = export(tmp_path, save(tmp_path, g, ini, f"thin-{placement}.pkl", task=task), out_dir=placement)
         assert code == 0
+        assert f"#define SNAKE_PROXIMITY_RANGE_MM {round(sector_range_m * 1000)}u" in c.read_text()
         lib = build_shared(c)
         twin = load_twin(c.with_name("controller_twin.py")).Controller()
         state = CtrlState()
@@ -192,14 +193,16 @@ class Goal(ctypes.Structure):
     _fields_ = [("bearing", ctypes.c_int16), ("distance_mm", ctypes.c_uint16), ("head_yaw", ctypes.c_int16)]
 
 
-def test_nav_controller_c_equals_twin_and_trainer(tmp_path):
+@pytest.mark.parametrize("sector_range_m", [5.0, 1.5])
+def test_nav_controller_c_equals_twin_and_trainer(tmp_path, sector_range_m):
     """Input set nav: the C, the twin and the trainer's controller give the same servo counts
     and state bits over 3,000 steps of random ranges and goal vectors (every head yaw, so
-    every ray rotation, and distances past the goal range), table-driven and folded."""
+    every ray rotation, and distances past the goal range), table-driven and folded; with
+    the sectors' proximity over the LiDAR's 5 m and over a nearer 1.5 m."""
     from snakeneat.task import load_preset
     from snakeneat.train.neat_controller import NeatController
 
-    task = load_preset("nav")
+    task = load_preset("nav").replace(inputs={"sector_range_m": sector_range_m})
     from snakeneat.train.neat_setup import CONFIGS_DIR
 
     ini = CONFIGS_DIR / "nav.ini"
@@ -211,6 +214,7 @@ def test_nav_controller_c_equals_twin_and_trainer(tmp_path):
     for mode in ((), ("--fold-affine",)):
         code, c = export(tmp_path, f, *mode, out_dir="fold" if mode else "table")
         assert code == 0
+        assert f"#define SNAKE_PROXIMITY_RANGE_MM {round(sector_range_m * 1000)}u" in c.read_text()
         lib = build_shared(c)
         twin = load_twin(c.with_name("controller_twin.py")).Controller()
         state = CtrlState()

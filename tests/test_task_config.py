@@ -15,6 +15,9 @@ def test_nav_preset_and_stored_paper_tasks():
     del stored["inputs"]
     del stored["mapping"]["phi0_slew"]
     assert task_mod.from_dict(stored, "old best.pkl") == paper
+    stored = nav.to_dict()  # a nav task stored before sector_range_m existed: the LiDAR's range
+    del stored["inputs"]["sector_range_m"]
+    assert task_mod.from_dict(stored, "old best.pkl").inputs.sector_range_mm == nav.lidar.max_range_mm == 5000
 
 
 @pytest.mark.parametrize("text,message", [
@@ -23,6 +26,8 @@ def test_nav_preset_and_stored_paper_tasks():
     ('[mapping]\nphi0_slew = -0.1\n', "phi0_slew must be 0 (off) or positive"),
     ('[inputs]\ngoal_range_m = 0.0\n', "goal_range_m must be in (0, 65.534]"),
     ('[inputs]\nsectorz = 24\n', "unknown key 'sectorz' in [inputs]"),
+    ('[inputs]\nsector_range_m = 6.0\n', "sector_range_m must be in (0, 5] (the LiDAR's max_range_m)"),
+    ('[inputs]\nsector_range_m = 0.0\n', "sector_range_m must be in (0, 5]"),
 ])
 def test_bad_input_set_values_are_one_line_errors(tmp_path, text, message):
     path = tmp_path / "task.toml"

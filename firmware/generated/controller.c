@@ -2,7 +2,7 @@
  * controller.c: exported by snake-export 0.1.0; do not edit, re-export.
  * genome sha256 05d73fbd3288090c822799cd81245efee3122bbaf87fdb5af18fa5f26cc7cc4d (key 269, 8 nodes, 44 connections)
  * NEAT config sha256 913ba39355bf17556b482d7e0f9410cf240195c261363b271f705b81b0929e9b
- * task config sha256 b17e69fce2ae6cb064f2a004b16c3a83685933c7c854157a3667d46a820c4828
+ * task config sha256 b9df8f04900246a5ad3a29dd9d6d8d54174cf3cd6fe62f00f6a91c79d4b34edb
  * tool snake-export 0.1.0
  * command snake-export ../models/nav/best.pkl --fold-affine -o generated/controller.c
  *
@@ -184,8 +184,8 @@ void snake_net_eval(const float in[], float out[])
 }
 
 /* Gait and deployment contract, from the training config (alpha 0.6, delta 0.523599, phi0 on all; input set nav). */
-#define SNAKE_MAX_RANGE_MM 5000u
-#define SNAKE_INPUT_SCALE 0.000199999995f    /* 1 / max range, per mm */
+#define SNAKE_PROXIMITY_RANGE_MM 5000u
+#define SNAKE_INPUT_SCALE 0.000199999995f    /* 1 / proximity range, per mm */
 #define SNAKE_MAP_A 0.5f
 #define SNAKE_MAP_B 2.0f
 #define SNAKE_MAP_TAU 1.0f
@@ -232,7 +232,7 @@ void snake_ctrl_inputs(const uint16_t ranges_mm[SNAKE_RANGES], const snake_goal_
         idx += SNAKE_RANGES;
     }
     for (k = 0u; k < SNAKE_SECTORS; k++) {
-        m = (uint16_t)SNAKE_MAX_RANGE_MM;
+        m = (uint16_t)SNAKE_PROXIMITY_RANGE_MM;
         for (j = 0; j < SNAKE_RAYS_PER_SECTOR; j++) {
             if (ranges_mm[idx] < m) {
                 m = ranges_mm[idx];

@@ -2,7 +2,7 @@
  * controller.h: controller exported by snake-export 0.1.0.
  * genome sha256 05d73fbd3288090c822799cd81245efee3122bbaf87fdb5af18fa5f26cc7cc4d (key 269, 8 nodes, 44 connections)
  * NEAT config sha256 913ba39355bf17556b482d7e0f9410cf240195c261363b271f705b81b0929e9b
- * task config sha256 b17e69fce2ae6cb064f2a004b16c3a83685933c7c854157a3667d46a820c4828
+ * task config sha256 b9df8f04900246a5ad3a29dd9d6d8d54174cf3cd6fe62f00f6a91c79d4b34edb
  * tool snake-export 0.1.0
  * command snake-export ../models/nav/best.pkl --fold-affine -o generated/controller.c
  *

@@ -2,7 +2,7 @@
 
 genome sha256 05d73fbd3288090c822799cd81245efee3122bbaf87fdb5af18fa5f26cc7cc4d (key 269, 8 nodes, 44 connections)
 NEAT config sha256 913ba39355bf17556b482d7e0f9410cf240195c261363b271f705b81b0929e9b
-task config sha256 b17e69fce2ae6cb064f2a004b16c3a83685933c7c854157a3667d46a820c4828
+task config sha256 b9df8f04900246a5ad3a29dd9d6d8d54174cf3cd6fe62f00f6a91c79d4b34edb
 tool snake-export 0.1.0
 command snake-export ../models/nav/best.pkl --fold-affine -o generated/controller.c
 
@@ -176,9 +176,9 @@ def net_eval(inputs):
 
 # The training task this controller was exported for (its sha256 is in the provenance):
 # the simulator side of snake-sil runs this task.
-TASK_JSON = '{"collision": {"separation_s": 1.0}, "episode": {"goal_radius_eval_m": 0.5, "goal_radius_train_m": 0.5, "max_collisions": 6, "max_steps": 20000, "no_progress_min_m": 0.2, "no_progress_window_steps": 120}, "fitness": {"beta_c": 3.0, "beta_p": 20.0, "epsilon_m": 0.005, "gamma": 20.0, "goal_bonus": 2000.0, "lambda_live": 0.05, "x_max_m": 3.5, "x_min_m": -0.5}, "gait": {"alpha_rad": 0.6, "delta_rad": 0.5235987755982988, "offset_joints": "all", "offset_scale": 0.3}, "head_angle": {"max_deg": 180.0, "override_phi0": 1.0}, "inputs": {"goal_range_m": 5.0, "sectors": 24, "set": "nav"}, "lidar": {"backend": "analytic", "max_range_m": 5.0, "mount_height_m": 0.1}, "mapping": {"a": 0.5, "b": 2.0, "phi0_slew": 0.3, "tau": 1.0}, "physics": {"control_period_s": 0.08333333333333333, "gravity_m_s2": 9.81, "physics_hz": 60, "routing_step_s": 0.01, "solver_iterations": 25}}'
+TASK_JSON = '{"collision": {"separation_s": 1.0}, "episode": {"goal_radius_eval_m": 0.5, "goal_radius_train_m": 0.5, "max_collisions": 6, "max_steps": 20000, "no_progress_min_m": 0.2, "no_progress_window_steps": 120}, "fitness": {"beta_c": 3.0, "beta_p": 20.0, "epsilon_m": 0.005, "gamma": 20.0, "goal_bonus": 2000.0, "lambda_live": 0.05, "x_max_m": 3.5, "x_min_m": -0.5}, "gait": {"alpha_rad": 0.6, "delta_rad": 0.5235987755982988, "offset_joints": "all", "offset_scale": 0.3}, "head_angle": {"max_deg": 180.0, "override_phi0": 1.0}, "inputs": {"goal_range_m": 5.0, "sector_range_m": 5.0, "sectors": 24, "set": "nav"}, "lidar": {"backend": "analytic", "max_range_m": 5.0, "mount_height_m": 0.1}, "mapping": {"a": 0.5, "b": 2.0, "phi0_slew": 0.3, "tau": 1.0}, "physics": {"control_period_s": 0.08333333333333333, "gravity_m_s2": 9.81, "physics_hz": 60, "routing_step_s": 0.01, "solver_iterations": 25}}'
 INPUT_SET = "nav"
-MAX_RANGE_MM = 5000
+PROXIMITY_RANGE_MM = 5000
 SERVO_LIMIT = 7853
 JOINT_PHASE = [_f(p) for p in (0.0, 0.52359879, 1.04719758, 1.57079637, 2.09439516, 2.61799383, 3.14159274, 3.66519141,)]
 SECTORS = 24
@@ -195,7 +195,7 @@ def inputs_from_sensors(ranges_mm, goal):
     shift = _trunc(_f(s + (0.5 if s >= 0.0 else -0.5)))
     out = []
     for k in range(SECTORS):
-        m = MAX_RANGE_MM
+        m = PROXIMITY_RANGE_MM
         for j in range(k * RAYS_PER_SECTOR - RAYS_PER_SECTOR // 2, (k + 1) * RAYS_PER_SECTOR - RAYS_PER_SECTOR // 2):
             mm = int(ranges_mm[(j - shift) % 120])
             if mm < m:
