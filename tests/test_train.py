@@ -288,3 +288,30 @@ def test_cma_starts_from_the_folded_weights_of_a_neat_genome(tmp_path):
     assert np.array_equal(a.A, b.A) and np.array_equal(a.c, b.c)
     bad = run_cli("snake-train", "cma", "--out", str(tmp_path / "x"), "--init-from", str(ROOT / "models" / "paper" / "best.pkl"))
     assert bad.returncode == 2 and bad.stderr.strip().splitlines()[-1].startswith("snake-train cma: error: --init-from")
+
+
+def test_clean_score_pays_for_clean_runs_and_never_for_standing_still():
+    """--score clean: a clean success outranks one with a collision, which outranks three,
+    and every success outranks every failure; no run scores below a snake that never moved,
+    which --score goal with a collision penalty of 1 does allow."""
+    from types import SimpleNamespace
+
+    from snakeneat.train.evaluate import episode_score
+    from snakeneat.train.sim.arena import load_layout
+
+    env = SimpleNamespace(layout=load_layout("paper"))
+    (sx, sy), (gx, gy) = env.layout.start, env.layout.goal
+    d0 = ((gx - sx) ** 2 + (gy - sy) ** 2) ** 0.5
+
+    def run(reached, collisions, left_m, steps=900):
+        return {"reached_goal": reached, "collisions": collisions, "final_distance_m": left_m, "steps": steps}
+
+    def clean(m):
+        return episode_score(env, m, score="clean")
+
+    successes = [clean(run(True, c, 0.3)) for c in (0, 1, 3)]
+    assert successes == sorted(successes, reverse=True) and successes[0] - successes[1] > 0.4
+    failures = [clean(run(False, 7, 0.05 * d0)), clean(run(False, 0, 0.5 * d0))]
+    still = clean(run(False, 0, d0))
+    assert min(successes) > max(failures) > still == 0.0 <= min(failures)
+    assert episode_score(env, run(False, 7, 0.5 * d0), collision_penalty=1.0) < episode_score(env, run(False, 0, d0), 1.0)

@@ -39,8 +39,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="with --resample-starts: a surviving genome's fitness is its mean over every generation it was "
                          "evaluated in, and best.pkl is the fittest by that mean among genomes evaluated in 3 or more")
     ap.add_argument("--score", choices=SCORES, default="fitness",
-                    help="per-episode score: the paper's fitness (default), or 'goal': 2 for the goal + fraction of the "
-                         "distance covered - 0.1 a collision - 0.1 per 1,000 steps of a successful run")
+                    help="per-episode score: the paper's fitness (default); 'goal': 2 for the goal + fraction of the "
+                         "distance covered - 0.1 a collision - 0.1 per 1,000 steps of a successful run; 'clean': as "
+                         "goal, but the goal is worth 1 + 1 / (1 + collisions) and no collision penalty")
     ap.add_argument("--collision-penalty", type=float, default=0.1,
                     help="--score goal: subtracted per collision (default: 0.1)")
     ap.add_argument("--episode-offset", type=int, default=0, metavar="N",

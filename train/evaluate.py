@@ -59,7 +59,7 @@ class TrainRule:
     gate: bool = True  # the other starts only after the first reaches the goal; False: every start always
     max_collisions: int | None = None  # None: the task's own limit
     jitter: tuple[float, float] = START_JITTER  # metres, degrees of the jittered starts
-    score: str = "fitness"  # "fitness": the paper's; "goal": episode_score (reaching the goal, cleanly, soon)
+    score: str = "fitness"  # "fitness": the paper's; "goal", "clean": episode_score (reaching the goal, cleanly, soon)
     layouts: int = 0  # random layouts drawn anew each generation, beside the fixed arenas (seeds.train_layouts)
     range_noise_mm: float = 0.0  # Gaussian LiDAR range noise in every training episode
     collision_penalty: float = 0.1  # --score goal: subtracted per collision
@@ -75,7 +75,7 @@ class GenomeResult:
 
 
 STARTS_SEED = 20261214
-SCORES = ("fitness", "goal")
+SCORES = ("fitness", "goal", "clean")
 
 _WORKER: dict = {}
 
@@ -88,10 +88,15 @@ def start_offsets(count: int, generation: int | None = None, nominal: bool = Tru
     return [(0.0, 0.0, 0.0)] * int(nominal) + jittered
 
 
-def episode_score(env: SnakeEnv, m: dict, collision_penalty: float = 0.1) -> float:
+def episode_score(env: SnakeEnv, m: dict, collision_penalty: float = 0.1, score: str = "goal") -> float:
     """``--score goal``: 2 for reaching the goal, plus the fraction of the start's distance to
     it covered, minus ``collision_penalty`` (0.1) a collision and, for a run that reached it,
     0.1 per 1,000 steps.
+
+    ``--score clean``: the goal is worth 1 + 1 / (1 + collisions) (2 without a collision, 1.5
+    with one, 1.25 with three) instead of 2 minus a penalty, so a clean run is what pays and
+    no run scores below standing still: a collision penalty large enough to matter in
+    ``goal`` makes a snake that never moves the safest genome (docs/results/navigation.md).
 
     Bounded per episode (unlike the paper's fitness, where one goal bonus outweighs every
     other episode), so a genome's mean over many episodes ranks how often it succeeds.
@@ -99,8 +104,10 @@ def episode_score(env: SnakeEnv, m: dict, collision_penalty: float = 0.1) -> flo
     (sx, sy), (gx, gy) = env.layout.start, env.layout.goal
     d0 = max(1e-6, ((gx - sx) ** 2 + (gy - sy) ** 2) ** 0.5)
     progress = min(1.0, max(0.0, (d0 - m["final_distance_m"]) / d0))
-    return (2.0 * m["reached_goal"] + progress - collision_penalty * m["collisions"]
-            - (0.1e-3 * m["steps"] if m["reached_goal"] else 0.0))
+    time_cost = 0.1e-3 * m["steps"] if m["reached_goal"] else 0.0
+    if score == "clean":
+        return (1.0 + 1.0 / (1 + m["collisions"])) * m["reached_goal"] + progress - time_cost
+    return 2.0 * m["reached_goal"] + progress - collision_penalty * m["collisions"] - time_cost
 
 
 def _env(arena, task: TaskConfig, rule: TrainRule) -> SnakeEnv:
@@ -139,7 +146,7 @@ def evaluate(genome, generation: int = 0) -> GenomeResult:
         layout_total = 0.0
         for i, offset in enumerate(starts):
             m, _ = run_episode(env, controller, seed=seeds.train_episode(generation, li, i), start_offset=offset)
-            layout_total += episode_score(env, m, rule.collision_penalty) if rule.score == "goal" else m["fitness"]
+            layout_total += (m["fitness"] if rule.score == "fitness" else episode_score(env, m, rule.collision_penalty, rule.score))
             steps += m["steps"]
             collisions += m["collisions"]
             reached += int(m["reached_goal"])
