@@ -15,6 +15,8 @@ def test_nav_preset_and_stored_paper_tasks():
     del stored["inputs"]
     del stored["mapping"]["phi0_slew"]
     assert task_mod.from_dict(stored, "old best.pkl") == paper
+    near = task_mod.load_preset("nav-near")  # nav with the sectors' proximity over 1.5 m
+    assert near.inputs.sector_range_mm == 1500 and near.replace(inputs={"sector_range_m": 5.0}) == nav
     stored = nav.to_dict()  # a nav task stored before sector_range_m existed: the LiDAR's range
     del stored["inputs"]["sector_range_m"]
     assert task_mod.from_dict(stored, "old best.pkl").inputs.sector_range_mm == nav.lidar.max_range_mm == 5000
