@@ -19,7 +19,7 @@ from snakeneat import task as task_mod
 from snakeneat.export.twin_loader import load_twin_module, twin_task
 from snakeneat.hil_sim import pil
 from snakeneat.hil_sim.harness import Faults, Harness
-from snakeneat.hil_sim.transport import open_link
+from snakeneat.hil_sim.transport import build_host_firmware, open_link
 from snakeneat.train.sim.env import SnakeEnv
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -40,7 +40,7 @@ def _episode(task, link, cost_unit: str) -> tuple[dict, float]:
 def run(steps: int = 300, clock_mhz: float = 168.0, log=print) -> dict:
     pil.require_qemu()
     elf = pil.build_image()
-    host_bin = ROOT / "firmware" / "build" / "host" / "snake_ctrl"
+    host_bin = build_host_firmware()
     task = task_mod.from_dict(twin_task(load_twin_module(CTRL / "controller_twin.py")), str(CTRL))
     task = task.replace(episode={"max_steps": steps})
     link = open_link("socketpair", str(host_bin), log=lambda s: None)

@@ -16,7 +16,7 @@ from pathlib import Path
 from snakeneat import task as task_mod
 from snakeneat.export.twin_loader import TwinController, load_twin_module, twin_task
 from snakeneat.hil_sim.harness import Faults, Harness
-from snakeneat.hil_sim.transport import open_link, pin_to_cpu
+from snakeneat.hil_sim.transport import build_host_firmware, open_link, pin_to_cpu
 from snakeneat.train.sim.env import SnakeEnv
 from snakeneat.train.sim.episode import run_episode
 
@@ -30,7 +30,7 @@ def _twin_run(env, twin) -> tuple[dict, float]:
 
 
 def _sil_run(env, goal_vector: bool, pin_cpu: int | None = None) -> tuple[dict, float, str]:
-    link = open_link("socketpair", str(ROOT / "firmware" / "build" / "host" / "snake_ctrl"), log=lambda s: None)
+    link = open_link("socketpair", str(build_host_firmware()), log=lambda s: None)
     affinity = os.sched_getaffinity(0)
     try:
         if pin_cpu is not None:

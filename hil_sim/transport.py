@@ -19,6 +19,18 @@ class TransportError(RuntimeError):
     """The transport or the firmware could not be set up; the message says how to fix it."""
 
 
+FIRMWARE = Path(__file__).resolve().parents[1] / "firmware"
+
+
+def build_host_firmware() -> Path:
+    """make -C firmware host: the host build of firmware/generated, brought up to date (a
+    binary left from an earlier export would run another controller); the binary."""
+    r = subprocess.run(["make", "-s", "-C", str(FIRMWARE), "host"], capture_output=True, text=True)
+    if r.returncode:
+        raise TransportError(f"make -C firmware host failed: {(r.stdout + r.stderr).strip().splitlines()[-1]}")
+    return FIRMWARE / "build" / "host" / "snake_ctrl"
+
+
 @dataclasses.dataclass
 class Link:
     """The firmware's process and the bus to it. ``close`` ends both on every exit path and
