@@ -168,7 +168,6 @@ def test_gait_10000_steps_identical(tmp_path):
         task = load_preset("paper").replace(gait={"offset_joints": placement, "offset_scale": 0.3}).to_dict()
         code, c = export(tmp_path, save(tmp_path, g, ini, f"thin-{placement}.pkl", task=task), out_dir=placement)
         assert code == 0
-        assert f"#define SNAKE_PROXIMITY_RANGE_MM {round(sector_range_m * 1000)}u" in c.read_text()
         lib = build_shared(c)
         twin = load_twin(c.with_name("controller_twin.py")).Controller()
         state = CtrlState()

@@ -2,6 +2,7 @@
 on known counts, the same results in any number of workers, the command as a user runs it."""
 
 import json
+from pathlib import Path
 
 import pytest
 
@@ -75,3 +76,22 @@ def test_protocol_bad_input(args, message):
     r = run_cli("snake-eval", "protocol", *args)
     assert r.returncode == 2
     assert message in r.stderr.strip().splitlines()[-1]
+
+
+def test_main_job_runs_the_shipped_controllers_median_successful_start():
+    """make demo's one episode starts where the committed protocol's median successful
+    nominal run started, not from the layout's own start (one draw)."""
+    from snakeneat import SHIPPED_MODEL
+    from snakeneat.hil_sim.chain import representative_start
+    from snakeneat.task import START_JITTER
+    from snakeneat.train.sim.episode import jittered_start
+
+    model = Path(__file__).resolve().parents[1] / SHIPPED_MODEL
+    seed, start = representative_start(model)
+    doc = json.loads((model.parent / "protocol" / "protocol.json").read_text())
+    nominal = [r for r in doc["episodes"] if r["controller"] == 0 and r["condition"] == 0]
+    chosen = next(r for r in nominal if r["seed"] == seed)
+    steps = sorted(r["steps"] for r in nominal if r["reached_goal"])
+    assert chosen["reached_goal"] and chosen["steps"] == steps[(len(steps) - 1) // 2]
+    assert start == jittered_start(seed, START_JITTER)
+    assert representative_start(model.parent / "elsewhere" / "best.pkl") is None  # no protocol beside it

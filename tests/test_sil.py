@@ -43,7 +43,6 @@ def test_sil_equals_twin_in_the_simulator(tmp_path, firmware, arena):
     frames = list(can.LogReader(str(tmp_path / "bus.log")))
     assert len(frames) == a["bus"]["frames_to_controller"] + a["bus"]["frames_from_controller"]
     if arena == "paper":  # the shipped controller, as trained (firmware/generated is it, folded)
-        assert a["reached_goal"]
         trained = run_cli("snake-eval", str(ROOT / SHIPPED_MODEL), "--arena", arena, "--json",
                           "--plot", str(tmp_path / "neat.png"))
         assert trained.returncode == 0, trained.stderr

@@ -1,12 +1,12 @@
 /*
  * controller.c: exported by snake-export 0.1.0; do not edit, re-export.
- * genome sha256 05d73fbd3288090c822799cd81245efee3122bbaf87fdb5af18fa5f26cc7cc4d (key 269, 8 nodes, 44 connections)
+ * genome sha256 6dd39a0bea2e027ce0c81b9f835762a283607a7f9bc1607ed1d7f5b9c42c60e9 (key 235, 4 nodes, 29 connections)
  * NEAT config sha256 913ba39355bf17556b482d7e0f9410cf240195c261363b271f705b81b0929e9b
- * task config sha256 b9df8f04900246a5ad3a29dd9d6d8d54174cf3cd6fe62f00f6a91c79d4b34edb
+ * task config sha256 ed7400123985574779cf4cb520e0a0f39313574c54a08000a96895b7f5f8d081
  * tool snake-export 0.1.0
  * command snake-export ../models/nav/best.pkl --fold-affine -o generated/controller.c
  *
- * Network: 27 inputs, 2 outputs, 8 nodes, 44 connections, folded to y = A x + c.
+ * Network: 27 inputs, 2 outputs, 4 nodes, 29 connections, folded to y = A x + c.
  * Evaluation is the folded affine form: the genome is affine (identity nodes, sum
  * aggregation), so its nodes compose into one 2 x 27 matrix and an offset, evaluated
  * as running float32 sums from the offset, in input order.
@@ -115,36 +115,36 @@ static float snake_sinf(float x)
  * by input (row i: the weights of input i to each output), so one load of an input serves
  * every output. */
 static const float snake_a[SNAKE_NET_INPUTS][SNAKE_NET_OUTPUTS] = {
-    { -0.258145243f, 0.0f }, /* input 0 */
-    { 0.0f, -0.0023223327f }, /* input 1 */
-    { -0.582610488f, 1.21895635f }, /* input 2 */
-    { -0.762839139f, 0.0f }, /* input 3 */
-    { -0.63932842f, 0.477669179f }, /* input 4 */
-    { 1.77348793f, 1.59353614f }, /* input 5 */
-    { -0.576133072f, 0.0100847688f }, /* input 6 */
-    { -1.60144556f, 1.09780276f }, /* input 7 */
-    { 0.455262512f, 1.12723148f }, /* input 8 */
-    { -0.141121268f, -0.13060914f }, /* input 9 */
-    { 0.0f, 0.0f }, /* input 10 */
-    { 0.0f, -0.717399836f }, /* input 11 */
-    { 0.0f, -0.361495644f }, /* input 12 */
-    { 0.0f, 0.0f }, /* input 13 */
-    { 0.0f, 0.0f }, /* input 14 */
-    { 0.0f, 0.184240237f }, /* input 15 */
-    { 2.00664043f, 0.0f }, /* input 16 */
-    { 1.0842365f, -0.539972723f }, /* input 17 */
-    { 0.0f, -0.648504436f }, /* input 18 */
-    { 0.906648755f, 0.300489515f }, /* input 19 */
-    { 2.5764308f, -0.719412327f }, /* input 20 */
-    { 1.18195665f, -0.48311761f }, /* input 21 */
-    { -1.21790123f, 0.0f }, /* input 22 */
-    { 0.635056436f, -0.613658488f }, /* input 23 */
-    { 0.360171705f, -0.968985736f }, /* input 24 */
-    { -0.354955345f, -0.59393841f }, /* input 25 */
-    { 0.0f, 0.0f }, /* input 26 */
+    { -0.63897419f, 0.0f }, /* input 0 */
+    { 0.0f, 1.29205203f }, /* input 1 */
+    { 0.0f, 0.0f }, /* input 2 */
+    { 0.114170171f, 0.737840474f }, /* input 3 */
+    { 0.0f, 0.0f }, /* input 4 */
+    { 0.52843231f, 2.08611465f }, /* input 5 */
+    { -0.675929606f, 0.0f }, /* input 6 */
+    { -1.22959387f, 0.939438403f }, /* input 7 */
+    { 1.14702547f, 0.0f }, /* input 8 */
+    { 0.0f, 0.0f }, /* input 9 */
+    { 0.13248454f, 0.0f }, /* input 10 */
+    { 0.0f, 1.11970305f }, /* input 11 */
+    { 0.0668011382f, 0.0f }, /* input 12 */
+    { 0.343376994f, 0.0663818642f }, /* input 13 */
+    { 0.0f, -0.617417574f }, /* input 14 */
+    { 0.0f, 0.0f }, /* input 15 */
+    { -1.59251368f, -0.537118375f }, /* input 16 */
+    { 0.0f, 0.0f }, /* input 17 */
+    { 0.112709157f, -1.20045376f }, /* input 18 */
+    { -2.0615778f, -0.774414659f }, /* input 19 */
+    { 0.0f, 0.0f }, /* input 20 */
+    { 0.809456229f, 0.0f }, /* input 21 */
+    { 0.0f, -1.41088533f }, /* input 22 */
+    { 0.0f, 0.0f }, /* input 23 */
+    { 0.0f, -1.84997129f }, /* input 24 */
+    { -0.543691456f, 0.0f }, /* input 25 */
+    { 0.0641621053f, 0.0f }, /* input 26 */
 };
 
-static const float snake_c[SNAKE_NET_OUTPUTS] = { -1.70971227f, -1.05127943f };
+static const float snake_c[SNAKE_NET_OUTPUTS] = { 3.61072564f, -0.447418749f };
 
 /* Each output is a running float32 sum from its offset, in input order (the twin's order);
  * the outputs' sums advance together, eight inputs a pass, the last 3 written out. */
@@ -184,8 +184,8 @@ void snake_net_eval(const float in[], float out[])
 }
 
 /* Gait and deployment contract, from the training config (alpha 0.6, delta 0.523599, phi0 on all; input set nav). */
-#define SNAKE_PROXIMITY_RANGE_MM 5000u
-#define SNAKE_INPUT_SCALE 0.000199999995f    /* 1 / proximity range, per mm */
+#define SNAKE_PROXIMITY_RANGE_MM 1500u
+#define SNAKE_INPUT_SCALE 0.00066666666f    /* 1 / proximity range, per mm */
 #define SNAKE_MAP_A 0.5f
 #define SNAKE_MAP_B 2.0f
 #define SNAKE_MAP_TAU 1.0f

@@ -1,8 +1,8 @@
 /*
  * controller.h: controller exported by snake-export 0.1.0.
- * genome sha256 05d73fbd3288090c822799cd81245efee3122bbaf87fdb5af18fa5f26cc7cc4d (key 269, 8 nodes, 44 connections)
+ * genome sha256 6dd39a0bea2e027ce0c81b9f835762a283607a7f9bc1607ed1d7f5b9c42c60e9 (key 235, 4 nodes, 29 connections)
  * NEAT config sha256 913ba39355bf17556b482d7e0f9410cf240195c261363b271f705b81b0929e9b
- * task config sha256 b9df8f04900246a5ad3a29dd9d6d8d54174cf3cd6fe62f00f6a91c79d4b34edb
+ * task config sha256 ed7400123985574779cf4cb520e0a0f39313574c54a08000a96895b7f5f8d081
  * tool snake-export 0.1.0
  * command snake-export ../models/nav/best.pkl --fold-affine -o generated/controller.c
  *

@@ -1,8 +1,8 @@
 """controller_twin.py: the float32 twin of controller.c, exported by snake-export 0.1.0.
 
-genome sha256 05d73fbd3288090c822799cd81245efee3122bbaf87fdb5af18fa5f26cc7cc4d (key 269, 8 nodes, 44 connections)
+genome sha256 6dd39a0bea2e027ce0c81b9f835762a283607a7f9bc1607ed1d7f5b9c42c60e9 (key 235, 4 nodes, 29 connections)
 NEAT config sha256 913ba39355bf17556b482d7e0f9410cf240195c261363b271f705b81b0929e9b
-task config sha256 b9df8f04900246a5ad3a29dd9d6d8d54174cf3cd6fe62f00f6a91c79d4b34edb
+task config sha256 ed7400123985574779cf4cb520e0a0f39313574c54a08000a96895b7f5f8d081
 tool snake-export 0.1.0
 command snake-export ../models/nav/best.pkl --fold-affine -o generated/controller.c
 
@@ -136,7 +136,7 @@ _F_SELU_L = _f(1.05070102)
 _F_SELU_LA = _f(1.75809932)
 _F_0_2 = _f(0.200000003)
 _F_1E_7 = _f(1.00000001e-07)
-_F_INPUT_SCALE = _f(0.000199999995)
+_F_INPUT_SCALE = _f(0.00066666666)
 _F_MAP_A = _f(0.5)
 _F_MAP_B = _f(2.0)
 _F_MAP_TAU = _f(1.0)
@@ -155,10 +155,10 @@ _F_PHI0_SLEW = _f(0.300000012)
 
 
 FOLD_A = [
-    [_f(w) for w in (-0.258145243, 0.0, -0.582610488, -0.762839139, -0.63932842, 1.77348793, -0.576133072, -1.60144556, 0.455262512, -0.141121268, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 2.00664043, 1.0842365, 0.0, 0.906648755, 2.5764308, 1.18195665, -1.21790123, 0.635056436, 0.360171705, -0.354955345, 0.0)],
-    [_f(w) for w in (0.0, -0.0023223327, 1.21895635, 0.0, 0.477669179, 1.59353614, 0.0100847688, 1.09780276, 1.12723148, -0.13060914, 0.0, -0.717399836, -0.361495644, 0.0, 0.0, 0.184240237, 0.0, -0.539972723, -0.648504436, 0.300489515, -0.719412327, -0.48311761, 0.0, -0.613658488, -0.968985736, -0.59393841, 0.0)],
+    [_f(w) for w in (-0.63897419, 0.0, 0.0, 0.114170171, 0.0, 0.52843231, -0.675929606, -1.22959387, 1.14702547, 0.0, 0.13248454, 0.0, 0.0668011382, 0.343376994, 0.0, 0.0, -1.59251368, 0.0, 0.112709157, -2.0615778, 0.0, 0.809456229, 0.0, 0.0, 0.0, -0.543691456, 0.0641621053)],
+    [_f(w) for w in (0.0, 1.29205203, 0.0, 0.737840474, 0.0, 2.08611465, 0.0, 0.939438403, 0.0, 0.0, 0.0, 1.11970305, 0.0, 0.0663818642, -0.617417574, 0.0, -0.537118375, 0.0, -1.20045376, -0.774414659, 0.0, 0.0, -1.41088533, 0.0, -1.84997129, 0.0, 0.0)],
 ]
-FOLD_C = [_f(c) for c in (-1.70971227, -1.05127943,)]
+FOLD_C = [_f(c) for c in (3.61072564, -0.447418749,)]
 
 
 def net_eval(inputs):
@@ -176,9 +176,9 @@ def net_eval(inputs):
 
 # The training task this controller was exported for (its sha256 is in the provenance):
 # the simulator side of snake-sil runs this task.
-TASK_JSON = '{"collision": {"separation_s": 1.0}, "episode": {"goal_radius_eval_m": 0.5, "goal_radius_train_m": 0.5, "max_collisions": 6, "max_steps": 20000, "no_progress_min_m": 0.2, "no_progress_window_steps": 120}, "fitness": {"beta_c": 3.0, "beta_p": 20.0, "epsilon_m": 0.005, "gamma": 20.0, "goal_bonus": 2000.0, "lambda_live": 0.05, "x_max_m": 3.5, "x_min_m": -0.5}, "gait": {"alpha_rad": 0.6, "delta_rad": 0.5235987755982988, "offset_joints": "all", "offset_scale": 0.3}, "head_angle": {"max_deg": 180.0, "override_phi0": 1.0}, "inputs": {"goal_range_m": 5.0, "sector_range_m": 5.0, "sectors": 24, "set": "nav"}, "lidar": {"backend": "analytic", "max_range_m": 5.0, "mount_height_m": 0.1}, "mapping": {"a": 0.5, "b": 2.0, "phi0_slew": 0.3, "tau": 1.0}, "physics": {"control_period_s": 0.08333333333333333, "gravity_m_s2": 9.81, "physics_hz": 60, "routing_step_s": 0.01, "solver_iterations": 25}}'
+TASK_JSON = '{"collision": {"separation_s": 1.0}, "episode": {"goal_radius_eval_m": 0.5, "goal_radius_train_m": 0.5, "max_collisions": 6, "max_steps": 20000, "no_progress_min_m": 0.2, "no_progress_window_steps": 120}, "fitness": {"beta_c": 3.0, "beta_p": 20.0, "epsilon_m": 0.005, "gamma": 20.0, "goal_bonus": 2000.0, "lambda_live": 0.05, "x_max_m": 3.5, "x_min_m": -0.5}, "gait": {"alpha_rad": 0.6, "delta_rad": 0.5235987755982988, "offset_joints": "all", "offset_scale": 0.3}, "head_angle": {"max_deg": 180.0, "override_phi0": 1.0}, "inputs": {"goal_range_m": 5.0, "sector_range_m": 1.5, "sectors": 24, "set": "nav"}, "lidar": {"backend": "analytic", "max_range_m": 5.0, "mount_height_m": 0.1}, "mapping": {"a": 0.5, "b": 2.0, "phi0_slew": 0.3, "tau": 1.0}, "physics": {"control_period_s": 0.08333333333333333, "gravity_m_s2": 9.81, "physics_hz": 60, "routing_step_s": 0.01, "solver_iterations": 25}}'
 INPUT_SET = "nav"
-PROXIMITY_RANGE_MM = 5000
+PROXIMITY_RANGE_MM = 1500
 SERVO_LIMIT = 7853
 JOINT_PHASE = [_f(p) for p in (0.0, 0.52359879, 1.04719758, 1.57079637, 2.09439516, 2.61799383, 3.14159274, 3.66519141,)]
 SECTORS = 24
