@@ -25,7 +25,7 @@ from snakeneat.bench import mcu as bench_mcu
 from snakeneat.genome_io import controller_size, load_controller, write_atomic
 from snakeneat.hil_sim import cli as sil_cli
 from snakeneat.hil_sim import pil
-from snakeneat.train import protocol
+from snakeneat.task import START_JITTER
 from snakeneat.train.sim import episode as episode_mod
 from snakeneat.train.sim.episode import jittered_start
 from snakeneat.train.sim.results import PAPER_ROWS
@@ -120,7 +120,7 @@ def representative_start(model: Path) -> tuple[int, tuple[float, float, float]] 
     if k is None:
         return None
     seed = runs[k]["seed"]
-    return seed, jittered_start(seed, protocol.CONDITIONS[0].jitter)
+    return seed, jittered_start(seed, START_JITTER)  # the nominal condition's jitter
 
 
 def render(sil: dict, size: dict, target: dict | None, pil: dict | None = None, start: str = "nominal start") -> str:
