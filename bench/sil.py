@@ -29,8 +29,8 @@ def _twin_run(env, twin) -> tuple[dict, float]:
     return m, time.perf_counter() - t0
 
 
-def _sil_run(env, goal_vector: bool, pin_cpu: int | None = None) -> tuple[dict, float, str]:
-    link = open_link("socketpair", str(build_host_firmware()), log=lambda s: None)
+def _sil_run(env, firmware: Path, goal_vector: bool, pin_cpu: int | None = None) -> tuple[dict, float, str]:
+    link = open_link("socketpair", str(firmware), log=lambda s: None)
     affinity = os.sched_getaffinity(0)
     try:
         if pin_cpu is not None:
@@ -63,12 +63,13 @@ def run(steps: int = 300, repeats: int = 3, pin_cpu: int | None = None, log=prin
     pin_cpu = max(os.sched_getaffinity(0)) if pin_cpu is None else pin_cpu
     env = SnakeEnv("paper", t, goal_radius="eval")
     twin = TwinController(twin_path)
+    firmware = build_host_firmware()
     twins, free, pinned = [], [], []
     try:
         for _ in range(repeats):
             twins.append(_twin_run(env, twin))
-            free.append(_sil_run(env, t.inputs.set == "nav"))
-            pinned.append(_sil_run(env, t.inputs.set == "nav", pin_cpu))
+            free.append(_sil_run(env, firmware, t.inputs.set == "nav"))
+            pinned.append(_sil_run(env, firmware, t.inputs.set == "nav", pin_cpu))
     finally:
         env.close()
     m_twin, twin_s = min(twins, key=lambda r: r[1])

@@ -13,6 +13,7 @@ from pathlib import Path
 import jinja2
 
 from snakeneat import __version__, contract
+from snakeneat import task as task_mod
 from snakeneat.export import ops
 from snakeneat.export.plan import (
     ACTIVATIONS,
@@ -135,11 +136,12 @@ def generate(plan: NetPlan, *, c_name: str, header_name: str, twin_name: str, pr
     if not net_only:
         if task is None:
             raise ValueError("a controller export needs the training task config")
-        g, m, h, ph, li = task["gait"], task["mapping"], task["head_angle"], task["physics"], task["lidar"]
-        inputs = task.get("inputs") or {"set": "paper"}
-        nav = inputs["set"] == "nav"
+        g, m, h, ph = task["gait"], task["mapping"], task["head_angle"], task["physics"]
+        resolved = task_mod.from_dict(task, "the export's task")
+        inputs = resolved.inputs
+        nav = inputs.set == "nav"
         # a proximity is 1 - min(mm, range) / range: the LiDAR's range, or a nav sector's
-        prox_mm = round((inputs.get("sector_range_m", li["max_range_m"]) if nav else li["max_range_m"]) * contract.MM_PER_M)
+        prox_mm = resolved.inputs.sector_range_mm if nav else resolved.lidar.max_range_mm
         ctrl = {
             "INPUT_SCALE": float(contract.input_scale(prox_mm)), "MAP_A": m["a"], "MAP_B": m["b"], "MAP_TAU": m["tau"],
             "HEADING_LSB": contract.HEADING_LSB_RAD, "HEAD_MAX": math.radians(h["max_deg"]),
@@ -149,14 +151,14 @@ def generate(plan: NetPlan, *, c_name: str, header_name: str, twin_name: str, pr
         head_rule = h["max_deg"] < 180.0  # 180 degrees: the rule is off
         slew = m.get("phi0_slew", 0.0) > 0.0
         if nav:
-            goal_mm = round(inputs["goal_range_m"] * contract.MM_PER_M)
+            goal_mm = inputs.goal_range_mm
             ctrl.update({"YAW_TO_RAYS": contract.HEADING_LSB_RAD / (contract.LIDAR_STEP_RAD * contract.LIDAR_USED_STRIDE),
                          "HALF_PI": math.pi / 2, "GOAL_SCALE": 1.0 / goal_mm})
-            ctx.update({"sectors": inputs["sectors"], "rays_per_sector": contract.LIDAR_USED_RAYS // inputs["sectors"],
+            ctx.update({"sectors": inputs.sectors, "rays_per_sector": contract.LIDAR_USED_RAYS // inputs.sectors,
                         "goal_range_mm": goal_mm})
         if slew:
             ctrl["PHI0_SLEW"] = m["phi0_slew"]
-        ctx.update({"nav": nav, "head_rule": head_rule, "slew": slew, "input_set": inputs["set"],
+        ctx.update({"nav": nav, "head_rule": head_rule, "slew": slew, "input_set": inputs.set,
                     "task_json_py": repr(json.dumps(task, sort_keys=True))})
         constants.update(ctrl)
         phases = [i * g["delta_rad"] for i in range(contract.NUM_JOINTS)]

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import subprocess
 import sys
 from pathlib import Path
 
@@ -25,6 +24,7 @@ from snakeneat.bench import mcu as bench_mcu
 from snakeneat.genome_io import controller_size, load_controller, write_atomic
 from snakeneat.hil_sim import cli as sil_cli
 from snakeneat.hil_sim import pil
+from snakeneat.hil_sim.transport import build_host_firmware
 from snakeneat.task import START_JITTER
 from snakeneat.train.sim import episode as episode_mod
 from snakeneat.train.sim.episode import jittered_start
@@ -44,14 +44,7 @@ def export_and_build(model: Path, work: Path, log=print) -> tuple[Path, Path]:
     if export_main([str(model), "--fold-affine", "-o", str(ctrl / "controller.c")]) != 0:
         raise RuntimeError(f"snake-export {model} failed")
     log(f"2. build the host firmware from it (make -C firmware host CTRL={ctrl} BUILD={build})")
-    _make("host", f"CTRL={ctrl}", f"BUILD={build}")
-    return ctrl, build / "host" / "snake_ctrl"
-
-
-def _make(*targets: str) -> None:
-    r = subprocess.run(["make", "-C", str(ROOT / "firmware"), *targets], capture_output=True, text=True)
-    if r.returncode:
-        raise RuntimeError(f"make -C firmware {' '.join(targets)} failed:\n{r.stdout[-2000:]}{r.stderr[-2000:]}")
+    return ctrl, build_host_firmware(ctrl, build)
 
 
 def run(model: Path, out: Path, log=print) -> dict:

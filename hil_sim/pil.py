@@ -22,10 +22,8 @@ from pathlib import Path
 
 import can
 
-from snakeneat.hil_sim.transport import Link, TransportError
+from snakeneat.hil_sim.transport import FIRMWARE, Link, TransportError, make_firmware
 
-ROOT = Path(__file__).resolve().parents[1]
-FIRMWARE = ROOT / "firmware"
 DEFAULT_IMAGE = Path("firmware/build/mcu/snake_pil.elf")  # as snake-sil's host default, from the project root
 PACKAGES = "apt-get install gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm"
 SLCAN_VERSION = (10, 13)  # what the image answers to V (slcan.c)
@@ -52,12 +50,7 @@ def build_image(ctrl_dir: Path | None = None, build_dir: Path | None = None) -> 
     """make -C firmware mcu-pil (for another exported controller with ``ctrl_dir``); the ELF."""
     if shutil.which("arm-none-eabi-gcc") is None:
         raise TransportError(f"arm-none-eabi-gcc not found: {PACKAGES}")
-    extra = [f"CTRL={Path(ctrl_dir).resolve()}"] if ctrl_dir else []
-    extra += [f"BUILD={Path(build_dir).resolve()}"] if build_dir else []
-    r = subprocess.run(["make", "-s", "-C", str(FIRMWARE), "mcu-pil", *extra], capture_output=True, text=True)
-    if r.returncode:
-        raise TransportError(f"make -C firmware mcu-pil failed: {(r.stdout + r.stderr).strip().splitlines()[-1]}")
-    return (Path(build_dir).resolve() if build_dir else FIRMWARE / "build") / "mcu" / "snake_pil.elf"
+    return make_firmware("mcu-pil", ctrl_dir, build_dir) / "mcu" / "snake_pil.elf"
 
 
 def image_size(elf: Path) -> dict:

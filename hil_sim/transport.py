@@ -22,13 +22,22 @@ class TransportError(RuntimeError):
 FIRMWARE = Path(__file__).resolve().parents[1] / "firmware"
 
 
-def build_host_firmware() -> Path:
-    """make -C firmware host: the host build of firmware/generated, brought up to date (a
-    binary left from an earlier export would run another controller); the binary."""
-    r = subprocess.run(["make", "-s", "-C", str(FIRMWARE), "host"], capture_output=True, text=True)
+def make_firmware(target: str, ctrl_dir: Path | None = None, build_dir: Path | None = None) -> Path:
+    """make -C firmware TARGET (for another exported controller with ``ctrl_dir``, into
+    ``build_dir``); the build folder. One line of make's output on failure."""
+    extra = [f"CTRL={Path(ctrl_dir).resolve()}"] if ctrl_dir else []
+    extra += [f"BUILD={Path(build_dir).resolve()}"] if build_dir else []
+    r = subprocess.run(["make", "-s", "-C", str(FIRMWARE), target, *extra], capture_output=True, text=True)
     if r.returncode:
-        raise TransportError(f"make -C firmware host failed: {(r.stdout + r.stderr).strip().splitlines()[-1]}")
-    return FIRMWARE / "build" / "host" / "snake_ctrl"
+        raise TransportError(f"make -C firmware {target} failed: {(r.stdout + r.stderr).strip().splitlines()[-1]}")
+    return Path(build_dir).resolve() if build_dir else FIRMWARE / "build"
+
+
+def build_host_firmware(ctrl_dir: Path | None = None, build_dir: Path | None = None) -> Path:
+    """make -C firmware host: the host build (of firmware/generated unless ``ctrl_dir``),
+    brought up to date (a binary left from an earlier export would run another controller);
+    the binary."""
+    return make_firmware("host", ctrl_dir, build_dir) / "host" / "snake_ctrl"
 
 
 @dataclasses.dataclass
