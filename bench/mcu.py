@@ -34,7 +34,7 @@ def qemu_args() -> list[str]:
 
 # what the controller's own flash and RAM are made of, by symbol name
 GROUPS = {
-    "network": re.compile(r"^snake_(net_eval|nodes|source|weight|output_index|activate|aggregate|a|c|expf|tanhf|sinf|logf|pow2)$"),
+    "network": re.compile(r"^snake_(net_eval|nodes|source|weight|output_index|activate|aggregate|weighted_sum|dot|copy_quads|v|zero|a|c|expf|tanhf|sinf|logf|pow2)$"),
     "gait": re.compile(r"^snake_(ctrl_\w+|joint_phase)$"),
     "core": re.compile(r"^snake_(app_\w+|on_\w+|send\w*|fault_tick|result_\w+|straight|sat8)$"),
     "codec": re.compile(r"^snake_bus_\w+$"),

@@ -91,19 +91,23 @@ def generate(plan: NetPlan, *, c_name: str, header_name: str, twin_name: str, pr
     acts = [a for a in ACTIVATIONS if any(n.activation == a for n in plan.nodes)] or ["identity"]
     aggs = [a for a in AGGREGATIONS if any(n.aggregation == a for n in plan.nodes)] or ["sum"]
     math_needed = _math_needed(plan, net_only) if not folded else ({"exp", "tanh", "sin"} if not net_only else set())
-    first = 0
-    nodes = []
+    # the C's connection slots: each node's connections, padded to a multiple of four with
+    # zero weights on a zero source (controller.c.j2, snake_dot)
+    nodes, sources, weights = [], [], []
+    conn_first = 0
     for n in plan.nodes:
+        quads = -(-len(n.sources) // 4)
+        pad = 4 * quads - len(n.sources)
         nodes.append({
             "key": n.key, "activation": n.activation, "aggregation": n.aggregation,
             "act_index": acts.index(n.activation), "agg_index": aggs.index(n.aggregation),
             "bias": c_float(n.bias), "response": c_float(n.response),
             "bias_py": py_float(n.bias), "response_py": py_float(n.response),
-            "first": first, "count": len(n.sources),
+            "first": len(sources), "count": len(n.sources), "quads": quads, "conn_first": conn_first,
         })
-        first += len(n.sources)
-    sources = [str(s) + "u" for n in plan.nodes for s in n.sources]
-    weights = [w for n in plan.nodes for w in n.weights]
+        conn_first += len(n.sources)
+        sources += [f"&snake_v[{s}]" for s in n.sources] + ["&snake_zero"] * pad
+        weights += [c_float(w) for w in n.weights] + [c_float(0.0)] * pad
     guard = "SNAKE_" + "".join(ch if ch.isalnum() else "_" for ch in header_name.upper())
     ctx = {
         "version": __version__, "c_name": c_name, "header_name": header_name, "twin_name": twin_name,
@@ -112,9 +116,9 @@ def generate(plan: NetPlan, *, c_name: str, header_name: str, twin_name: str, pr
         "plan": plan, "nodes": nodes, "connections": plan.connections, "net_only": net_only, "folded": folded,
         "activations": acts, "aggregations": aggs, "math": math_needed,
         "act_code": ops.ACT_C, "agg_code": ops.AGG_C, "act_py": ops.ACT_PY, "agg_py": ops.AGG_PY,
-        "sources": _rows(sources, 12), "weights": _rows([c_float(w) for w in weights], 6),
+        "slots": len(sources), "sources": _rows(sources, 8), "weights": _rows(weights, 6),
         "sources_py": _rows([str(s) for n in plan.nodes for s in n.sources], 16),
-        "weights_py": _rows([py_float(w) for w in weights], 8),
+        "weights_py": _rows([py_float(w) for n in plan.nodes for w in n.weights], 8),
         "output_index": ", ".join(str(i) for i in plan.outputs),
         "agg_needs_x": any(a in aggs for a in ("max", "min", "maxabs", "median")),
         "agg_needs_loop": any(a not in ops.AGG_WEIGHTED_SUM for a in aggs),

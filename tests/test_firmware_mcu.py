@@ -79,3 +79,40 @@ def test_peer_table_measures_emlearn_on_the_same_qemu():
     assert emlearn["ours"]["instructions_per_connection"] <= 4.0
     assert emlearn["ratio_peer_over_ours_instructions"] > 1.0
     assert onnx2c["name"] == "onnx2c" and (onnx2c["available"] or "not in" in onnx2c["why"])
+
+
+@needs_arm
+def test_table_form_of_a_paper_size_network_is_bit_exact_at_4_per_connection():
+    """issue 14: models/paper in the table-driven form (1,216 connections over 27 nodes, each
+    node's list padded to a multiple of four) runs the assembly kernel on the target: the
+    twin's bits on every parity vector, at most 4 instructions a connection (a hard bound:
+    instruction counts are deterministic)."""
+    from snakeneat.bench import mcu
+    got = mcu.measure(ROOT / "models" / "paper" / "best.pkl", fold=False, log=lambda s: None)
+    assert got["parity_exit_code"] == 0 and got["parity"] == "parity: 48 of 48 steps bit-exact", got["parity"]
+    assert got["connections_evaluated"] == 1216
+    assert got["instructions_per_connection"] <= 4.0, got["instructions"]
+
+
+@needs_arm
+def test_every_activation_and_aggregation_on_the_target(tmp_path):
+    """A controller whose genome carries every activation and aggregation, table form, on the
+    M4F: the kernel's padding next to the loops of max, min, product, median and the rest."""
+    from exporting import config_file, export, genomes, save
+    from snakeneat.bench import mcu
+    from snakeneat.export.plan import ACTIVATIONS, AGGREGATIONS, build_plan
+    from snakeneat.neat_config import load_neat_config
+    ini = config_file(tmp_path, everything=True)
+    cfg = load_neat_config(ini, controller_shape=False)
+    seen_acts, seen_aggs = set(), set()
+    for k, g in enumerate(genomes(cfg, seed=5, count=3, every_function=True)):
+        plan = build_plan(g, cfg)
+        seen_acts |= {n.activation for n in plan.nodes}
+        seen_aggs |= {n.aggregation for n in plan.nodes}
+        code, c = export(tmp_path, save(tmp_path, g, ini, f"g{k}.pkl"), out_dir=f"o{k}")
+        assert code == 0
+        mcu.build(c.parent, tmp_path / f"b{k}")
+        r = subprocess.run(["qemu-system-arm", *mcu.qemu_args(), "-kernel", str(tmp_path / f"b{k}" / "mcu" / "snake_mcu.elf")],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0 and "parity: 48 of 48 steps bit-exact" in r.stdout, (k, r.stdout[-400:])
+    assert seen_acts == set(ACTIVATIONS) and seen_aggs == set(AGGREGATIONS)
