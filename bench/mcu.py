@@ -138,8 +138,17 @@ def measure(model: Path, fold: bool, log=print) -> dict:
     return result
 
 
+# The paper-size network (1,216 connections over 27 nodes): where the table form's cost a
+# connection is the kernel's, not the nodes' own work (models/nav has 29 connections).
+TABLE_REFERENCE = ROOT / "models" / "paper" / "best.pkl"
+
+
 def run(model: Path, log=print) -> dict:
     require_tools()
     log(f"Cortex-M4F (QEMU mps2-an386), {model}: instructions, not cycles (QEMU has no cycle model)")
-    return {"benchmark": "mcu", "model": str(model), "unit": "instructions (QEMU -singlestep), not cycles",
-            "table": measure(model, fold=False, log=log), "fold_affine": measure(model, fold=True, log=log)}
+    out = {"benchmark": "mcu", "model": str(model), "unit": "instructions (QEMU -singlestep), not cycles",
+           "table": measure(model, fold=False, log=log), "fold_affine": measure(model, fold=True, log=log)}
+    if model.resolve() != TABLE_REFERENCE.resolve():
+        log(f"the table form on the paper-size network, {TABLE_REFERENCE.relative_to(ROOT)}:")
+        out["table_paper_size"] = {"model": str(TABLE_REFERENCE.relative_to(ROOT)), **measure(TABLE_REFERENCE, fold=False, log=log)}
+    return out

@@ -82,13 +82,13 @@ def test_peer_table_measures_emlearn_on_the_same_qemu():
 
 
 @needs_arm
-def test_table_form_of_a_paper_size_network_is_bit_exact_at_4_per_connection():
+def test_table_form_of_a_paper_size_network_is_bit_exact_at_4_per_connection(measured):
     """issue 14: models/paper in the table-driven form (1,216 connections over 27 nodes, each
-    node's list padded to a multiple of four) runs the assembly kernel on the target: the
-    twin's bits on every parity vector, at most 4 instructions a connection (a hard bound:
-    instruction counts are deterministic)."""
-    from snakeneat.bench import mcu
-    got = mcu.measure(ROOT / "models" / "paper" / "best.pkl", fold=False, log=lambda s: None)
+    node's list padded to a multiple of four), as snake-bench mcu measures it beside the
+    shipped controller, runs the assembly kernel on the target: the twin's bits on every
+    parity vector, at most 4 instructions a connection (a hard bound: instruction counts are
+    deterministic)."""
+    got = measured["table_paper_size"]
     assert got["parity_exit_code"] == 0 and got["parity"] == "parity: 48 of 48 steps bit-exact", got["parity"]
     assert got["connections_evaluated"] == 1216
     assert got["instructions_per_connection"] <= 4.0, got["instructions"]
