@@ -247,7 +247,7 @@ def test_nav_training_is_deterministic_and_keeps_each_generations_best(tmp_path)
 
 
 def test_cma_learner_resumes_exactly(tmp_path):
-    args = ["--popsize", "4", "--starts", "1", "--workers", "1", "--task", str(_nav_small(tmp_path))]
+    args = ["--popsize", "4", "--starts", "1", "--workers", "1", "--score", "clean", "--task", str(_nav_small(tmp_path))]
     whole = run_cli("snake-train", "cma", "--out", str(tmp_path / "whole"), "--generations", "2", *args)
     assert whole.returncode == 0, whole.stderr
     part = run_cli("snake-train", "cma", "--out", str(tmp_path / "part"), "--generations", "1", *args)

@@ -6,7 +6,7 @@ goes through the same export, C, twin and firmware path as a NEAT-trained one. C
 its weights and the two output biases (56 numbers for the nav set). Each candidate is scored
 by the same evaluation as ``snake-train`` (``evaluate.evaluate``, with the same TrainRule:
 resampled jittered starts, random layouts and noise keyed by the generation, ``--score
-goal``). The distribution mean of each generation is the run's controller (``best.pkl``:
+goal`` or ``clean``). The distribution mean of each generation is the run's controller (``best.pkl``:
 the mean, not the luckiest candidate, as measured in NOTES.md), and
 ``generations/NNNN.json`` keeps every generation's mean for a selection on held-out seeds.
 
@@ -89,8 +89,11 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--starts", type=int, default=3, help="jittered starts per layout and candidate (default: 3)")
     ap.add_argument("--train-layouts", type=int, default=0, help="random layouts per generation (default: 0)")
     ap.add_argument("--range-noise-mm", type=float, default=0.0)
+    ap.add_argument("--score", choices=("goal", "clean"), default="goal",
+                    help="per-episode score, as snake-train's: 'goal' (default) or 'clean', where the goal is "
+                         "worth 1 + 1 / (1 + collisions) and --collision-penalty is not used")
     ap.add_argument("--collision-penalty", type=float, default=0.05,
-                    help="subtracted per collision from an episode's goal score (default: 0.05, as NOTES.md's spike)")
+                    help="--score goal: subtracted per collision (default: 0.05, as NOTES.md's spike)")
     ap.add_argument("--init-from", type=Path, default=None, metavar="GENOME",
                     help="start the distribution mean at this affine genome's folded weights (best.pkl or a "
                          "generations/NNNN.json of snake-train): CMA-ES tuning the weights of a topology NEAT found")
@@ -111,7 +114,7 @@ def main(argv: list[str]) -> int:
         neat_text = Path(args.config).read_text()
         arenas = arena_mod.parse_arena_list(args.arena)
         rule = TrainRule(args.starts, resample=True, nominal=False, gate=False, jitter=parse_jitter(args.jitter),
-                         score="goal", layouts=args.train_layouts, range_noise_mm=args.range_noise_mm,
+                         score=args.score, layouts=args.train_layouts, range_noise_mm=args.range_noise_mm,
                          collision_penalty=args.collision_penalty, episode_offset=args.episode_offset)
         x0, run_info = (initial_mean(args.init_from, neat_config) if args.init_from
                         else (np.eye(1, 2 * (task.num_inputs + 1), task.num_inputs)[0] * args.omega_bias, {}))
