@@ -16,7 +16,7 @@ def test_counter_merges_touches_closer_than_separation():
     pattern = [1, 1, 0, 1, 0, 0, 1] + [0] * 14 + [1, 0, 1]  # one brush, 14 steps clear, another
     events = [c.update((k + 1) * dt, {("cylinder", 3)} if hit else set(), k * dt) for k, hit in enumerate(pattern)]
     assert c.count == 2
-    assert events[0] == 1 and events[21] == 1 and sum(events) == 2
+    assert events[0] == [("cylinder", 3)] and events[21] == [("cylinder", 3)] and sum(map(len, events)) == 2
 
 
 def test_counter_keeps_obstacles_apart():
@@ -30,7 +30,7 @@ def _drive(layout, task, steps=100):
     world = World(layout, task)
     gait = Serpenoid(task.gait, world.robot.num_joints, task.physics.control_period_s)
     counter = CollisionCounter(task.collision.separation_s)
-    frames, onsets, prev, t_prev, links, heads = 0, 0, False, 0.0, [], []
+    frames, onsets, prev, t_prev, links, heads, began = 0, 0, False, 0.0, [], [], []
     for _ in range(steps):
         state = world.apply_servo_counts(contract.servo_counts(gait.step(2.5, 0.0)))
         links.append(state.link_xy)
@@ -39,9 +39,10 @@ def _drive(layout, task, steps=100):
         frames += touch
         onsets += touch and not prev
         prev = touch
-        counter.update(world.t_s, state.touched, t_prev)
+        began += [state.touched_by[key] for key in counter.update(world.t_s, state.touched, t_prev)]
         t_prev = world.t_s
     world.close()
+    _drive.began = began  # the segment that began each event (0 = head)
     return frames, onsets, counter.count, np.array(links), np.array(heads)
 
 
@@ -56,6 +57,7 @@ def test_scripted_brush_counts_once(paper, task):
     frames, onsets, events, *_ = _drive(brush, task)
     assert frames >= 5 and onsets >= 2, (frames, onsets)  # the body touches, leaves, touches again
     assert events == 1
+    assert _drive.began[0] in range(contract.NUM_JOINTS + 1)  # a segment of the body: 0 (head) to 8 (tail)
 
 
 def test_scripted_crash_counts(paper, task):
@@ -67,3 +69,4 @@ def test_scripted_crash_counts(paper, task):
     frames, _onsets, events, *_ = _drive(crash, task, steps=100)
     assert frames >= 3
     assert 1 <= events <= 2
+    assert _drive.began[0] == 0  # the head ran into it

@@ -47,6 +47,15 @@ def test_parallel_equals_serial():
     assert {r["condition"] for r in rows} == {c.name for c in protocol.CONDITIONS}
     for r in rows:
         assert r["success"] + r["collision_failures"] + r["timeouts"] == r["episodes"]
+        # every collision event is put down to the head, the tail or a segment between
+        runs = [e for e in serial if e["controller"] == specs.index(r["controller"])
+                and protocol.CONDITIONS[e["condition"]].name == r["condition"]]
+        assert sum(r["collisions_begin"].values()) == sum(e["collisions"] for e in runs)
+    assert sum(r["collisions_begin"]["head"] for r in rows if r["controller"] == "straight") > 0  # it drives into the first row
+
+
+def test_body_parts():
+    assert protocol.body_parts([0, 0, 3, 8, 8, 8]) == {"head": 2, "body": 1, "tail": 3}
 
 
 def test_representative_runs_are_the_median_success_and_a_typical_failure():

@@ -3,7 +3,8 @@
 ``snake-eval protocol CONTROLLER... [--seeds report|select]`` runs each controller on the
 same episodes of six conditions and reports, per condition, the success rate with its
 Wilson 95% interval, failures by collision and by timeout, the share of collision-free
-runs, and mean collisions and steps of the successful runs and of all runs:
+runs, mean collisions and steps of the successful runs and of all runs, and which part of
+the body began each collision (the head, the tail or a segment between):
 
 | condition | arena | start jitter | sensing |
 | --- | --- | --- | --- |
@@ -30,6 +31,7 @@ import dataclasses
 import multiprocessing as mp
 import statistics
 
+from snakeneat import contract
 from snakeneat.task import START_JITTER
 from snakeneat.train import seeds
 from snakeneat.train.controllers import load
@@ -119,7 +121,7 @@ def _run(ep: Episode) -> dict:
     m, _ = run_episode(env, ctrl, seed=ep.seed, start_offset=jittered_start(ep.seed, cond.jitter))
     return {"controller": ep.controller, "condition": ep.condition, "index": ep.index, "seed": ep.seed, "arena": ep.arena,
             "reached_goal": m["reached_goal"], "failure": episode_mod.failure(m, task.episode.max_collisions), "steps": m["steps"], "collisions": m["collisions"],
-            "final_distance_m": m["final_distance_m"]}
+            "collision_segments": m["collision_segments"], "final_distance_m": m["final_distance_m"]}
 
 
 def run(specs: list[str], starts: int, layouts: int, which: str = "report", workers: int = 1, progress=None) -> list[dict]:
@@ -170,26 +172,41 @@ def summarise(results: list[dict], specs: list[str]) -> list[dict]:
                 "steps_mean_success": statistics.fmean(r["steps"] for r in ok) if ok else None,
                 "collisions_mean_all": statistics.fmean(r["collisions"] for r in rs),
                 "steps_mean_all": statistics.fmean(r["steps"] for r in rs),
+                "collisions_begin": body_parts([seg for r in rs for seg in r.get("collision_segments", [])]),
             })
     return rows
+
+
+TAIL_SEGMENT = contract.NUM_JOINTS  # the body's segments: 0 (the head) to NUM_JOINTS (the tail)
+
+
+def body_parts(segments: list[int]) -> dict:
+    """Collision events by the part of the body that began them: the head, the tail, the rest."""
+    return {"head": sum(s == 0 for s in segments), "body": sum(0 < s < TAIL_SEGMENT for s in segments),
+            "tail": sum(s == TAIL_SEGMENT for s in segments)}
 
 
 def _f(v, fmt):
     return "-" if v is None else format(v, fmt)
 
 
+def _parts(p: dict) -> str:
+    n = p["head"] + p["body"] + p["tail"]
+    return " / ".join(f"{p[k]}" + (f" ({100 * p[k] / n:.0f}%)" if n else "") for k in ("head", "body", "tail"))
+
+
 def table(rows: list[dict], command: str, which: str) -> str:
     lines = [f"Made by `{command}` (seeds: {which} range, train/seeds.py).", "",
              "| controller | condition | success (95% interval) | collision failures | timeouts | collision-free "
-             "successes | collisions: successes / all | steps: successes / all |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+             "successes | collisions: successes / all | collisions begun by head / body / tail | steps: successes / all |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         lo, hi = r["wilson95"]
         lines.append(
             f"| {r['controller']} | {r['condition']}: {r['what']} | {r['success']}/{r['episodes']} = "
             f"{100 * r['success_rate']:.1f}% ({100 * lo:.1f}-{100 * hi:.1f}%) | {r['collision_failures']} | {r['timeouts']} | "
             f"{r['collision_free']} | {_f(r['collisions_mean_success'], '.2f')} / {r['collisions_mean_all']:.2f} | "
-            f"{_f(r['steps_mean_success'], '.0f')} / {r['steps_mean_all']:.0f} |")
+            f"{_parts(r['collisions_begin'])} | {_f(r['steps_mean_success'], '.0f')} / {r['steps_mean_all']:.0f} |")
     return "\n".join(lines) + "\n"
 
 

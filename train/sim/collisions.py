@@ -22,14 +22,15 @@ class CollisionCounter:
         self.count = 0
         self._last_contact_s.clear()
 
-    def update(self, t_s: float, touching: Iterable[Hashable], previous_t_s: float) -> int:
-        """Record the obstacles touched during the step (previous_t_s, t_s]; return new events."""
-        new = 0
+    def update(self, t_s: float, touching: Iterable[Hashable], previous_t_s: float) -> list:
+        """Record the obstacles touched during the step (previous_t_s, t_s]; return those whose
+        contact is a new event."""
+        new = []
         for key in touching:
             last = self._last_contact_s.get(key)
             # an obstacle touched during the previous step is still the same contact
             if last is None or previous_t_s - last >= self.separation_s:
-                new += 1
+                new.append(key)
             self._last_contact_s[key] = t_s
-        self.count += new
+        self.count += len(new)
         return new

@@ -147,6 +147,7 @@ class SnakeEnv(gym.Env):
                                        self.task.lidar.mount_height_m, self.world.snake)
         self._layer = self._layer_module.Controller(net=lambda x: (0.0, 0.0))  # its gait; the network is the caller's
         self.collisions.reset()
+        self.collision_segments: list[int] = []  # per collision event, the segment that began it (0 = head)
         self.steps = 0
         self.fitness = 0.0
         self._y_history: list[float] = [self.state.centroid_xy[1]]
@@ -167,7 +168,9 @@ class SnakeEnv(gym.Env):
         t_prev = self.world.t_s
         self.state = self.world.apply_servo_counts(counts)
         self.steps += 1
-        new_events = self.collisions.update(self.world.t_s, self.state.touched, t_prev)
+        new = self.collisions.update(self.world.t_s, self.state.touched, t_prev)
+        self.collision_segments += [self.state.touched_by[key] for key in new]
+        new_events = len(new)
         gy = self.layout.goal[1]
         terms = step_terms(self.task.fitness, gy - prev.centroid_xy[1], gy - self.state.centroid_xy[1],
                            self.state.head_xy[0], new_events > 0)

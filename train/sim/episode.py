@@ -85,6 +85,7 @@ def episode_metrics(env: SnakeEnv, name: str, info: dict | None, path_m: float) 
         "sim_time_s": env.steps * ph.control_period_s,
         "routing_time_10ms_s": env.steps * ph.routing_step_s,
         "collisions": env.collisions.count,
+        "collision_segments": list(env.collision_segments),
         "fitness": env.fitness,
         "final_distance_m": env.goal_distance_m(),
         "path_length_m": path_m,

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 
 import numpy as np
 import pybullet as p
@@ -35,6 +36,7 @@ class BodyState:
     heading_rad: float  # body heading about the goal axis (+y), anticlockwise positive
     link_xy: np.ndarray  # (num_links, 2), head first
     touched: frozenset  # obstacle keys in contact during the step
+    touched_by: dict = dataclasses.field(default_factory=dict)  # key -> the segment nearest the head that touched it (0 = head)
 
 
 def body_heading(link_xy) -> float:
@@ -108,6 +110,11 @@ class World:
         names = {p.getJointInfo(self.snake, j, physicsClientId=c)[1].decode(): j
                  for j in range(p.getNumJoints(self.snake, physicsClientId=c))}
         self.joints = [names[f"joint{i}"] for i in range(self.robot.num_joints)]
+        # PyBullet link index -> body segment (0 = head, the base; a wheel counts as its segment's)
+        self.segment_of = {-1: 0}
+        for j in range(p.getNumJoints(self.snake, physicsClientId=c)):
+            link_name = p.getJointInfo(self.snake, j, physicsClientId=c)[12].decode()
+            self.segment_of[j] = int(re.match(r"(?:link|wheel)(\d+)", link_name).group(1))
         if self.robot.wheel_model == "friction":
             r = self.robot.rolling_friction_ratio
             for link in [-1] + self.joints:
@@ -178,17 +185,18 @@ class World:
             p.setJointMotorControl2(self.snake, j, p.POSITION_CONTROL, targetPosition=target, positionGain=kp,
                                     force=self.robot.joint_torque_limit_nm,
                                     maxVelocity=self.robot.joint_speed_limit_rad_s, physicsClientId=c)
-        touched = set()
+        touched: dict = {}
         for _ in range(self.task.physics.substeps):
             p.stepSimulation(physicsClientId=c)
             for cp in p.getContactPoints(bodyA=self.snake, physicsClientId=c):
                 key = self.obstacle_keys.get(cp[2])
                 if key is not None:
-                    touched.add(key)
+                    seg = self.segment_of[cp[3]]
+                    touched[key] = min(seg, touched.get(key, seg))
         self.t_s += self.task.physics.control_period_s
-        return self._state(frozenset(touched))
+        return self._state(frozenset(touched), touched)
 
-    def _state(self, touched: frozenset) -> BodyState:
+    def _state(self, touched: frozenset, touched_by: dict | None = None) -> BodyState:
         c = self.client
         pos, orn = p.getBasePositionAndOrientation(self.snake, physicsClientId=c)
         links = p.getLinkStates(self.snake, self.joints, physicsClientId=c)
@@ -196,7 +204,7 @@ class World:
         n = len(pts)
         centroid = (sum(q[0] for q in pts) / n, sum(q[1] for q in pts) / n)
         yaw = p.getEulerFromQuaternion(orn)[2]
-        return BodyState((pos[0], pos[1]), yaw, centroid, body_heading(pts), np.array(pts), touched)
+        return BodyState((pos[0], pos[1]), yaw, centroid, body_heading(pts), np.array(pts), touched, touched_by or {})
 
     def render(self, width: int = 480, height: int = 360) -> "np.ndarray":
         """An off-screen RGB image (TinyRenderer) from above and behind the snake's head."""
