@@ -120,6 +120,7 @@ def main(argv: list[str]) -> int:
                         else (np.eye(1, 2 * (task.num_inputs + 1), task.num_inputs)[0] * args.omega_bias, {}))
     except (ValueError, OSError) as e:  # GenomeFileError and ExportError are ValueErrors
         return fail("snake-train cma", str(e))
+    provenance()  # the code this process runs, before a commit made while it trains
     n_in = task.num_inputs
     out = args.out
     out.mkdir(parents=True, exist_ok=True)

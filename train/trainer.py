@@ -120,6 +120,7 @@ def train(*, neat_config: neat.Config, neat_config_text: str, task, arena_spec: 
           init_from=None, run_info: dict | None = None, accumulate: bool = False,
           log=lambda s: print(s, file=sys.stderr, flush=True)) -> RunState:
     """Evolve; ``init_from`` (a genome) seeds generation 0 of a new run, ``run_info`` goes into run.json."""
+    provenance()  # the commit and packages as this process starts: the code it runs, not what the tree holds later
     out_dir.mkdir(parents=True, exist_ok=True)
     if resume and (out_dir / CHECKPOINT).is_file():
         state = load_checkpoint(out_dir)
@@ -253,7 +254,8 @@ def _write_outputs(state: RunState, neat_config_text, task, arena_spec, seed, co
 def provenance() -> dict:
     """What run.json records of where a run came from: the git commit of the code (and whether
     the tree had uncommitted changes) and a lock of every installed package, as they were
-    when the run (this process) began writing its outputs."""
+    the first time a process asked: train() and snake-train cma ask before their first
+    generation, so a commit made while a run trains is not recorded as the run's code."""
     import subprocess
     from importlib.metadata import distributions
 
