@@ -1,12 +1,12 @@
 /*
  * controller.c: exported by snake-export 0.1.0; do not edit, re-export.
- * genome sha256 6dd39a0bea2e027ce0c81b9f835762a283607a7f9bc1607ed1d7f5b9c42c60e9 (key 235, 4 nodes, 29 connections)
+ * genome sha256 997ab5feb1c3d57e4e029cace011fe0446fd34307c4000c92302bdd85bd32694 (key 250, 6 nodes, 30 connections)
  * NEAT config sha256 913ba39355bf17556b482d7e0f9410cf240195c261363b271f705b81b0929e9b
  * task config sha256 ed7400123985574779cf4cb520e0a0f39313574c54a08000a96895b7f5f8d081
  * tool snake-export 0.1.0
  * command snake-export ../models/nav/best.pkl --fold-affine -o generated/controller.c
  *
- * Network: 27 inputs, 2 outputs, 4 nodes, 29 connections, folded to y = A x + c.
+ * Network: 27 inputs, 2 outputs, 6 nodes, 30 connections, folded to y = A x + c.
  * Evaluation is the folded affine form: the genome is affine (identity nodes, sum
  * aggregation), so its nodes compose into one 2 x 27 matrix and an offset, evaluated
  * as running float32 sums from the offset, in input order.
@@ -115,36 +115,36 @@ static float snake_sinf(float x)
  * by input (row i: the weights of input i to each output), so one load of an input serves
  * every output. */
 static const float snake_a[SNAKE_NET_INPUTS][SNAKE_NET_OUTPUTS] = {
-    { -0.63897419f, 0.0f }, /* input 0 */
-    { 0.0f, 1.29205203f }, /* input 1 */
+    { -1.34520793f, 0.248522952f }, /* input 0 */
+    { 0.0f, 0.907717586f }, /* input 1 */
     { 0.0f, 0.0f }, /* input 2 */
-    { 0.114170171f, 0.737840474f }, /* input 3 */
+    { 0.424044609f, 0.890366912f }, /* input 3 */
     { 0.0f, 0.0f }, /* input 4 */
-    { 0.52843231f, 2.08611465f }, /* input 5 */
-    { -0.675929606f, 0.0f }, /* input 6 */
-    { -1.22959387f, 0.939438403f }, /* input 7 */
-    { 1.14702547f, 0.0f }, /* input 8 */
+    { 0.298069894f, 1.87171829f }, /* input 5 */
+    { 0.0f, 0.0f }, /* input 6 */
+    { -0.931333363f, 1.34913754f }, /* input 7 */
+    { 0.0f, 0.391846299f }, /* input 8 */
     { 0.0f, 0.0f }, /* input 9 */
-    { 0.13248454f, 0.0f }, /* input 10 */
-    { 0.0f, 1.11970305f }, /* input 11 */
-    { 0.0668011382f, 0.0f }, /* input 12 */
-    { 0.343376994f, 0.0663818642f }, /* input 13 */
-    { 0.0f, -0.617417574f }, /* input 14 */
-    { 0.0f, 0.0f }, /* input 15 */
-    { -1.59251368f, -0.537118375f }, /* input 16 */
+    { 0.730716884f, 0.0f }, /* input 10 */
+    { 0.0f, 1.43714964f }, /* input 11 */
+    { 0.0f, 0.0f }, /* input 12 */
+    { -0.252804577f, -0.165224016f }, /* input 13 */
+    { 0.0f, -1.19620001f }, /* input 14 */
+    { 0.0f, -0.107873835f }, /* input 15 */
+    { -0.423661292f, -0.090250507f }, /* input 16 */
     { 0.0f, 0.0f }, /* input 17 */
-    { 0.112709157f, -1.20045376f }, /* input 18 */
-    { -2.0615778f, -0.774414659f }, /* input 19 */
-    { 0.0f, 0.0f }, /* input 20 */
-    { 0.809456229f, 0.0f }, /* input 21 */
-    { 0.0f, -1.41088533f }, /* input 22 */
+    { 0.0f, -0.692766726f }, /* input 18 */
+    { -1.15973341f, -1.10755467f }, /* input 19 */
+    { 0.0f, -0.17570056f }, /* input 20 */
+    { 0.0f, 0.0f }, /* input 21 */
+    { 0.0f, -0.548161328f }, /* input 22 */
     { 0.0f, 0.0f }, /* input 23 */
-    { 0.0f, -1.84997129f }, /* input 24 */
-    { -0.543691456f, 0.0f }, /* input 25 */
-    { 0.0641621053f, 0.0f }, /* input 26 */
+    { 0.0f, -1.75948536f }, /* input 24 */
+    { -0.82755518f, 0.0f }, /* input 25 */
+    { -0.272584349f, 0.0f }, /* input 26 */
 };
 
-static const float snake_c[SNAKE_NET_OUTPUTS] = { 3.61072564f, -0.447418749f };
+static const float snake_c[SNAKE_NET_OUTPUTS] = { 3.75714612f, -0.992706954f };
 
 /* Each output is a running float32 sum from its offset, in input order (the twin's order);
  * the outputs' sums advance together, eight inputs a pass, the last 3 written out. */
