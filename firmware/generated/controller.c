@@ -1,6 +1,6 @@
 /*
  * controller.c: exported by snake-export 0.1.0; do not edit, re-export.
- * genome sha256 997ab5feb1c3d57e4e029cace011fe0446fd34307c4000c92302bdd85bd32694 (key 250, 6 nodes, 30 connections)
+ * genome sha256 459ea7e4472f6cbe823db59135ac9ccbbc44ea4966baecb92e206c90e2480fc9 (key 415, 6 nodes, 30 connections)
  * NEAT config sha256 913ba39355bf17556b482d7e0f9410cf240195c261363b271f705b81b0929e9b
  * task config sha256 ed7400123985574779cf4cb520e0a0f39313574c54a08000a96895b7f5f8d081
  * tool snake-export 0.1.0
@@ -115,36 +115,36 @@ static float snake_sinf(float x)
  * by input (row i: the weights of input i to each output), so one load of an input serves
  * every output. */
 static const float snake_a[SNAKE_NET_INPUTS][SNAKE_NET_OUTPUTS] = {
-    { -1.34520793f, 0.248522952f }, /* input 0 */
-    { 0.0f, 0.907717586f }, /* input 1 */
+    { -0.00244048703f, -0.00961837452f }, /* input 0 */
+    { 0.0f, 0.657545865f }, /* input 1 */
     { 0.0f, 0.0f }, /* input 2 */
-    { 0.424044609f, 0.890366912f }, /* input 3 */
+    { 0.274136364f, 0.56828469f }, /* input 3 */
     { 0.0f, 0.0f }, /* input 4 */
-    { 0.298069894f, 1.87171829f }, /* input 5 */
+    { -0.137705356f, 0.849149227f }, /* input 5 */
     { 0.0f, 0.0f }, /* input 6 */
-    { -0.931333363f, 1.34913754f }, /* input 7 */
-    { 0.0f, 0.391846299f }, /* input 8 */
+    { -0.505881369f, 1.23171735f }, /* input 7 */
+    { 0.0f, 0.527823567f }, /* input 8 */
     { 0.0f, 0.0f }, /* input 9 */
-    { 0.730716884f, 0.0f }, /* input 10 */
-    { 0.0f, 1.43714964f }, /* input 11 */
+    { 1.15303552f, 0.190223783f }, /* input 10 */
+    { 0.0f, 0.725066125f }, /* input 11 */
     { 0.0f, 0.0f }, /* input 12 */
-    { -0.252804577f, -0.165224016f }, /* input 13 */
-    { 0.0f, -1.19620001f }, /* input 14 */
-    { 0.0f, -0.107873835f }, /* input 15 */
-    { -0.423661292f, -0.090250507f }, /* input 16 */
+    { 0.0f, -0.399195552f }, /* input 13 */
+    { 0.0f, -0.931268632f }, /* input 14 */
+    { 0.0f, -0.155157924f }, /* input 15 */
+    { 4.07641459f, -0.489511132f }, /* input 16 */
     { 0.0f, 0.0f }, /* input 17 */
-    { 0.0f, -0.692766726f }, /* input 18 */
-    { -1.15973341f, -1.10755467f }, /* input 19 */
-    { 0.0f, -0.17570056f }, /* input 20 */
+    { 0.0f, -0.782515407f }, /* input 18 */
+    { -1.26222217f, -0.423158973f }, /* input 19 */
+    { 0.0f, 0.00677062897f }, /* input 20 */
     { 0.0f, 0.0f }, /* input 21 */
-    { 0.0f, -0.548161328f }, /* input 22 */
+    { 0.0f, -0.742868185f }, /* input 22 */
     { 0.0f, 0.0f }, /* input 23 */
-    { 0.0f, -1.75948536f }, /* input 24 */
-    { -0.82755518f, 0.0f }, /* input 25 */
-    { -0.272584349f, 0.0f }, /* input 26 */
+    { 0.0f, -1.66300523f }, /* input 24 */
+    { -0.0752819926f, 0.0f }, /* input 25 */
+    { 0.0f, 0.0f }, /* input 26 */
 };
 
-static const float snake_c[SNAKE_NET_OUTPUTS] = { 3.75714612f, -0.992706954f };
+static const float snake_c[SNAKE_NET_OUTPUTS] = { 5.11150074f, -0.887279451f };
 
 /* Each output is a running float32 sum from its offset, in input order (the twin's order);
  * the outputs' sums advance together, eight inputs a pass, the last 3 written out. */
