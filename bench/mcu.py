@@ -139,7 +139,7 @@ def measure(model: Path, fold: bool, log=print) -> dict:
 
 
 # The paper-size network (1,216 connections over 27 nodes): where the table form's cost a
-# connection is the kernel's, not the nodes' own work (models/nav has 29 connections).
+# connection is the kernel's, not the nodes' own work (models/nav has 30 connections).
 TABLE_REFERENCE = ROOT / "models" / "paper" / "best.pkl"
 
 

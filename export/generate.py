@@ -145,7 +145,7 @@ def generate(plan: NetPlan, *, c_name: str, header_name: str, twin_name: str, pr
         inputs = resolved.inputs
         nav = inputs.set == "nav"
         # a proximity is 1 - min(mm, range) / range: the LiDAR's range, or a nav sector's
-        prox_mm = resolved.inputs.sector_range_mm if nav else resolved.lidar.max_range_mm
+        prox_mm = inputs.sector_range_mm if nav else resolved.lidar.max_range_mm
         ctrl = {
             "INPUT_SCALE": float(contract.input_scale(prox_mm)), "MAP_A": m["a"], "MAP_B": m["b"], "MAP_TAU": m["tau"],
             "HEADING_LSB": contract.HEADING_LSB_RAD, "HEAD_MAX": math.radians(h["max_deg"]),

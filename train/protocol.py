@@ -172,7 +172,7 @@ def summarise(results: list[dict], specs: list[str]) -> list[dict]:
                 "steps_mean_success": statistics.fmean(r["steps"] for r in ok) if ok else None,
                 "collisions_mean_all": statistics.fmean(r["collisions"] for r in rs),
                 "steps_mean_all": statistics.fmean(r["steps"] for r in rs),
-                "collisions_begin": body_parts([seg for r in rs for seg in r.get("collision_segments", [])]),
+                "collisions_begin": body_parts([seg for r in rs for seg in r["collision_segments"]]),
             })
     return rows
 

@@ -35,8 +35,12 @@ class BodyState:
     centroid_xy: tuple[float, float]
     heading_rad: float  # body heading about the goal axis (+y), anticlockwise positive
     link_xy: np.ndarray  # (num_links, 2), head first
-    touched: frozenset  # obstacle keys in contact during the step
-    touched_by: dict = dataclasses.field(default_factory=dict)  # key -> the segment nearest the head that touched it (0 = head)
+    touched_by: dict  # obstacle key in contact during the step -> the segment nearest the head that touched it (0 = head)
+
+    @property
+    def touched(self):
+        """The obstacle keys in contact during the step."""
+        return self.touched_by.keys()
 
 
 def body_heading(link_xy) -> float:
@@ -124,7 +128,7 @@ class World:
             for j in (j for name, j in names.items() if name.startswith("wheel")):
                 p.setJointMotorControl2(self.snake, j, p.VELOCITY_CONTROL, force=0, physicsClientId=c)
         self.t_s = 0.0
-        return self._state(frozenset())
+        return self._state({})
 
     def _build_obstacles(self) -> None:
         c = self.client
@@ -194,9 +198,9 @@ class World:
                     seg = self.segment_of[cp[3]]
                     touched[key] = min(seg, touched.get(key, seg))
         self.t_s += self.task.physics.control_period_s
-        return self._state(frozenset(touched), touched)
+        return self._state(touched)
 
-    def _state(self, touched: frozenset, touched_by: dict | None = None) -> BodyState:
+    def _state(self, touched_by: dict) -> BodyState:
         c = self.client
         pos, orn = p.getBasePositionAndOrientation(self.snake, physicsClientId=c)
         links = p.getLinkStates(self.snake, self.joints, physicsClientId=c)
@@ -204,7 +208,7 @@ class World:
         n = len(pts)
         centroid = (sum(q[0] for q in pts) / n, sum(q[1] for q in pts) / n)
         yaw = p.getEulerFromQuaternion(orn)[2]
-        return BodyState((pos[0], pos[1]), yaw, centroid, body_heading(pts), np.array(pts), touched, touched_by or {})
+        return BodyState((pos[0], pos[1]), yaw, centroid, body_heading(pts), np.array(pts), touched_by)
 
     def render(self, width: int = 480, height: int = 360) -> "np.ndarray":
         """An off-screen RGB image (TinyRenderer) from above and behind the snake's head."""
