@@ -134,7 +134,7 @@ def run(steps: int = 200, seed: int = 1, repeats: int = 3, log=print) -> dict:
     out["gait"]["speed"] = speeds
     out["gait"]["speed_within_10pct"] = all(abs(r["deviation"]) <= 0.10 for r in speeds)
     turning = []
-    for placement, scale, phi0s in (("head", 1.0, (-1.0, 1.0)), ("all", 1.0, (-0.3, 0.3))):
+    for placement, scale, phi0s in (("head", 1.0, (-1.0, 1.0)), ("all", 1.0, (-0.3, 0.3)), ("travel", 1.0, (-0.3, 0.3))):
         for phi0 in phi0s:
             row = {"offset_joints": placement, "phi0": phi0}
             for label, t in (("240hz", ref240), ("training", training)):

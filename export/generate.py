@@ -162,6 +162,8 @@ def generate(plan: NetPlan, *, c_name: str, header_name: str, twin_name: str, pr
                         "goal_range_mm": goal_mm})
         if slew:
             ctrl["PHI0_SLEW"] = m["phi0_slew"]
+        if g["offset_joints"] == "travel":  # the wave moves omega * dt / delta joints a step
+            ctrl["TRAVEL_GAIN"] = ph["control_period_s"] / g["delta_rad"]
         ctx.update({"nav": nav, "head_rule": head_rule, "slew": slew, "input_set": inputs.set,
                     "task_json_py": repr(json.dumps(task, sort_keys=True))})
         constants.update(ctrl)
@@ -169,6 +171,7 @@ def generate(plan: NetPlan, *, c_name: str, header_name: str, twin_name: str, pr
         ctx.update({
             "task_name": f"alpha {g['alpha_rad']}, delta {g['delta_rad']:.6g}, phi0 on {g['offset_joints']}",
             "proximity_range_mm": prox_mm, "head_max_deg": h["max_deg"], "offset_all": g["offset_joints"] == "all",
+            "offset_travel": g["offset_joints"] == "travel",
             "dt_ms": "%.1f" % (1000 * ph["control_period_s"]),
             "joint_phase": ", ".join(c_float(x) for x in phases), "joint_phase_py": ", ".join(py_float(x) for x in phases) + ",",
             **{k.lower(): ("(" + c_float(v) + ")" if f32(v) < 0 else c_float(v)) for k, v in ctrl.items()},

@@ -199,7 +199,7 @@ def _validate(cfg: TaskConfig, source: str) -> None:
          "physics_hz x control_period_s must be a whole number of substeps"),
         (cfg.lidar.backend in ("analytic", "pybullet"), f"lidar backend must be 'analytic' or 'pybullet', not {cfg.lidar.backend!r}"),
         (0 < cfg.lidar.max_range_m <= 65.534, "lidar max_range_m must be in (0, 65.534]"),
-        (cfg.gait.offset_joints in ("head", "all"), f"gait offset_joints must be 'head' or 'all', not {cfg.gait.offset_joints!r}"),
+        (cfg.gait.offset_joints in ("head", "all", "travel"), f"gait offset_joints must be 'head', 'all' or 'travel', not {cfg.gait.offset_joints!r}"),
         (cfg.mapping.tau > 0, "mapping tau must be positive"),
         (0 < cfg.head_angle.max_deg <= 180, "head_angle max_deg must be in (0, 180]"),
         (cfg.mapping.phi0_slew >= 0, "mapping phi0_slew must be 0 (off) or positive"),

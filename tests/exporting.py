@@ -10,7 +10,7 @@ from pathlib import Path
 import neat
 from neat.innovation import InnovationTracker
 
-from snakeneat import genome_io
+from snakeneat import contract, genome_io
 from snakeneat.export.plan import ACTIVATIONS, AGGREGATIONS
 from snakeneat.neat_config import load_neat_config
 from snakeneat.train.neat_setup import PAPER_CONFIG
@@ -91,7 +91,9 @@ def load_twin(path: Path):
 
 
 class CtrlState(ctypes.Structure):
-    _fields_ = [("theta", ctypes.c_float), ("omega", ctypes.c_float), ("phi0", ctypes.c_float)]
+    """snake_ctrl_t; ``offset`` exists only with gait offset_joints = travel (room to spare otherwise)."""
+    _fields_ = [("theta", ctypes.c_float), ("omega", ctypes.c_float), ("phi0", ctypes.c_float),
+                ("offset", ctypes.c_float * contract.NUM_JOINTS)]
 
 
 def c_net(lib, n_in, n_out):

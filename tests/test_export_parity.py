@@ -163,7 +163,7 @@ def test_gait_10000_steps_identical(tmp_path):
     for key in g.nodes:
         g.nodes[key].response = 1.0
     task = None
-    for placement in ("all", "head"):
+    for placement in ("all", "head", "travel"):
         from snakeneat.task import load_preset
         task = load_preset("paper").replace(gait={"offset_joints": placement, "offset_scale": 0.3}).to_dict()
         code, c = export(tmp_path, save(tmp_path, g, ini, f"thin-{placement}.pkl", task=task), out_dir=placement)
@@ -182,6 +182,8 @@ def test_gait_10000_steps_identical(tmp_path):
             expected = twin.step(scan, heading)
             assert list(servo) == expected, (placement, step)
             assert bits([state.theta, state.omega, state.phi0]) == bits([twin.theta, twin.omega, twin.phi0])
+            if placement == "travel":
+                assert bits(list(state.offset)) == bits(twin.offsets), step
             assert all(abs(s) <= contract.SERVO_LIMIT_COUNTS for s in expected)
             omegas.add(round(twin.omega, 3))
             phis.add(round(twin.phi0, 3))

@@ -42,7 +42,7 @@ def test_speed_rises_with_omega(task):
     assert speeds[-1] > 0.2
 
 
-@pytest.mark.parametrize("placement,phi0", [("all", 0.3), ("head", 1.0)])
+@pytest.mark.parametrize("placement,phi0", [("all", 0.3), ("head", 1.0), ("travel", 0.3)])
 def test_positive_offset_turns_clockwise(task, placement, phi0):
     t = task.replace(gait={"offset_joints": placement})
     right = gait_measure(t, 2.0, phi0)[1]

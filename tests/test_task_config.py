@@ -23,6 +23,7 @@ def test_nav_preset_and_stored_paper_tasks():
 
 
 @pytest.mark.parametrize("text,message", [
+    ('[gait]\noffset_joints = "tail"\n', "gait offset_joints must be 'head', 'all' or 'travel'"),
     ('[inputs]\nset = "vision"\n', "inputs set must be one of paper, nav"),
     ('[inputs]\nset = "nav"\nsectors = 7\n', "sectors must divide the 120 used rays"),
     ('[mapping]\nphi0_slew = -0.1\n', "phi0_slew must be 0 (off) or positive"),

@@ -46,9 +46,11 @@ class Serpenoid:
         self.num_joints = num_joints
         self.dt_s = dt_s
         self.theta = 0.0
+        self.offsets = [0.0] * num_joints
 
     def reset(self) -> None:
         self.theta = 0.0
+        self.offsets = [0.0] * self.num_joints
 
     def step(self, omega: float, phi0: float) -> list[float]:
         """Advance the phase by one control period and return the joint targets in radians."""
@@ -58,6 +60,12 @@ class Serpenoid:
         targets = [g.alpha_rad * math.sin(self.theta - i * g.delta_rad) for i in range(self.num_joints)]
         if g.offset_joints == "head":
             targets[0] += offset
+        elif g.offset_joints == "travel":  # carried down the body with the wave (the export's gait_step)
+            k = min(1.0, omega * self.dt_s / g.delta_rad)
+            for i in range(self.num_joints - 1, 0, -1):
+                self.offsets[i] += k * (self.offsets[i - 1] - self.offsets[i])
+            self.offsets[0] = offset
+            targets = [t + o for t, o in zip(targets, self.offsets)]
         else:
             targets = [t + offset for t in targets]
         return targets
