@@ -6,7 +6,9 @@
     120 used rays) and the controller snake-train evaluates: the folded float32 network and
     the export's own float32 controller layer, the deployed C bit for bit.
 Both drive the same 120-40-2 full_direct genome of the paper config through the same
-episode prefix. Then the gait on open ground at each physics rate: speed at omega 0.5, 1.5,
+episode prefix. Then where a training episode's time goes: the shipped models/nav from the
+nominal start, its time split between the physics (PyBullet's substeps, contacts, motors),
+the LiDAR, the controller and the rest of the environment. Then the gait on open ground at each physics rate: speed at omega 0.5, 1.5,
 2.5 and turning rate for each offset placement.
 """
 
@@ -22,6 +24,7 @@ import numpy as np
 from snakeneat import contract
 from snakeneat import task as task_mod
 from snakeneat.neat_config import load_neat_config
+from snakeneat.train.controllers import load
 from snakeneat.train.neat_controller import NeatController
 from snakeneat.train.neat_setup import PAPER_CONFIG
 from snakeneat.train.sim import arena as arena_mod
@@ -68,6 +71,44 @@ def control_loop_rate(task, path: str, genome, neat_config, steps: int) -> dict:
     dt = time.perf_counter() - t0
     world.close()
     return {"steps": steps, "seconds": dt, "steps_per_s": steps / dt, "ms_per_step": 1e3 * dt / steps}
+
+
+def _timed(obj, name: str, totals: dict, key: str) -> None:
+    """Wrap ``obj.name`` so that its wall time adds up in ``totals[key]``."""
+    inner = getattr(obj, name)
+
+    def call(*args):
+        t0 = time.perf_counter()
+        try:
+            return inner(*args)
+        finally:
+            totals[key] += time.perf_counter() - t0
+    setattr(obj, name, call)
+
+
+def episode_split(model: str = "models/nav/best.pkl", repeats: int = 3) -> dict:
+    """Where one training episode's wall time goes (the least disturbed of ``repeats``)."""
+    from snakeneat.train.sim.env import SnakeEnv
+    from snakeneat.train.sim.episode import run_episode
+    controller, task = load(model)[:2]
+    env = SnakeEnv("paper", task)
+    totals = dict.fromkeys(("physics", "lidar", "controller"), 0.0)
+    _timed(env.world, "apply_servo_counts", totals, "physics")
+    _timed(env, "scan_used_mm", totals, "lidar")
+    _timed(controller, "step_counts", totals, "controller")
+    best = None
+    for _ in range(repeats):
+        totals.update(dict.fromkeys(totals, 0.0))
+        t0 = time.perf_counter()
+        m, _ = run_episode(env, controller, seed=0)
+        wall = time.perf_counter() - t0
+        if best is None or wall < best["seconds"]:
+            best = {"seconds": wall, "steps": m["steps"], **{f"{k}_share": v / wall for k, v in totals.items()}}
+    env.close()
+    best["environment_share"] = 1.0 - sum(best[f"{k}_share"] for k in totals)
+    best["ms_per_step"] = 1e3 * best["seconds"] / best["steps"]
+    best["model"], best["repeats"] = model, repeats
+    return best
 
 
 def _open_layout() -> arena_mod.Layout:
@@ -122,6 +163,12 @@ def run(steps: int = 200, seed: int = 1, repeats: int = 3, log=print) -> dict:
         "gait": {},
     }
     log(f"  paper-style {a['steps_per_s']:.0f} steps/s, training {b['steps_per_s']:.0f} steps/s, ratio {out['ratio']:.1f}x")
+    split = episode_split(repeats=repeats)
+    out["episode_split"] = split
+    log(f"  one training episode ({split['model']}, nominal start): {split['steps']} steps, "
+        f"{split['ms_per_step']:.2f} ms/step; physics {100 * split['physics_share']:.0f}%, LiDAR "
+        f"{100 * split['lidar_share']:.0f}%, controller {100 * split['controller_share']:.0f}%, "
+        f"the rest {100 * split['environment_share']:.0f}%")
     log("gait on open ground, the paper-style physics (240 Hz, 50 iterations) against the training physics")
     ref240 = training.replace(physics=paper_physics)
     speeds = []
