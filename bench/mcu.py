@@ -19,9 +19,9 @@ import tempfile
 from pathlib import Path
 
 from snakeneat import genome_io
+from snakeneat.bench import ROOT
 from snakeneat.export.plan import build_plan
 
-ROOT = Path(__file__).resolve().parents[1]
 FIRMWARE = ROOT / "firmware"
 
 

@@ -13,16 +13,15 @@ steps per second of each target and their ratio, and the SLCAN bytes per step.
 from __future__ import annotations
 
 import time
-from pathlib import Path
 
 from snakeneat import task as task_mod
+from snakeneat.bench import ROOT
 from snakeneat.export.twin_loader import load_twin_module, twin_task
 from snakeneat.hil_sim import pil
 from snakeneat.hil_sim.harness import Faults, Harness
 from snakeneat.hil_sim.transport import build_host_firmware, open_link
 from snakeneat.train.sim.env import SnakeEnv
 
-ROOT = Path(__file__).resolve().parents[1]
 CTRL = ROOT / "firmware" / "generated"
 
 

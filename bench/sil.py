@@ -14,13 +14,13 @@ import time
 from pathlib import Path
 
 from snakeneat import task as task_mod
+from snakeneat.bench import ROOT
 from snakeneat.export.twin_loader import TwinController, load_twin_module, twin_task
 from snakeneat.hil_sim.harness import Faults, Harness
 from snakeneat.hil_sim.transport import build_host_firmware, open_link, pin_to_cpu
 from snakeneat.train.sim.env import SnakeEnv
 from snakeneat.train.sim.episode import run_episode
 
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def _twin_run(env, twin) -> tuple[dict, float]:

@@ -6,10 +6,10 @@
     120 used rays) and the controller snake-train evaluates: the folded float32 network and
     the export's own float32 controller layer, the deployed C bit for bit.
 Both drive the same 120-40-2 full_direct genome of the paper config through the same
-episode prefix. Then where a training episode's time goes: the shipped models/nav from the
+episode prefix. Then where a training episode's time goes: the shipped controller from the
 nominal start, its time split between the physics (PyBullet's substeps, contacts, motors),
-the LiDAR, the controller and the rest of the environment. Then the gait on open ground at each physics rate: speed at omega 0.5, 1.5,
-2.5 and turning rate for each offset placement.
+the LiDAR, the controller and the rest of the environment. Then the gait on open ground at
+each physics rate: speed at omega 0.5, 1.5, 2.5 and turning rate for each offset placement.
 """
 
 from __future__ import annotations
@@ -21,13 +21,16 @@ import time
 import neat
 import numpy as np
 
-from snakeneat import contract
+from snakeneat import SHIPPED_MODEL, contract
 from snakeneat import task as task_mod
+from snakeneat.bench import ROOT
 from snakeneat.neat_config import load_neat_config
 from snakeneat.train.controllers import load
 from snakeneat.train.neat_controller import NeatController
 from snakeneat.train.neat_setup import PAPER_CONFIG
 from snakeneat.train.sim import arena as arena_mod
+from snakeneat.train.sim.env import SnakeEnv
+from snakeneat.train.sim.episode import run_episode
 from snakeneat.train.sim.gait import Serpenoid, head_angle_rule, map_outputs
 from snakeneat.train.sim.lidar import ALL_RAYS, USED_RAYS, AnalyticLidar, PyBulletLidar
 from snakeneat.train.sim.world import World
@@ -86,11 +89,9 @@ def _timed(obj, name: str, totals: dict, key: str) -> None:
     setattr(obj, name, call)
 
 
-def episode_split(model: str = "models/nav/best.pkl", repeats: int = 3) -> dict:
+def episode_split(model: str = SHIPPED_MODEL, repeats: int = 3) -> dict:
     """Where one training episode's wall time goes (the least disturbed of ``repeats``)."""
-    from snakeneat.train.sim.env import SnakeEnv
-    from snakeneat.train.sim.episode import run_episode
-    controller, task = load(model)[:2]
+    controller, task = load(str(ROOT / model))[:2]
     env = SnakeEnv("paper", task)
     totals = dict.fromkeys(("physics", "lidar", "controller"), 0.0)
     _timed(env.world, "apply_servo_counts", totals, "physics")
