@@ -199,6 +199,8 @@ def _validate(cfg: TaskConfig, source: str) -> None:
          "physics_hz x control_period_s must be a whole number of substeps"),
         (cfg.lidar.backend in ("analytic", "pybullet"), f"lidar backend must be 'analytic' or 'pybullet', not {cfg.lidar.backend!r}"),
         (0 < cfg.lidar.max_range_m <= 65.534, "lidar max_range_m must be in (0, 65.534]"),
+        (0 < cfg.gait.alpha_rad <= contract.JOINT_LIMIT_RAD,
+         f"gait alpha_rad must be in (0, {contract.JOINT_LIMIT_RAD:.4f}] (the joints' limit)"),
         (cfg.gait.offset_joints in ("head", "all", "travel"), f"gait offset_joints must be 'head', 'all' or 'travel', not {cfg.gait.offset_joints!r}"),
         (cfg.mapping.tau > 0, "mapping tau must be positive"),
         (0 < cfg.head_angle.max_deg <= 180, "head_angle max_deg must be in (0, 180]"),

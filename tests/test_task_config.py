@@ -17,12 +17,16 @@ def test_nav_preset_and_stored_paper_tasks():
     assert task_mod.from_dict(stored, "old best.pkl") == paper
     near = task_mod.load_preset("nav-near")  # nav with the sectors' proximity over 1.5 m
     assert near.inputs.sector_range_mm == 1500 and near.replace(inputs={"sector_range_m": 5.0}) == nav
+    narrow = task_mod.load_preset("nav-narrow")  # nav-near with a smaller serpenoid amplitude
+    assert narrow == near.replace(gait={"alpha_rad": 0.45})
     stored = nav.to_dict()  # a nav task stored before sector_range_m existed: the LiDAR's range
     del stored["inputs"]["sector_range_m"]
     assert task_mod.from_dict(stored, "old best.pkl").inputs.sector_range_mm == nav.lidar.max_range_mm == 5000
 
 
 @pytest.mark.parametrize("text,message", [
+    ('[gait]\nalpha_rad = 0.0\n', "gait alpha_rad must be in (0, 0.7854]"),
+    ('[gait]\nalpha_rad = 0.9\n', "gait alpha_rad must be in (0, 0.7854]"),
     ('[gait]\noffset_joints = "tail"\n', "gait offset_joints must be 'head', 'all' or 'travel'"),
     ('[inputs]\nset = "vision"\n', "inputs set must be one of paper, nav"),
     ('[inputs]\nset = "nav"\nsectors = 7\n', "sectors must divide the 120 used rays"),
