@@ -172,19 +172,31 @@ def controller_size(genome, config) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m snakeneat.genome_io CONTROLLER OUT_DIR``: write CONTROLLER (best.pkl or
-    best.json, e.g. a run's generations/NNNN.json) as OUT_DIR/best.pkl and best.json."""
-    import sys
+    """``python -m snakeneat.genome_io CONTROLLER OUT_DIR [--task TASK]``: write CONTROLLER
+    (best.pkl or best.json, e.g. a run's generations/NNNN.json) as OUT_DIR/best.pkl and
+    best.json; with ``--task``, on that task instead of its own (the same genome with, say, a
+    retuned gait: the task is baked into its export)."""
+    import argparse
 
+    from snakeneat import task as task_mod
     from snakeneat.cli_options import fail
-    args = sys.argv[1:] if argv is None else argv
-    if len(args) != 2:
-        return fail("python -m snakeneat.genome_io", "usage: python -m snakeneat.genome_io CONTROLLER OUT_DIR")
+    prog = "python -m snakeneat.genome_io"
+    parser = argparse.ArgumentParser(prog=prog, description=main.__doc__.split("\n\n")[0].replace("``", ""))
+    parser.add_argument("controller", help="best.pkl, best.json or a run's generations/NNNN.json")
+    parser.add_argument("out_dir", type=Path, help="folder to write best.pkl and best.json into")
+    parser.add_argument("--task", help="task preset or TOML to store with the genome instead of its own")
+    args = parser.parse_args(argv)
     try:
-        genome, _cfg, text, task, arena = load_controller(args[0])
-        save_controller(Path(args[1]), genome, text, task, arena or "paper")
+        genome, config, text, task, arena = load_controller(args.controller)
+        if args.task:
+            new = task_mod.load_task(args.task)
+            if new.num_inputs != config.genome_config.num_inputs:
+                raise task_mod.ConfigError(f"task {args.task} feeds {new.num_inputs} inputs; the genome's config has "
+                                           f"{config.genome_config.num_inputs}")
+            task = new.to_dict()
+        save_controller(args.out_dir, genome, text, task, arena or "paper")
     except (ValueError, OSError) as e:
-        return fail("python -m snakeneat.genome_io", str(e))
+        return fail(prog, str(e))
     return 0
 
 

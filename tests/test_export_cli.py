@@ -10,6 +10,7 @@ import pytest
 
 from snakeneat import genome_io
 from snakeneat.neat_config import load_neat_config
+from snakeneat.task import load_preset
 
 from conftest import ROOT, run_cli
 from exporting import CFLAGS, config_file, export, genomes, save
@@ -157,7 +158,6 @@ def test_header_comment_describes_the_mode_generated(tmp_path, paper_genome):
 def test_nav_genome_without_its_task_is_refused(tmp_path):
     """A nav genome stored without its task would be exported as a paper controller: refused."""
     from snakeneat.neat_config import load_neat_config
-    from snakeneat.task import load_preset
     from snakeneat.train.neat_setup import CONFIGS_DIR
     cfg = load_neat_config(CONFIGS_DIR / "nav.ini", num_inputs=27)
     g = genomes(cfg, seed=4, count=1)[0]
@@ -184,3 +184,19 @@ def test_a_generation_file_becomes_a_shipped_controller(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "snakeneat.genome_io", str(tmp_path / "none.json"), str(tmp_path / "x")],
                          capture_output=True, text=True)
     assert bad.returncode == 2 and "no such file" in bad.stderr and not (tmp_path / "x").exists()
+
+
+def test_a_controller_moves_onto_another_task(tmp_path):
+    """genome_io --task: the same genome stored with another task (here a narrower gait);
+    a task that feeds another number of inputs is a one-line error and writes nothing."""
+    import sys
+    src = ROOT_MODELS / "nav" / "stage1" / "best.json"
+    cmd = [sys.executable, "-m", "snakeneat.genome_io", str(src)]
+    r = subprocess.run(cmd + [str(tmp_path / "m"), "--task", "nav-narrow"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    moved, before = genome_io.load_controller(tmp_path / "m" / "best.json"), genome_io.load_controller(src)
+    assert genome_io.genome_to_dict(moved[0]) == genome_io.genome_to_dict(before[0])
+    assert moved[3] == load_preset("nav-narrow").to_dict() != before[3]
+    bad = subprocess.run(cmd + [str(tmp_path / "x"), "--task", "paper"], capture_output=True, text=True)
+    assert bad.returncode == 2 and not (tmp_path / "x").exists()
+    assert bad.stderr.strip().splitlines()[-1].endswith("task paper feeds 120 inputs; the genome's config has 27")
