@@ -2,7 +2,7 @@
  * controller.c: exported by snake-export 0.1.0; do not edit, re-export.
  * genome sha256 459ea7e4472f6cbe823db59135ac9ccbbc44ea4966baecb92e206c90e2480fc9 (key 415, 6 nodes, 30 connections)
  * NEAT config sha256 913ba39355bf17556b482d7e0f9410cf240195c261363b271f705b81b0929e9b
- * task config sha256 ed7400123985574779cf4cb520e0a0f39313574c54a08000a96895b7f5f8d081
+ * task config sha256 41cc7e1862245bf0b7a4ad02e5b2e48b309f5ca44902fad121764008adbf6bdc
  * tool snake-export 0.1.0
  * command snake-export ../models/nav/best.pkl --fold-affine -o generated/controller.c
  *
@@ -183,7 +183,7 @@ void snake_net_eval(const float in[], float out[])
     out[1] = s1;
 }
 
-/* Gait and deployment contract, from the training config (alpha 0.6, delta 0.523599, phi0 on all; input set nav). */
+/* Gait and deployment contract, from the training config (alpha 0.45, delta 0.523599, phi0 on all; input set nav). */
 #define SNAKE_PROXIMITY_RANGE_MM 1500u
 #define SNAKE_INPUT_SCALE 0.00066666666f    /* 1 / proximity range, per mm */
 #define SNAKE_MAP_A 0.5f
@@ -192,7 +192,7 @@ void snake_net_eval(const float in[], float out[])
 #define SNAKE_HEADING_LSB 9.99999975e-05f
 #define SNAKE_HEAD_MAX 3.14159274f    /* rad: 180.0 degrees */
 #define SNAKE_HEAD_OVERRIDE 1.0f
-#define SNAKE_ALPHA 0.600000024f
+#define SNAKE_ALPHA 0.449999988f
 #define SNAKE_DT 0.0833333358f
 #define SNAKE_TWO_PI 6.28318548f
 #define SNAKE_OFFSET_SCALE 0.300000012f
