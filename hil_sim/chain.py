@@ -130,8 +130,10 @@ def render(sil: dict, size: dict, target: dict | None, pil: dict | None = None, 
     for name, rt, col, kb, params in PAPER_ROWS:
         lines.append(f"| {name}, reported | {rt:.2f} | {col} | - | {kb if kb else '-'} | {params if params else '-'} | - | - |")
     bus = sil["bus"]
+    compute_us = sil["compute_cost_us"]["p50"]  # CTRL_STATUS carries whole microseconds
+    compute = "under 1 us" if compute_us == 0 else f"{compute_us} us"
     lines += ["", f"Routing time is steps x 10 ms (the paper's normalisation). Bus load {100 * bus['load_1mbit_worst_case']:.1f}% "
-              f"of 1 Mbit/s with worst-case stuffing; controller compute p50 {sil['compute_cost_us']['p50']} us on the host; "
+              f"of 1 Mbit/s with worst-case stuffing; controller compute p50 {compute} on the host; "
               f"harness round trip p50 {sil['round_trip_ms']['p50']:.2f} ms. Target figures are the shipped (folded) "
               "controller's flash and instructions per control step under QEMU, not cycles."]
     if pil:

@@ -2,7 +2,7 @@
  * controller.c: exported by snake-export 0.1.0; do not edit, re-export.
  * genome sha256 459ea7e4472f6cbe823db59135ac9ccbbc44ea4966baecb92e206c90e2480fc9 (key 415, 6 nodes, 30 connections)
  * NEAT config sha256 913ba39355bf17556b482d7e0f9410cf240195c261363b271f705b81b0929e9b
- * task config sha256 41cc7e1862245bf0b7a4ad02e5b2e48b309f5ca44902fad121764008adbf6bdc
+ * task config sha256 3b59efd54e866248181b6762f8a2ebf409a66dc7bef7a1eccd795a6313a9f374
  * tool snake-export 0.1.0
  * command snake-export ../models/nav/best.pkl --fold-affine -o generated/controller.c
  *
@@ -195,7 +195,7 @@ void snake_net_eval(const float in[], float out[])
 #define SNAKE_ALPHA 0.449999988f
 #define SNAKE_DT 0.0833333358f
 #define SNAKE_TWO_PI 6.28318548f
-#define SNAKE_OFFSET_SCALE 0.300000012f
+#define SNAKE_OFFSET_SCALE 0.200000003f
 #define SNAKE_SERVO_PER_RAD 10000.0f
 #define SNAKE_SERVO_LIMIT 7853
 #define SNAKE_PHI0_SLEW 0.300000012f

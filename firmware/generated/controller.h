@@ -2,7 +2,7 @@
  * controller.h: controller exported by snake-export 0.1.0.
  * genome sha256 459ea7e4472f6cbe823db59135ac9ccbbc44ea4966baecb92e206c90e2480fc9 (key 415, 6 nodes, 30 connections)
  * NEAT config sha256 913ba39355bf17556b482d7e0f9410cf240195c261363b271f705b81b0929e9b
- * task config sha256 41cc7e1862245bf0b7a4ad02e5b2e48b309f5ca44902fad121764008adbf6bdc
+ * task config sha256 3b59efd54e866248181b6762f8a2ebf409a66dc7bef7a1eccd795a6313a9f374
  * tool snake-export 0.1.0
  * command snake-export ../models/nav/best.pkl --fold-affine -o generated/controller.c
  *

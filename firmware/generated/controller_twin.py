@@ -2,7 +2,7 @@
 
 genome sha256 459ea7e4472f6cbe823db59135ac9ccbbc44ea4966baecb92e206c90e2480fc9 (key 415, 6 nodes, 30 connections)
 NEAT config sha256 913ba39355bf17556b482d7e0f9410cf240195c261363b271f705b81b0929e9b
-task config sha256 41cc7e1862245bf0b7a4ad02e5b2e48b309f5ca44902fad121764008adbf6bdc
+task config sha256 3b59efd54e866248181b6762f8a2ebf409a66dc7bef7a1eccd795a6313a9f374
 tool snake-export 0.1.0
 command snake-export ../models/nav/best.pkl --fold-affine -o generated/controller.c
 
@@ -146,7 +146,7 @@ _F_HEAD_OVERRIDE = _f(1.0)
 _F_ALPHA = _f(0.449999988)
 _F_DT = _f(0.0833333358)
 _F_TWO_PI = _f(6.28318548)
-_F_OFFSET_SCALE = _f(0.300000012)
+_F_OFFSET_SCALE = _f(0.200000003)
 _F_SERVO_PER_RAD = _f(10000.0)
 _F_YAW_TO_RAYS = _f(0.00190985936)
 _F_HALF_PI = _f(1.57079637)
@@ -176,7 +176,7 @@ def net_eval(inputs):
 
 # The training task this controller was exported for (its sha256 is in the provenance):
 # the simulator side of snake-sil runs this task.
-TASK_JSON = '{"collision": {"separation_s": 1.0}, "episode": {"goal_radius_eval_m": 0.5, "goal_radius_train_m": 0.5, "max_collisions": 6, "max_steps": 20000, "no_progress_min_m": 0.2, "no_progress_window_steps": 120}, "fitness": {"beta_c": 3.0, "beta_p": 20.0, "epsilon_m": 0.005, "gamma": 20.0, "goal_bonus": 2000.0, "lambda_live": 0.05, "x_max_m": 3.5, "x_min_m": -0.5}, "gait": {"alpha_rad": 0.45, "delta_rad": 0.5235987755982988, "offset_joints": "all", "offset_scale": 0.3}, "head_angle": {"max_deg": 180.0, "override_phi0": 1.0}, "inputs": {"goal_range_m": 5.0, "sector_range_m": 1.5, "sectors": 24, "set": "nav"}, "lidar": {"backend": "analytic", "max_range_m": 5.0, "mount_height_m": 0.1}, "mapping": {"a": 0.5, "b": 2.0, "phi0_slew": 0.3, "tau": 1.0}, "physics": {"control_period_s": 0.08333333333333333, "gravity_m_s2": 9.81, "physics_hz": 60, "routing_step_s": 0.01, "solver_iterations": 25}}'
+TASK_JSON = '{"collision": {"separation_s": 1.0}, "episode": {"goal_radius_eval_m": 0.5, "goal_radius_train_m": 0.5, "max_collisions": 6, "max_steps": 20000, "no_progress_min_m": 0.2, "no_progress_window_steps": 120}, "fitness": {"beta_c": 3.0, "beta_p": 20.0, "epsilon_m": 0.005, "gamma": 20.0, "goal_bonus": 2000.0, "lambda_live": 0.05, "x_max_m": 3.5, "x_min_m": -0.5}, "gait": {"alpha_rad": 0.45, "delta_rad": 0.5235987755982988, "offset_joints": "all", "offset_scale": 0.2}, "head_angle": {"max_deg": 180.0, "override_phi0": 1.0}, "inputs": {"goal_range_m": 5.0, "sector_range_m": 1.5, "sectors": 24, "set": "nav"}, "lidar": {"backend": "analytic", "max_range_m": 5.0, "mount_height_m": 0.1}, "mapping": {"a": 0.5, "b": 2.0, "phi0_slew": 0.3, "tau": 1.0}, "physics": {"control_period_s": 0.08333333333333333, "gravity_m_s2": 9.81, "physics_hz": 60, "routing_step_s": 0.01, "solver_iterations": 25}}'
 INPUT_SET = "nav"
 PROXIMITY_RANGE_MM = 1500
 SERVO_LIMIT = 7853
