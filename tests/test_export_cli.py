@@ -200,3 +200,14 @@ def test_a_controller_moves_onto_another_task(tmp_path):
     bad = subprocess.run(cmd + [str(tmp_path / "x"), "--task", "paper"], capture_output=True, text=True)
     assert bad.returncode == 2 and not (tmp_path / "x").exists()
     assert bad.stderr.strip().splitlines()[-1].endswith("task paper feeds 120 inputs; the genome's config has 27")
+
+
+def test_the_shipped_controller_is_what_its_provenance_command_writes(tmp_path):
+    """models/nav/PROVENANCE.md: models/nav-v4's genome stored with the nav-gentle task gives
+    models/nav's best.json and best.pkl, byte for byte."""
+    import sys
+    cmd = [sys.executable, "-m", "snakeneat.genome_io", str(ROOT_MODELS / "nav-v4" / "best.json"), str(tmp_path), "--task", "nav-gentle"]
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    for name in ("best.json", "best.pkl"):
+        assert (tmp_path / name).read_bytes() == (ROOT_MODELS / "nav" / name).read_bytes(), name
