@@ -12,7 +12,7 @@ import argparse
 import os
 import sys
 
-from snakeneat.task import PRESETS_DIR, START_JITTER
+from snakeneat.task import START_JITTER, preset_names
 
 EXIT_BAD_INPUT = 2
 JITTER_TEXT = "%g,%g" % START_JITTER
@@ -34,7 +34,7 @@ def parents(*, json: bool = False, seed: int | None = None, workers: bool = Fals
                                    f"where the command takes several (default: {arena})")
     if task is not False:
         parent().add_argument("--task", default=task,
-                              help=f"task preset ({', '.join(sorted(p.stem for p in PRESETS_DIR.glob('*.toml')))}) or a task TOML"
+                              help=f"task preset ({', '.join(preset_names())}) or a task TOML"
                                    + (f" (default: {task})" if task else " (default: the controller's own)"))
     if jitter:
         parent().add_argument("--jitter", default=JITTER_TEXT, metavar="M,DEG",

@@ -1,7 +1,9 @@
 """The task configuration: every constant of the simulation, the gait and the fitness.
 
 One frozen dataclass per TOML table of ``snakeneat/presets/paper.toml``. A user's file is read
-on top of a preset, and any key that is not a field is an error, named, on one line.
+on top of a preset (``paper``, or the one its top-level ``extends = "NAME"`` names: a preset
+states only what it changes from the one it extends), and any key that is not a field is an
+error, named, on one line.
 """
 
 from __future__ import annotations
@@ -219,17 +221,25 @@ def _validate(cfg: TaskConfig, source: str) -> None:
             raise ConfigError(f"{source}: {message}")
 
 
-def load_preset(name: str = "paper") -> TaskConfig:
-    """``paper`` is complete; every other preset is read on top of it."""
+def preset_names() -> list[str]:
+    """The shipped presets, by name (``snakeneat/presets/*.toml``)."""
+    return sorted(p.stem for p in PRESETS_DIR.glob("*.toml"))
+
+
+def load_preset(name: str = "paper", _chain: tuple[str, ...] = ()) -> TaskConfig:
+    """``paper`` is complete; every other preset is read on top of the one it ``extends``
+    (``paper`` unless it says)."""
     path = PRESETS_DIR / f"{name}.toml"
     if not path.is_file():
-        known = ", ".join(sorted(p.stem for p in PRESETS_DIR.glob("*.toml")))
-        raise ConfigError(f"unknown task preset '{name}' (known: {known})")
-    return load(path, base=None if name == "paper" else load_preset("paper"))
+        raise ConfigError(f"unknown task preset '{name}' (known: {', '.join(preset_names())})")
+    if name in _chain:
+        raise ConfigError(f"task presets extend each other in a cycle: {' -> '.join(_chain + (name,))}")
+    return load(path, base=None if name == "paper" else "paper", _chain=_chain + (name,))
 
 
-def load(path: str | Path, base: TaskConfig | None = None) -> TaskConfig:
-    """Read a task TOML; keys it leaves out come from ``base`` (default: no base, all required)."""
+def load(path: str | Path, base: TaskConfig | str | None = None, _chain: tuple[str, ...] = ()) -> TaskConfig:
+    """Read a task TOML; keys it leaves out come from the preset its ``extends`` names, else
+    from ``base`` (a TaskConfig or a preset name; default: no base, all keys required)."""
     path = Path(path)
     try:
         data = tomllib.loads(path.read_text())
@@ -237,17 +247,23 @@ def load(path: str | Path, base: TaskConfig | None = None) -> TaskConfig:
         raise ConfigError(f"{path}: no such file") from None
     except tomllib.TOMLDecodeError as e:
         raise ConfigError(f"{path}: not valid TOML: {e}") from None
+    extends = data.pop("extends", None)
+    if extends is not None:
+        if not isinstance(extends, str):
+            raise ConfigError(f"{path}: extends must be a preset name, not {extends!r}")
+        base = extends
+    if isinstance(base, str):
+        base = load_preset(base, _chain)
     return _build(base.to_dict() if base else {}, data, str(path))
 
 
 def load_task(spec: str) -> TaskConfig:
-    """A preset name, or a TOML file read on top of the ``paper`` preset."""
+    """A preset name, or a TOML file read on top of the ``paper`` preset (or the one it extends)."""
     if (PRESETS_DIR / f"{spec}.toml").is_file():
         return load_preset(spec)
     if Path(spec).suffix == ".toml" or Path(spec).exists():
-        return load(spec, base=load_preset("paper"))
-    known = ", ".join(sorted(p.stem for p in PRESETS_DIR.glob("*.toml")))
-    raise ConfigError(f"unknown task '{spec}' (presets: {known}; or a .toml file)")
+        return load(spec, base="paper")
+    raise ConfigError(f"unknown task '{spec}' (presets: {', '.join(preset_names())}; or a .toml file)")
 
 
 def from_dict(data: dict, source: str) -> TaskConfig:

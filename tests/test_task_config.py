@@ -44,3 +44,24 @@ def test_bad_input_set_values_are_one_line_errors(tmp_path, text, message):
     with pytest.raises(task_mod.ConfigError) as e:
         task_mod.load_task(str(path))
     assert message in str(e.value) and "\n" not in str(e.value)
+
+
+def test_a_task_file_extends_a_preset(tmp_path, monkeypatch):
+    """``extends = "NAME"``: a file states only what it changes from that preset; a bad name,
+    a non-string and presets that extend each other in a cycle are one-line errors."""
+    path = tmp_path / "task.toml"
+    path.write_text('extends = "nav-near"\n[gait]\nalpha_rad = 0.5\n')
+    assert task_mod.load_task(str(path)) == task_mod.load_preset("nav-near").replace(gait={"alpha_rad": 0.5})
+    for text, message in (('extends = "nav-far"\n', "unknown task preset 'nav-far'"),
+                          ('extends = 3\n', "extends must be a preset name, not 3")):
+        path.write_text(text)
+        with pytest.raises(task_mod.ConfigError) as e:
+            task_mod.load_task(str(path))
+        assert message in str(e.value) and "\n" not in str(e.value)
+    presets = tmp_path / "presets"
+    presets.mkdir()
+    (presets / "a.toml").write_text('extends = "b"\n')
+    (presets / "b.toml").write_text('extends = "a"\n')
+    monkeypatch.setattr(task_mod, "PRESETS_DIR", presets)
+    with pytest.raises(task_mod.ConfigError, match="extend each other in a cycle: a -> b -> a"):
+        task_mod.load_preset("a")
