@@ -70,3 +70,49 @@ def test_scripted_crash_counts(paper, task):
     assert frames >= 3
     assert 1 <= events <= 2
     assert _drive.began[0] == 0  # the head ran into it
+
+
+def test_near_finds_an_obstacle_within_the_margin_that_is_never_touched(paper, task):
+    """World.near (snake-train --margin-m): a cylinder 3.5-6 cm clear of the band the body
+    sweeps is within a 10 cm margin, not within 2 cm, and never touched."""
+    empty = dataclasses.replace(paper, cylinders=())
+    *_, links, _ = _drive(empty, task)
+    pts = links[30:70].reshape(-1, 2)
+    y_mid = pts[:, 1].mean()
+    x_max = pts[np.abs(pts[:, 1] - y_mid) < 0.3][:, 0].max()
+    beside = dataclasses.replace(paper, cylinders=((x_max + 0.08 + 0.25, y_mid),))
+    world = World(beside, task)
+    gait = Serpenoid(task.gait, world.robot.num_joints, task.physics.control_period_s)
+    wide, tight, touched = 0, 0, 0
+    for _ in range(100):
+        state = world.apply_servo_counts(contract.servo_counts(gait.step(2.5, 0.0)))
+        touched += ("cylinder", 0) in state.touched
+        wide += ("cylinder", 0) in world.near(0.10, state.centroid_xy)
+        tight += ("cylinder", 0) in world.near(0.02, state.centroid_xy)
+    world.close()
+    assert touched == 0 and tight == 0 and wide >= 3, (touched, tight, wide)
+
+
+def test_near_events_count_as_collisions_do_and_come_first(task):
+    """SnakeEnv(near_margin_m=...): driven straight at the first row's middle cylinder, the
+    body is within 5 cm of it before it touches it (a stay within the margin between two
+    touches is one event, so there may be fewer near events than collisions); without a
+    margin near_events are the collisions."""
+    from snakeneat.train.sim.env import SnakeEnv
+
+    def first_steps(margin):
+        env = SnakeEnv("paper", task, goal_radius="eval", near_margin_m=margin)
+        env.reset(seed=1)
+        near = coll = None
+        for _ in range(300):
+            env.step((1.5, 0.0))
+            near = near or (env.steps if env.near_events else None)
+            coll = coll or (env.steps if env.collisions.count else None)
+        out = (near, coll, env.near_events, env.collisions.count)
+        env.close()
+        return out
+
+    near, coll, n_near, n_coll = first_steps(0.05)
+    assert coll is not None and near < coll and n_near >= 1
+    near0, coll0, n_near0, n_coll0 = first_steps(0.0)
+    assert near0 == coll0 == coll and n_near0 == n_coll0 == n_coll

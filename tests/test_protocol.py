@@ -30,6 +30,21 @@ def test_seed_ranges_are_disjoint():
     assert start_offsets(3, 5, nominal=False) != start_offsets(3, 6, nominal=False)
 
 
+def test_skip_gives_a_second_look_only_new_episodes():
+    """``snake-train pick --skip 20 --starts 40 --layouts 20`` meets none of the episodes of a
+    pick with the default 20 starts and 10 layouts, and its episodes are those of a longer pick."""
+    first = protocol.plan(1, 20, 10, "select")
+    second = protocol.plan(1, 40, 20, "select", skip=20)
+    longer = protocol.plan(1, 60, 40, "select")
+    assert not {(e.seed, e.arena) for e in first} & {(e.seed, e.arena) for e in second}
+    assert not {e.arena for e in first if e.arena != "paper"} & {e.arena for e in second}
+    assert {(e.seed, e.arena) for e in second} == {(e.seed, e.arena) for e in longer if e.index >= 20}
+    with pytest.raises(ValueError, match="at most"):
+        protocol.plan(1, 1, 10, "report", skip=45)
+    with pytest.raises(ValueError, match="0 or more"):
+        protocol.plan(1, 1, 1, "select", skip=-1)
+
+
 @pytest.mark.parametrize("k,n,lo,hi", [(0, 10, 0.0, 0.2775), (5, 10, 0.2366, 0.7634), (10, 10, 0.7225, 1.0),
                                         (24, 100, 0.1669, 0.3323), (99, 100, 0.9455, 0.9982)])
 def test_wilson_interval_on_known_counts(k, n, lo, hi):

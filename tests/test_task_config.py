@@ -33,6 +33,8 @@ def test_nav_preset_and_stored_paper_tasks():
     ('[inputs]\nset = "vision"\n', "inputs set must be one of paper, nav"),
     ('[inputs]\nset = "nav"\nsectors = 7\n', "sectors must divide the 120 used rays"),
     ('[mapping]\nphi0_slew = -0.1\n', "phi0_slew must be 0 (off) or positive"),
+    ('[mapping]\na = -0.5\n', "mapping a and b must be 0 or more"),
+    ('[mapping]\nb = 80.0\n', "mapping a + b must keep omega x control_period_s below 2 pi"),
     ('[inputs]\ngoal_range_m = 0.0\n', "goal_range_m must be in (0, 65.534]"),
     ('[inputs]\nsectorz = 24\n', "unknown key 'sectorz' in [inputs]"),
     ('[inputs]\nsector_range_m = 6.0\n', "sector_range_m must be in (0, 5] (the LiDAR's max_range_m)"),

@@ -9,6 +9,7 @@ import neat
 import pytest
 
 from snakeneat.neat_config import load_neat_config
+from snakeneat.train import protocol
 from snakeneat.train.neat_setup import PAPER_CONFIG, fast_crossover
 
 from conftest import BIN, ROOT, run_cli
@@ -105,6 +106,8 @@ def test_crossover_fix_breeds_the_same_genomes():
     (["--config", "nowhere.ini"], "no such NEAT config"),
     (["--accumulate"], "needs --resample-starts"),
     (["--pop-size", "1"], "at least 2"),
+    (["--margin-m", "0.05"], "--margin-m needs --score goal or clean"),
+    (["--margin-m", "-0.05", "--score", "clean"], "--margin-m must be 0 or more"),
 ])
 def test_bad_arguments(tmp_path, args, message):
     r = run_cli("snake-train", "--out", str(tmp_path / "o"), *args)
@@ -165,6 +168,13 @@ def test_pick_ranks_candidates_on_the_same_held_out_starts(small, tmp_path):
     assert out["command"].startswith("snake-train pick") and all(row["episodes"] == 6 for row in out["ranking"])
     keys = [(-row["reached"], row["collisions_mean"], row["steps_mean"]) for row in out["ranking"]]
     assert keys == sorted(keys)
+    for row in out["ranking"]:
+        assert row["wilson95"] == list(protocol.wilson(row["reached"], 6)) and 0 <= row["collision_free"] <= row["reached"]
+    again = run_cli("snake-train", "pick", str(a / "best.pkl"), "--starts", "1", "--layouts", "1", "--skip", "1",
+                    "--workers", "1")
+    assert again.returncode == 0, again.stderr
+    assert "(each condition's from index 1 on), layouts random:60001-60001" in again.stdout
+    assert "| goal reached (95% interval) | collision-free |" in again.stdout
     bad = run_cli("snake-train", "pick", str(tmp_path / "none.pkl"))
     assert bad.returncode == 2 and "no such file" in bad.stderr
 

@@ -44,6 +44,9 @@ def build_parser() -> argparse.ArgumentParser:
                          "goal, but the goal is worth 1 + 1 / (1 + collisions) and no collision penalty")
     ap.add_argument("--collision-penalty", type=float, default=0.1,
                     help="--score goal: subtracted per collision (default: 0.1)")
+    ap.add_argument("--margin-m", type=float, default=0.0, metavar="M",
+                    help="--score goal or clean: score the body coming within M metres of an obstacle as a collision "
+                         "(contact still ends the episode as before): select for clearance (default: 0, contact only)")
     ap.add_argument("--episode-offset", type=int, default=0, metavar="N",
                     help="draw generation g's starts, layouts and noise as generation g+N's: a fine-tune (--init-from) "
                          "meets episodes the run it starts from never saw (default: 0)")
@@ -96,15 +99,18 @@ def main(argv: list[str] | None = None) -> int:
             neat_config.no_fitness_termination = True
         arenas = arena_mod.parse_arena_list(args.arena)
         jitter = parse_jitter(args.jitter)
-        if min(args.train_layouts, args.range_noise_mm, args.collision_penalty, args.episode_offset) < 0:
-            raise ValueError("--train-layouts, --range-noise-mm, --collision-penalty and --episode-offset must be 0 or more")
+        if min(args.train_layouts, args.range_noise_mm, args.collision_penalty, args.episode_offset, args.margin_m) < 0:
+            raise ValueError("--train-layouts, --range-noise-mm, --collision-penalty, --episode-offset and --margin-m "
+                             "must be 0 or more")
+        if args.margin_m and args.score == "fitness":
+            raise ValueError("--margin-m needs --score goal or clean (the paper's fitness counts contacts only)")
         init_genome, run_info = neat_setup.load_seed_genome(args.init_from, neat_config) if args.init_from else (None, None)
     except (ValueError, OSError) as e:
         return fail("snake-train", str(e))
     rule = TrainRule(args.starts, resample=args.resample_starts is not None, nominal=args.resample_starts != "all",
                      gate=not args.every_start, max_collisions=args.max_collisions, jitter=jitter, score=args.score,
                      layouts=args.train_layouts, range_noise_mm=args.range_noise_mm,
-                     collision_penalty=args.collision_penalty, episode_offset=args.episode_offset)
+                     collision_penalty=args.collision_penalty, episode_offset=args.episode_offset, margin_m=args.margin_m)
     if args.executor == "ray":
         try:
             executor = RayExecutor(arenas, task, neat_config, args.workers, args.address, rule)

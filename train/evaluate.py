@@ -24,6 +24,11 @@ bonus over ``starts`` (667 of the paper's 2000 at three starts) on top of its pr
 more than the path's whole progress credit (about 370), and among those genomes the mean
 over all starts ranks how robust they are.
 
+``margin_m`` (``snake-train --margin-m``) makes the goal and clean scores count every time the
+body comes within that distance of an obstacle as a collision (``SnakeEnv.near_events``),
+while the episode still ends on real contacts: a genome is selected for the clearance it
+keeps, not only for the contacts it happens to avoid.
+
 ``max_collisions`` (``snake-train --max-collisions``) ends training episodes earlier than
 the task's limit, which evaluation keeps (the paper's 6): a genome is then selected for
 reaching the goal with collisions to spare, as the goal radius of training can be stricter
@@ -64,6 +69,7 @@ class TrainRule:
     range_noise_mm: float = 0.0  # Gaussian LiDAR range noise in every training episode
     collision_penalty: float = 0.1  # --score goal: subtracted per collision
     episode_offset: int = 0  # episodes of generation g are drawn as those of g + offset (a fine-tune meets new ones)
+    margin_m: float = 0.0  # --score goal/clean: the score counts the body within this of an obstacle as a collision
 
 
 @dataclasses.dataclass(frozen=True)
@@ -111,7 +117,8 @@ def episode_score(env: SnakeEnv, m: dict, collision_penalty: float = 0.1, score:
 
 
 def _env(arena, task: TaskConfig, rule: TrainRule) -> SnakeEnv:
-    return SnakeEnv(arena, task, goal_radius="train", max_collisions=rule.max_collisions, range_noise_mm=rule.range_noise_mm)
+    return SnakeEnv(arena, task, goal_radius="train", max_collisions=rule.max_collisions, range_noise_mm=rule.range_noise_mm,
+                    near_margin_m=rule.margin_m)
 
 
 def init_worker(arenas: list, task: TaskConfig, neat_config: neat.Config, rule: TrainRule = TrainRule()) -> None:
@@ -146,7 +153,8 @@ def evaluate(genome, generation: int = 0) -> GenomeResult:
         layout_total = 0.0
         for i, offset in enumerate(starts):
             m, _ = run_episode(env, controller, seed=seeds.train_episode(generation, li, i), start_offset=offset)
-            layout_total += (m["fitness"] if rule.score == "fitness" else episode_score(env, m, rule.collision_penalty, rule.score))
+            scored = {**m, "collisions": env.near_events} if rule.margin_m else m
+            layout_total += (m["fitness"] if rule.score == "fitness" else episode_score(env, scored, rule.collision_penalty, rule.score))
             steps += m["steps"]
             collisions += m["collisions"]
             reached += int(m["reached_goal"])

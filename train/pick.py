@@ -8,6 +8,11 @@ them by episodes that reached the goal over all conditions, then mean collisions
 steps. The shipped controller is then reported on the report range, which nothing chose
 on. The table, the seeds and the command go to stdout (``--json``: one object), so the
 choice can be repeated.
+
+Having ranked many candidates on the same episodes, the best of them has been selected
+partly for those episodes; ``--skip N`` measures the finalists again on selection episodes
+none of them met (each condition's episodes from the N-th on: with ``--skip 20``, new to a
+pick of the default 20 starts and 10 layouts).
 """
 
 from __future__ import annotations
@@ -21,6 +26,7 @@ from pathlib import Path
 from snakeneat import genome_io
 from snakeneat.cli_options import fail, parents
 from snakeneat.train import protocol, seeds
+from snakeneat.train.sim.results import wilson
 
 
 def main(argv: list[str]) -> int:
@@ -29,33 +35,44 @@ def main(argv: list[str]) -> int:
     ap.add_argument("candidates", nargs="+", help="best.pkl / best.json files (or baselines, twin:PATH)")
     ap.add_argument("--starts", type=int, default=30, help="episodes per paper condition and candidate (default: 30)")
     ap.add_argument("--layouts", type=int, default=20, help="selection layouts, one episode each (default: 20)")
+    ap.add_argument("--skip", type=int, default=0, metavar="N",
+                    help="leave out each condition's first N episodes, for a second look on new ones (default: 0)")
     ap.add_argument("--out", type=Path, default=None, help="also write pick.json (the ranking and every episode) here")
     args = ap.parse_args(argv)
     err = lambda s: print(s, file=sys.stderr, flush=True)  # noqa: E731
     try:
         if min(args.starts, args.layouts, args.workers) < 1:
             raise ValueError("--starts, --layouts and --workers must be at least 1")
+        if args.skip < 0:
+            raise ValueError("--skip must be 0 or more")
         results = protocol.run(args.candidates, args.starts, args.layouts, "select", args.workers,
-                               progress=lambda d, t: err(f"  {d}/{t} episodes"))
+                               progress=lambda d, t: err(f"  {d}/{t} episodes"), skip=args.skip)
     except (ValueError, OSError) as e:  # a bad candidate or layout count, before any episode runs
         return fail("snake-train pick", str(e))
     ranking = []
     for ci, spec in enumerate(args.candidates):
         rs = [r for r in results if r["controller"] == ci]
-        ranking.append({"candidate": spec, "reached": sum(r["reached_goal"] for r in rs), "episodes": len(rs),
+        reached = sum(r["reached_goal"] for r in rs)
+        ranking.append({"candidate": spec, "reached": reached, "episodes": len(rs), "wilson95": list(wilson(reached, len(rs))),
+                        "collision_free": sum(r["reached_goal"] and r["collisions"] == 0 for r in rs),
                         "collisions_mean": statistics.fmean(r["collisions"] for r in rs),
                         "steps_mean": statistics.fmean(r["steps"] for r in rs)})
     ranking.sort(key=lambda r: (-r["reached"], r["collisions_mean"], r["steps_mean"]))
     command = "snake-train pick " + " ".join(argv)
-    span = (f"selection seeds: episodes {seeds.SELECT_EPISODES.start:,} and up, layouts "
-            f"random:{seeds.SELECT_LAYOUTS.start}-{seeds.SELECT_LAYOUTS.start + args.layouts - 1} (train/seeds.py)")
+    first = seeds.SELECT_LAYOUTS.start + args.skip
+    span = (f"selection seeds: episodes {seeds.SELECT_EPISODES.start:,} and up"
+            + (f" (each condition's from index {args.skip} on)" if args.skip else "")
+            + f", layouts random:{first}-{first + args.layouts - 1} (train/seeds.py)")
     doc = {"command": command, "seeds": span, "ranking": ranking, "rows": protocol.summarise(results, args.candidates)}
     if args.out:
         genome_io.write_atomic(args.out / "pick.json", json.dumps({**doc, "episodes": results}, indent=1) + "\n")
     if args.json:
         print(json.dumps(doc))
     else:
-        print(f"`{command}`\n\n{span}\n\n| candidate | goal reached | mean collisions | mean steps |\n| --- | --- | --- | --- |")
+        print(f"`{command}`\n\n{span}\n\n| candidate | goal reached (95% interval) | collision-free | mean collisions "
+              "| mean steps |\n| --- | --- | --- | --- | --- |")
         for r in ranking:
-            print(f"| {r['candidate']} | {r['reached']}/{r['episodes']} | {r['collisions_mean']:.2f} | {r['steps_mean']:.0f} |")
+            lo, hi = r["wilson95"]
+            print(f"| {r['candidate']} | {r['reached']}/{r['episodes']} ({100 * lo:.1f}-{100 * hi:.1f}%) | "
+                  f"{r['collision_free']}/{r['episodes']} | {r['collisions_mean']:.2f} | {r['steps_mean']:.0f} |")
     return 0

@@ -73,17 +73,20 @@ class Episode:
     arena: str
 
 
-def plan(n_controllers: int, starts: int, layouts: int, which: str) -> list[Episode]:
-    """Every episode of the protocol, in a fixed order."""
+def plan(n_controllers: int, starts: int, layouts: int, which: str, skip: int = 0) -> list[Episode]:
+    """Every episode of the protocol, in a fixed order. ``skip``: leave out the first ``skip``
+    episodes of each condition (layouts included), so a second look meets only new ones."""
     base = {"report": seeds.REPORT_EPISODES, "select": seeds.SELECT_EPISODES}[which].start
     layout_seeds = {"report": seeds.REPORT_LAYOUTS, "select": seeds.SELECT_LAYOUTS}[which]
-    if layouts > len(layout_seeds):
+    if skip < 0:
+        raise ValueError("the episodes skipped must be 0 or more")
+    if skip + layouts > len(layout_seeds):
         raise ValueError(f"at most {len(layout_seeds)} layouts in the {which} range")
     out = []
     for ci in range(n_controllers):
         for k, cond in enumerate(CONDITIONS):
             count = layouts if cond.layouts else starts
-            for i in range(count):
+            for i in range(skip, skip + count):
                 arena = f"random:{layout_seeds[i]}" if cond.layouts else "paper"
                 out.append(Episode(ci, k, i, base + k * CONDITION_STRIDE + i, arena))
     return out
@@ -124,10 +127,11 @@ def _run(ep: Episode) -> dict:
             "collision_segments": m["collision_segments"], "final_distance_m": m["final_distance_m"]}
 
 
-def run(specs: list[str], starts: int, layouts: int, which: str = "report", workers: int = 1, progress=None) -> list[dict]:
+def run(specs: list[str], starts: int, layouts: int, which: str = "report", workers: int = 1, progress=None,
+        skip: int = 0) -> list[dict]:
     """Every episode's outcome, in plan order (the same for any number of workers). A bad
     spec or layout count raises ValueError or OSError here, before any episode runs."""
-    episodes = plan(len(specs), starts, layouts, which)
+    episodes = plan(len(specs), starts, layouts, which, skip)
     for spec in specs:
         load(spec)
     out = []

@@ -88,7 +88,9 @@ class SnakeEnv(gym.Env):
     ## Arguments
     ``arena`` (a layout name, ``random:SEED``, a file path, or a ``Layout``), ``task`` (a
     ``TaskConfig`` or a preset name), ``goal_radius``, ``start_jitter``, ``max_collisions``
-    (training's stricter limit; None: the task's), ``range_noise_mm``, ``render_mode``.
+    (training's stricter limit; None: the task's), ``range_noise_mm``, ``render_mode``,
+    ``near_margin_m`` (training: also count ``near_events``, the body coming within this
+    distance of an obstacle, for a score that selects for clearance; it changes nothing else).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 12}
@@ -96,7 +98,7 @@ class SnakeEnv(gym.Env):
     def __init__(self, arena: str | arena_mod.Layout = "paper", task: str | config_mod.TaskConfig = "paper",
                  goal_radius: str | float = "train", start_jitter: tuple[float, float] = (0.0, 0.0),
                  visuals: bool = False, max_collisions: int | None = None, range_noise_mm: float = 0.0,
-                 render_mode: str | None = None):
+                 render_mode: str | None = None, near_margin_m: float = 0.0):
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, not {render_mode!r}")
         self.render_mode = render_mode
@@ -116,6 +118,10 @@ class SnakeEnv(gym.Env):
         # one step path, the deployed one: the export's own controller layer (float32, as the C)
         self._layer_module = layer_of(self.task)
         self.collisions = CollisionCounter(self.task.collision.separation_s)
+        if near_margin_m < 0:
+            raise ValueError(f"near_margin_m must be 0 or more, not {near_margin_m}")
+        self.near_margin_m = near_margin_m
+        self.near = CollisionCounter(self.task.collision.separation_s) if near_margin_m else None
         if self.task.lidar.backend == "analytic":
             self.lidar = AnalyticLidar(self.layout, self.task.lidar.max_range_m)
         else:
@@ -147,6 +153,8 @@ class SnakeEnv(gym.Env):
                                        self.task.lidar.mount_height_m, self.world.snake)
         self._layer = self._layer_module.Controller(net=lambda x: (0.0, 0.0))  # its gait; the network is the caller's
         self.collisions.reset()
+        if self.near:
+            self.near.reset()
         self.collision_segments: list[int] = []  # per collision event, the segment that began it (0 = head)
         self.steps = 0
         self.fitness = 0.0
@@ -170,6 +178,9 @@ class SnakeEnv(gym.Env):
         self.steps += 1
         new = self.collisions.update(self.world.t_s, self.state.touched, t_prev)
         self.collision_segments += [self.state.touched_by[key] for key in new]
+        if self.near:
+            close = set(self.world.near(self.near_margin_m, self.state.centroid_xy)) | set(self.state.touched)
+            self.near.update(self.world.t_s, close, t_prev)
         new_events = len(new)
         gy = self.layout.goal[1]
         terms = step_terms(self.task.fitness, gy - prev.centroid_xy[1], gy - self.state.centroid_xy[1],
@@ -198,6 +209,12 @@ class SnakeEnv(gym.Env):
         self.world.close()
 
     # -- helpers ---------------------------------------------------------------------------
+    @property
+    def near_events(self) -> int:
+        """Events of the body coming within ``near_margin_m`` of an obstacle (counted as
+        collisions are, contacts included); the collisions themselves without a margin."""
+        return self.near.count if self.near else self.collisions.count
+
     def goal_distance_m(self) -> float:
         hx, hy = self.state.head_xy
         return math.hypot(self.layout.goal[0] - hx, self.layout.goal[1] - hy)
