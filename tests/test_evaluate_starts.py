@@ -85,3 +85,20 @@ def test_episode_offset_draws_another_generations_episodes():
     ev.init_worker(arenas, task, cfg, ev.TrainRule(**rule))
     assert ev.evaluate(g, 1003) == offset
     assert ev.evaluate(g, 3) != offset
+
+
+def test_inflated_cylinders_are_seen_and_touched_wider_in_training_only():
+    """snake-train --inflate-m: the training env's cylinders are wider to the physics and to
+    the LiDAR (the first row's middle cylinder, straight ahead of the start, reads 30 mm
+    nearer), and the layout the controller is evaluated in is left as it was."""
+    task = task_mod.load_preset("nav-near")
+    paper = arena_mod.load_layout("paper")
+    plain = ev._env(paper, task, ev.TrainRule())
+    wide = ev._env(paper, task, ev.TrainRule(inflate_m=0.03))
+    for env in (plain, wide):
+        env.reset(seed=0)
+    assert wide.world.layout.cylinder_radius_m == plain.world.layout.cylinder_radius_m + 0.03 == 0.28
+    assert int(plain.scan_used_mm()[0]) - int(wide.scan_used_mm()[0]) == 30
+    assert paper.cylinder_radius_m == 0.25
+    for env in (plain, wide):
+        env.close()

@@ -108,6 +108,7 @@ def test_crossover_fix_breeds_the_same_genomes():
     (["--pop-size", "1"], "at least 2"),
     (["--margin-m", "0.05"], "--margin-m needs --score goal or clean"),
     (["--margin-m", "-0.05", "--score", "clean"], "--margin-m must be 0 or more"),
+    (["--inflate-m", "0.2"], "--inflate-m must be in [0, 0.1]"),
 ])
 def test_bad_arguments(tmp_path, args, message):
     r = run_cli("snake-train", "--out", str(tmp_path / "o"), *args)

@@ -47,6 +47,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--margin-m", type=float, default=0.0, metavar="M",
                     help="--score goal or clean: score the body coming within M metres of an obstacle as a collision "
                          "(contact still ends the episode as before): select for clearance (default: 0, contact only)")
+    ap.add_argument("--inflate-m", type=float, default=0.0, metavar="M",
+                    help="train among cylinders M metres wider in radius than the layouts' own (to the LiDAR and the "
+                         "physics): narrower gaps in training than in deployment (default: 0)")
     ap.add_argument("--episode-offset", type=int, default=0, metavar="N",
                     help="draw generation g's starts, layouts and noise as generation g+N's: a fine-tune (--init-from) "
                          "meets episodes the run it starts from never saw (default: 0)")
@@ -102,6 +105,8 @@ def main(argv: list[str] | None = None) -> int:
         if min(args.train_layouts, args.range_noise_mm, args.collision_penalty, args.episode_offset, args.margin_m) < 0:
             raise ValueError("--train-layouts, --range-noise-mm, --collision-penalty, --episode-offset and --margin-m "
                              "must be 0 or more")
+        if not 0 <= args.inflate_m <= 0.1:
+            raise ValueError("--inflate-m must be in [0, 0.1] m (the narrowest random-layout gap is 0.65 m)")
         if args.margin_m and args.score == "fitness":
             raise ValueError("--margin-m needs --score goal or clean (the paper's fitness counts contacts only)")
         init_genome, run_info = neat_setup.load_seed_genome(args.init_from, neat_config) if args.init_from else (None, None)
@@ -110,7 +115,8 @@ def main(argv: list[str] | None = None) -> int:
     rule = TrainRule(args.starts, resample=args.resample_starts is not None, nominal=args.resample_starts != "all",
                      gate=not args.every_start, max_collisions=args.max_collisions, jitter=jitter, score=args.score,
                      layouts=args.train_layouts, range_noise_mm=args.range_noise_mm,
-                     collision_penalty=args.collision_penalty, episode_offset=args.episode_offset, margin_m=args.margin_m)
+                     collision_penalty=args.collision_penalty, episode_offset=args.episode_offset, margin_m=args.margin_m,
+                     inflate_m=args.inflate_m)
     if args.executor == "ray":
         try:
             executor = RayExecutor(arenas, task, neat_config, args.workers, args.address, rule)

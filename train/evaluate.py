@@ -29,6 +29,11 @@ body comes within that distance of an obstacle as a collision (``SnakeEnv.near_e
 while the episode still ends on real contacts: a genome is selected for the clearance it
 keeps, not only for the contacts it happens to avoid.
 
+``inflate_m`` (``snake-train --inflate-m``) trains among cylinders that much wider in radius
+than the layouts' own, to the LiDAR and to the physics alike: the gaps are narrower in
+training than where the controller is deployed, the way a genome trained at a wider gait
+than it is deployed with keeps the difference as clearance.
+
 ``max_collisions`` (``snake-train --max-collisions``) ends training episodes earlier than
 the task's limit, which evaluation keeps (the paper's 6): a genome is then selected for
 reaching the goal with collisions to spare, as the goal radius of training can be stricter
@@ -70,6 +75,7 @@ class TrainRule:
     collision_penalty: float = 0.1  # --score goal: subtracted per collision
     episode_offset: int = 0  # episodes of generation g are drawn as those of g + offset (a fine-tune meets new ones)
     margin_m: float = 0.0  # --score goal/clean: the score counts the body within this of an obstacle as a collision
+    inflate_m: float = 0.0  # every training layout's cylinders this much wider in radius (seen and touched)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -117,6 +123,8 @@ def episode_score(env: SnakeEnv, m: dict, collision_penalty: float = 0.1, score:
 
 
 def _env(arena, task: TaskConfig, rule: TrainRule) -> SnakeEnv:
+    if rule.inflate_m:
+        arena = dataclasses.replace(arena, cylinder_radius_m=arena.cylinder_radius_m + rule.inflate_m)
     return SnakeEnv(arena, task, goal_radius="train", max_collisions=rule.max_collisions, range_noise_mm=rule.range_noise_mm,
                     near_margin_m=rule.margin_m)
 
