@@ -21,6 +21,8 @@ def test_nav_preset_and_stored_paper_tasks():
     assert narrow == near.replace(gait={"alpha_rad": 0.45})
     gentle = task_mod.load_preset("nav-gentle")  # nav-narrow with gentler steering
     assert gentle == narrow.replace(gait={"offset_scale": 0.2})
+    brisk = task_mod.load_preset("nav-brisk")  # nav-gentle with omega from 1.1 rad/s instead of 0.5
+    assert brisk == gentle.replace(mapping={"a": 1.1})
     stored = nav.to_dict()  # a nav task stored before sector_range_m existed: the LiDAR's range
     del stored["inputs"]["sector_range_m"]
     assert task_mod.from_dict(stored, "old best.pkl").inputs.sector_range_mm == nav.lidar.max_range_mm == 5000
