@@ -119,3 +119,19 @@ def test_main_job_runs_the_shipped_controllers_median_successful_start():
     assert chosen["reached_goal"] and chosen["steps"] == steps[(len(steps) - 1) // 2]
     assert start == jittered_start(seed, START_JITTER)
     assert representative_start(model.parent / "elsewhere" / "best.pkl") is None  # no protocol beside it
+
+
+def test_a_controller_spec_may_name_the_task_it_runs_with():
+    """``best.pkl@TASK`` (pick and protocol): the genome with another task, without a copy."""
+    from snakeneat import genome_io, task as task_mod
+    from snakeneat.train.controllers import load, split_spec
+
+    nav = str(Path(__file__).resolve().parents[1] / "models" / "nav" / "best.pkl")
+    _c, stored = load(nav)
+    ctrl, brisk = load(nav + "@nav-brisk")
+    assert brisk == task_mod.load_preset("nav-brisk") != stored and ctrl.layer.TASK_JSON != load(nav)[0].layer.TASK_JSON
+    assert split_spec("gap") == ("gap", None) and split_spec("a@b@nav") == ("a@b", "nav")
+    with pytest.raises(genome_io.GenomeFileError, match="needs 120 and 2"):
+        load(nav + "@paper")  # 27 inputs against the paper input set's 120
+    with pytest.raises(ValueError, match="unknown task 'no-such-task'"):
+        load(nav + "@no-such-task")

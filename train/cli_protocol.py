@@ -11,7 +11,7 @@ from pathlib import Path
 from snakeneat import genome_io
 from snakeneat.cli_options import fail, parents
 from snakeneat.train import protocol
-from snakeneat.train.controllers import load
+from snakeneat.train.controllers import load, split_spec
 from snakeneat.train.sim import arena as arena_mod
 from snakeneat.train.sim import plots
 from snakeneat.train.sim.env import SnakeEnv
@@ -23,7 +23,7 @@ def build_parser() -> argparse.ArgumentParser:
                                  parents=parents(workers=True, json=True),
                                  epilog="Conditions: " + "; ".join(f"{c.name}: {c.what}" for c in protocol.CONDITIONS))
     ap.add_argument("controllers", nargs="+",
-                    help="best.pkl / best.json, a baseline (straight, reactive, gap) or twin:PATH; each runs every episode")
+                    help="best.pkl / best.json, a baseline (straight, reactive, gap) or twin:PATH, each with @TASK to run it with another task (best.pkl@nav-brisk); each runs every episode")
     ap.add_argument("--seeds", choices=["report", "select"], default="report",
                     help="report: the held-out range every published figure uses (default); select: the range for "
                          "choosing and tuning controllers")
@@ -61,7 +61,9 @@ def main(argv: list[str] | None = None) -> int:
     for ci, spec in enumerate(args.controllers):
         picks = protocol.representative(results, ci)
         if picks:
-            name = Path(spec).parent.name if Path(spec).suffix in (".pkl", ".json") else spec.replace(":", "-").replace("/", "_")
+            path, task = split_spec(spec)
+            name = Path(path).parent.name if Path(path).suffix in (".pkl", ".json") else path.replace(":", "-").replace("/", "_")
+            name += f"@{Path(task).stem}" if task else ""
             figures[spec] = str(out / f"representative-{name}.png")
             _draw_representative(spec, picks, Path(figures[spec]))
     doc = {"command": command, "seeds": args.seeds, "wall_s": round(time.perf_counter() - t0, 1), "rows": rows,
