@@ -4,6 +4,12 @@ neat-python 2.0 silently ignores misspelled keys in [DefaultGenome]; a run with 
 would train something other than what the file says. ``load_neat_config`` refuses any key
 neat-python does not read there, a network that is not feed-forward, and a shape that does
 not match the task's input set.
+
+One project key lives beside neat-python's, in its own section: ``[SnakeNEAT]
+hidden_activation`` is the activation a node gets when a mutation adds it (neat-python gives
+every new node ``activation_default``, the outputs' too, so a config cannot otherwise grow
+nonlinear hidden nodes under linear outputs). It is kept on the genome config as
+``hidden_activation`` (None: neat-python's rule).
 """
 
 from __future__ import annotations
@@ -39,6 +45,7 @@ def load_neat_config(path: str | Path, controller_shape: bool = True, num_inputs
                 raise NeatConfigError(f"{path}: unknown key '{key}' in [DefaultGenome]")
     config = _neat_config(path)
     g = config.genome_config
+    g.hidden_activation = _hidden_activation(parser, path, g.activation_options)
     if not g.feed_forward:
         raise NeatConfigError(f"{path}: feed_forward must be True (the exported controller is feed-forward)")
     if controller_shape and (g.num_inputs != num_inputs or g.num_outputs != 2):
@@ -46,6 +53,25 @@ def load_neat_config(path: str | Path, controller_shape: bool = True, num_inputs
             f"{path}: num_inputs = {g.num_inputs}, num_outputs = {g.num_outputs}; the task's input set needs "
             f"{num_inputs} inputs and 2 outputs (omega, phi0)")
     return config
+
+
+PROJECT_SECTION = "SnakeNEAT"
+
+
+def _hidden_activation(parser: configparser.ConfigParser, path: Path, options) -> str | None:
+    if not parser.has_section(PROJECT_SECTION):
+        return None
+    section = parser[PROJECT_SECTION]
+    unknown = next((k for k in section if k != "hidden_activation"), None)
+    if unknown is not None:
+        raise NeatConfigError(f"{path}: unknown key '{unknown}' in [{PROJECT_SECTION}] (it knows hidden_activation)")
+    value = section.get("hidden_activation")
+    if value is None:
+        return None
+    if value not in options:
+        raise NeatConfigError(f"{path}: [{PROJECT_SECTION}] hidden_activation = {value} is not one of "
+                              f"activation_options ({' '.join(options)})")
+    return value
 
 
 @functools.cache

@@ -42,6 +42,37 @@ def fast_crossover(config: neat.Config):
         neat.DefaultGenome.configure_crossover = original
 
 
+@contextlib.contextmanager
+def hidden_activation(config: neat.Config):
+    """Give each node a mutation adds the config's ``hidden_activation`` (``[SnakeNEAT]``).
+
+    neat-python initialises a new node's activation as it does the outputs'
+    (``activation_default``); with ``identity`` there and ``relu`` here the outputs stay
+    linear, as the gait mapping expects, while added nodes are nonlinear. A node splits a
+    connection with weight 1 into it, so on a proximity input (never negative) a new relu
+    node starts as the connection it replaced, and its bias then makes it a threshold. The
+    activation is set after neat-python's own mutation, which draws the same random numbers
+    as before: runs without the key are unchanged.
+    """
+    activation = getattr(config.genome_config, "hidden_activation", None)
+    if activation is None:
+        yield
+        return
+    original = neat.DefaultGenome.mutate_add_node
+
+    def mutate_add_node(self, genome_config):
+        before = set(self.nodes)
+        original(self, genome_config)
+        for key in set(self.nodes) - before:
+            self.nodes[key].activation = activation
+
+    neat.DefaultGenome.mutate_add_node = mutate_add_node
+    try:
+        yield
+    finally:
+        neat.DefaultGenome.mutate_add_node = original
+
+
 def seed_population(pop: neat.Population, genome, config: neat.Config) -> None:
     """Generation 0 from one genome: the genome itself and ``pop_size - 1`` mutated copies.
 

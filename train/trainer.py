@@ -34,7 +34,7 @@ import neat
 
 from snakeneat import __version__, genome_io
 from snakeneat.train.evaluate import GenomeResult
-from snakeneat.train.neat_setup import fast_crossover, seed_population
+from snakeneat.train.neat_setup import fast_crossover, hidden_activation, seed_population
 
 CHECKPOINT = "checkpoint.pkl.gz"
 GENERATIONS_DIR = "generations"  # generations/NNNN.json: the best genome of generation NNNN
@@ -133,7 +133,8 @@ def train(*, neat_config: neat.Config, neat_config_text: str, task, arena_spec: 
             log(f"no checkpoint in {out_dir}: starting a new run")
         state = RunState(neat.Population(neat_config, seed=seed), None, [], None, 0.0, None)
         if init_from is not None:
-            seed_population(state.population, init_from, neat_config)
+            with hidden_activation(neat_config):
+                seed_population(state.population, init_from, neat_config)
     pop = state.population
     results: dict[int, GenomeResult] = {}
     evaluated: dict = {}  # this generation's genomes: after pop.run the population is the next one
@@ -158,7 +159,7 @@ def train(*, neat_config: neat.Config, neat_config_text: str, task, arena_spec: 
 
     snapshot = None
     try:
-        with _Signals(), fast_crossover(neat_config):
+        with _Signals(), fast_crossover(neat_config), hidden_activation(neat_config):
             while pop.generation < generations:
                 state.random_state = random.getstate()
                 snapshot = _snapshot(state)
