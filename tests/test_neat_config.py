@@ -74,3 +74,68 @@ def test_finetune_config_is_the_paper_one_with_gentle_mutation():
                        "weight_mutate_rate", "weight_replace_rate", "conn_add_prob", "conn_delete_prob",
                        "node_add_prob", "node_delete_prob"}
     assert float(tune["DefaultGenome"]["weight_mutate_power"]) < float(paper["DefaultGenome"]["weight_mutate_power"])
+
+
+def _nav_config(name):
+    from snakeneat.train.neat_setup import CONFIGS_DIR
+    return CONFIGS_DIR / name
+
+
+def test_relu_config_is_nav_with_relu_hidden_nodes():
+    nav, relu = configparser.ConfigParser(), configparser.ConfigParser()
+    nav.read(_nav_config("nav.ini"))
+    relu.read(_nav_config("nav-relu.ini"))
+    changed = {k for s in nav.sections() for k in nav[s] if nav[s][k] != relu[s][k]}
+    assert changed == {"activation_options", "node_add_prob"}
+    assert load_neat_config(_nav_config("nav.ini"), num_inputs=27).genome_config.hidden_activation is None
+    assert load_neat_config(_nav_config("nav-relu.ini"), num_inputs=27).genome_config.hidden_activation == "relu"
+
+
+@pytest.mark.parametrize("section,message", [
+    ("[SnakeNEAT]\nhidden_activation = tanh\n", "hidden_activation = tanh is not one of activation_options"),
+    ("[SnakeNEAT]\nhidden_activaton = relu\n", "unknown key 'hidden_activaton' in [SnakeNEAT]"),
+])
+def test_bad_hidden_activation_one_line(tmp_path, section, message):
+    f = tmp_path / "variant.ini"
+    f.write_text(_nav_config("nav-relu.ini").read_text().replace("[SnakeNEAT]\nhidden_activation = relu\n", section))
+    with pytest.raises(NeatConfigError) as e:
+        load_neat_config(f, num_inputs=27)
+    assert message in str(e.value) and "\n" not in str(e.value)
+
+
+def _bred(hidden: bool, generations=6):
+    """Genomes of a few generations of breeding on made-up fitness, with or without the rule."""
+    import neat
+
+    from snakeneat.train.neat_setup import fast_crossover, hidden_activation
+    config = load_neat_config(_nav_config("nav-relu.ini"), num_inputs=27)
+    if not hidden:
+        config.genome_config.hidden_activation = None
+    pop = neat.Population(config, seed=7)
+
+    def fitness(genomes, _config):
+        for gid, g in genomes:
+            g.fitness = float(len(g.nodes) + gid % 5)  # deterministic; favours grown genomes
+
+    with fast_crossover(config), hidden_activation(config):
+        pop.run(fitness, generations)
+    return pop.population
+
+
+def test_added_nodes_are_relu_and_outputs_stay_linear():
+    pop = _bred(hidden=True)
+    hidden = [n for g in pop.values() for k, n in g.nodes.items() if k not in (0, 1)]
+    assert len(hidden) >= 10  # the rule was exercised
+    assert {n.activation for n in hidden} == {"relu"}
+    assert {g.nodes[k].activation for g in pop.values() for k in (0, 1)} == {"identity"}
+
+
+def test_hidden_rule_changes_nothing_but_activations():
+    with_rule, without = _bred(hidden=True), _bred(hidden=False)
+    assert sorted(with_rule) == sorted(without)
+    for gid, g in with_rule.items():
+        h = without[gid]
+        assert {k: (c.weight, c.enabled) for k, c in g.connections.items()} == \
+               {k: (c.weight, c.enabled) for k, c in h.connections.items()}
+        assert {k: n.bias for k, n in g.nodes.items()} == {k: n.bias for k, n in h.nodes.items()}
+        assert {n.activation for n in h.nodes.values()} == {"identity"}
