@@ -84,6 +84,8 @@ class FastNet:
         self.affine = affine
         if affine:
             self.A, self.c = self._fold()
+        else:
+            self._steps, self._outputs = self._slots()
 
     def _fold(self) -> tuple[np.ndarray, np.ndarray]:
         """Compose the affine nodes in float64, then round once to float32."""
@@ -103,12 +105,25 @@ class FastNet:
         c = np.array([rows.get(k, zero)[1] for k in self.output_keys], dtype=np.float64)
         return A.astype(_F), c.astype(_F)
 
+    def _slots(self):
+        """Each node as (source slots, float32 weights, functions, bias, response) over one value
+        array, inputs first: a node costs one gather and one multiply instead of a loop in Python."""
+        slot = {k: i for i, k in enumerate(self.input_keys)}
+        steps = []
+        for node, act, agg, bias, response, links in self._evals:
+            steps.append((np.array([slot[s] for s, _w in links], dtype=np.intp), np.array([w for _s, w in links], dtype=_F),
+                          ACTIVATIONS[act], AGGREGATIONS[agg], _F(bias), _F(response)))
+            slot[node] = len(slot)
+        # an output no path reaches stays 0, as in neat-python (the slot past the last node)
+        return steps, np.array([slot.get(k, len(slot)) for k in self.output_keys], dtype=np.intp)
+
     def activate(self, x: np.ndarray) -> np.ndarray:
         x = np.asarray(x, dtype=_F)
         if self.affine:
             return self.A @ x + self.c
-        values = {k: x[i] for i, k in enumerate(self.input_keys)}
-        for node, act, agg, bias, response, links in self._evals:
-            v = np.array([values[s] * _F(w) for s, w in links], dtype=_F)
-            values[node] = _F(ACTIVATIONS[act](_F(bias) + _F(response) * _F(AGGREGATIONS[agg](v))))
-        return np.array([values.get(k, 0.0) for k in self.output_keys], dtype=_F)
+        n_in = len(self.input_keys)
+        values = np.zeros(n_in + len(self._steps) + 1, dtype=_F)
+        values[:n_in] = x
+        for i, (sources, weights, act, agg, bias, response) in enumerate(self._steps):
+            values[n_in + i] = act(bias + response * _F(agg(values[sources] * weights)))
+        return values[self._outputs]
