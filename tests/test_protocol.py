@@ -128,8 +128,8 @@ def test_a_controller_spec_may_name_the_task_it_runs_with():
 
     nav = str(Path(__file__).resolve().parents[1] / "models" / "nav" / "best.pkl")
     _c, stored = load(nav)
-    ctrl, brisk = load(nav + "@nav-brisk")
-    assert brisk == task_mod.load_preset("nav-brisk") != stored and ctrl.layer.TASK_JSON != load(nav)[0].layer.TASK_JSON
+    ctrl, gentle = load(nav + "@nav-gentle")
+    assert gentle == task_mod.load_preset("nav-gentle") != stored and ctrl.layer.TASK_JSON != load(nav)[0].layer.TASK_JSON
     assert split_spec("gap") == ("gap", None) and split_spec("a@b@nav") == ("a@b", "nav")
     with pytest.raises(genome_io.GenomeFileError, match="needs 120 and 2"):
         load(nav + "@paper")  # 27 inputs against the paper input set's 120

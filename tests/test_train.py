@@ -284,16 +284,16 @@ def test_cma_starts_from_the_folded_weights_of_a_neat_genome(tmp_path):
     genome computes exactly what the NEAT genome does (hidden nodes folded away)."""
     import numpy as np
 
-    from snakeneat import SHIPPED_MODEL
     from snakeneat.export.plan import build_plan, fold_affine
     from snakeneat.genome_io import load_controller
     from snakeneat.neat_config import load_neat_config
     from snakeneat.train.cma_learner import initial_mean, linear_genome
 
     cfg = load_neat_config(ROOT / "train" / "configs" / "nav.ini", num_inputs=27)
-    x0, info = initial_mean(ROOT / SHIPPED_MODEL, cfg)
+    model = ROOT / "models" / "nav-v6" / "best.pkl"  # a nav genome with hidden (identity) nodes
+    x0, info = initial_mean(model, cfg)
     assert x0.shape == (56,) and info["init_from"]["sha256"]
-    neat_genome = load_controller(ROOT / SHIPPED_MODEL)[0]
+    neat_genome = load_controller(model)[0]
     assert any(k not in cfg.genome_config.output_keys for k in neat_genome.nodes)  # it has hidden nodes
     a, b = (fold_affine(build_plan(g, cfg)) for g in (linear_genome(cfg, x0), neat_genome))
     assert np.array_equal(a.A, b.A) and np.array_equal(a.c, b.c)

@@ -1,12 +1,12 @@
 /*
  * controller.c: exported by snake-export 0.1.0; do not edit, re-export.
- * genome sha256 459ea7e4472f6cbe823db59135ac9ccbbc44ea4966baecb92e206c90e2480fc9 (key 415, 6 nodes, 30 connections)
+ * genome sha256 33e71eaf1bc78253bb87a56d18c7fd5e60a535f432b1356f7e7186972ae61b9e (key 362, 2 nodes, 35 connections)
  * NEAT config sha256 913ba39355bf17556b482d7e0f9410cf240195c261363b271f705b81b0929e9b
- * task config sha256 3b59efd54e866248181b6762f8a2ebf409a66dc7bef7a1eccd795a6313a9f374
+ * task config sha256 b65e5c7c99604a9148135de22b5aa3d2481fee8b1cb781e580d58dff0728cd25
  * tool snake-export 0.1.0
  * command snake-export ../models/nav/best.pkl --fold-affine -o generated/controller.c
  *
- * Network: 27 inputs, 2 outputs, 6 nodes, 30 connections, folded to y = A x + c.
+ * Network: 27 inputs, 2 outputs, 2 nodes, 35 connections, folded to y = A x + c.
  * Evaluation is the folded affine form: the genome is affine (identity nodes, sum
  * aggregation), so its nodes compose into one 2 x 27 matrix and an offset, evaluated
  * as running float32 sums from the offset, in input order.
@@ -115,36 +115,36 @@ static float snake_sinf(float x)
  * by input (row i: the weights of input i to each output), so one load of an input serves
  * every output. */
 static const float snake_a[SNAKE_NET_INPUTS][SNAKE_NET_OUTPUTS] = {
-    { -0.00244048703f, -0.00961837452f }, /* input 0 */
-    { 0.0f, 0.657545865f }, /* input 1 */
-    { 0.0f, 0.0f }, /* input 2 */
-    { 0.274136364f, 0.56828469f }, /* input 3 */
-    { 0.0f, 0.0f }, /* input 4 */
-    { -0.137705356f, 0.849149227f }, /* input 5 */
-    { 0.0f, 0.0f }, /* input 6 */
-    { -0.505881369f, 1.23171735f }, /* input 7 */
-    { 0.0f, 0.527823567f }, /* input 8 */
-    { 0.0f, 0.0f }, /* input 9 */
-    { 1.15303552f, 0.190223783f }, /* input 10 */
-    { 0.0f, 0.725066125f }, /* input 11 */
-    { 0.0f, 0.0f }, /* input 12 */
-    { 0.0f, -0.399195552f }, /* input 13 */
-    { 0.0f, -0.931268632f }, /* input 14 */
-    { 0.0f, -0.155157924f }, /* input 15 */
-    { 4.07641459f, -0.489511132f }, /* input 16 */
-    { 0.0f, 0.0f }, /* input 17 */
-    { 0.0f, -0.782515407f }, /* input 18 */
-    { -1.26222217f, -0.423158973f }, /* input 19 */
-    { 0.0f, 0.00677062897f }, /* input 20 */
-    { 0.0f, 0.0f }, /* input 21 */
-    { 0.0f, -0.742868185f }, /* input 22 */
-    { 0.0f, 0.0f }, /* input 23 */
-    { 0.0f, -1.66300523f }, /* input 24 */
-    { -0.0752819926f, 0.0f }, /* input 25 */
-    { 0.0f, 0.0f }, /* input 26 */
+    { 0.0f, 0.308315963f }, /* input 0 */
+    { 0.297577739f, 0.0f }, /* input 1 */
+    { 0.598819792f, 0.937436402f }, /* input 2 */
+    { 0.0f, 0.115774266f }, /* input 3 */
+    { 1.82177794f, 0.302131712f }, /* input 4 */
+    { -0.459032685f, 0.251858413f }, /* input 5 */
+    { -0.353032589f, 1.93681812f }, /* input 6 */
+    { 0.0f, 0.0f }, /* input 7 */
+    { 0.0f, 0.0f }, /* input 8 */
+    { 0.0f, -0.171559542f }, /* input 9 */
+    { 0.296463013f, 0.159432262f }, /* input 10 */
+    { -0.85355109f, 0.816965163f }, /* input 11 */
+    { -1.19986141f, -0.271538049f }, /* input 12 */
+    { 0.2416531f, -0.202671885f }, /* input 13 */
+    { -0.240377426f, 0.0f }, /* input 14 */
+    { -0.00528676575f, -0.427697569f }, /* input 15 */
+    { 0.0f, -0.373627633f }, /* input 16 */
+    { 0.0f, -0.0915667564f }, /* input 17 */
+    { -0.0654298663f, 0.0f }, /* input 18 */
+    { 0.0f, -1.08772492f }, /* input 19 */
+    { -0.609100282f, 0.0f }, /* input 20 */
+    { -0.00307417521f, 0.0f }, /* input 21 */
+    { 0.0f, -0.986377001f }, /* input 22 */
+    { 0.0f, 0.108237967f }, /* input 23 */
+    { -0.292754084f, -1.84513271f }, /* input 24 */
+    { 0.810804844f, 0.0f }, /* input 25 */
+    { 0.0f, -0.894509614f }, /* input 26 */
 };
 
-static const float snake_c[SNAKE_NET_OUTPUTS] = { 5.11150074f, -0.887279451f };
+static const float snake_c[SNAKE_NET_OUTPUTS] = { 1.08832037f, 0.085101068f };
 
 /* Each output is a running float32 sum from its offset, in input order (the twin's order);
  * the outputs' sums advance together, eight inputs a pass, the last 3 written out. */
@@ -186,7 +186,7 @@ void snake_net_eval(const float in[], float out[])
 /* Gait and deployment contract, from the training config (alpha 0.45, delta 0.523599, phi0 on all; input set nav). */
 #define SNAKE_PROXIMITY_RANGE_MM 1500u
 #define SNAKE_INPUT_SCALE 0.00066666666f    /* 1 / proximity range, per mm */
-#define SNAKE_MAP_A 0.5f
+#define SNAKE_MAP_A 1.10000002f
 #define SNAKE_MAP_B 2.0f
 #define SNAKE_MAP_TAU 1.0f
 #define SNAKE_HEADING_LSB 9.99999975e-05f

@@ -1,8 +1,8 @@
 /*
  * controller.h: controller exported by snake-export 0.1.0.
- * genome sha256 459ea7e4472f6cbe823db59135ac9ccbbc44ea4966baecb92e206c90e2480fc9 (key 415, 6 nodes, 30 connections)
+ * genome sha256 33e71eaf1bc78253bb87a56d18c7fd5e60a535f432b1356f7e7186972ae61b9e (key 362, 2 nodes, 35 connections)
  * NEAT config sha256 913ba39355bf17556b482d7e0f9410cf240195c261363b271f705b81b0929e9b
- * task config sha256 3b59efd54e866248181b6762f8a2ebf409a66dc7bef7a1eccd795a6313a9f374
+ * task config sha256 b65e5c7c99604a9148135de22b5aa3d2481fee8b1cb781e580d58dff0728cd25
  * tool snake-export 0.1.0
  * command snake-export ../models/nav/best.pkl --fold-affine -o generated/controller.c
  *

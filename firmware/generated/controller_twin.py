@@ -1,8 +1,8 @@
 """controller_twin.py: the float32 twin of controller.c, exported by snake-export 0.1.0.
 
-genome sha256 459ea7e4472f6cbe823db59135ac9ccbbc44ea4966baecb92e206c90e2480fc9 (key 415, 6 nodes, 30 connections)
+genome sha256 33e71eaf1bc78253bb87a56d18c7fd5e60a535f432b1356f7e7186972ae61b9e (key 362, 2 nodes, 35 connections)
 NEAT config sha256 913ba39355bf17556b482d7e0f9410cf240195c261363b271f705b81b0929e9b
-task config sha256 3b59efd54e866248181b6762f8a2ebf409a66dc7bef7a1eccd795a6313a9f374
+task config sha256 b65e5c7c99604a9148135de22b5aa3d2481fee8b1cb781e580d58dff0728cd25
 tool snake-export 0.1.0
 command snake-export ../models/nav/best.pkl --fold-affine -o generated/controller.c
 
@@ -137,7 +137,7 @@ _F_SELU_LA = _f(1.75809932)
 _F_0_2 = _f(0.200000003)
 _F_1E_7 = _f(1.00000001e-07)
 _F_INPUT_SCALE = _f(0.00066666666)
-_F_MAP_A = _f(0.5)
+_F_MAP_A = _f(1.10000002)
 _F_MAP_B = _f(2.0)
 _F_MAP_TAU = _f(1.0)
 _F_HEADING_LSB = _f(9.99999975e-05)
@@ -155,10 +155,10 @@ _F_PHI0_SLEW = _f(0.300000012)
 
 
 FOLD_A = [
-    [_f(w) for w in (-0.00244048703, 0.0, 0.0, 0.274136364, 0.0, -0.137705356, 0.0, -0.505881369, 0.0, 0.0, 1.15303552, 0.0, 0.0, 0.0, 0.0, 0.0, 4.07641459, 0.0, 0.0, -1.26222217, 0.0, 0.0, 0.0, 0.0, 0.0, -0.0752819926, 0.0)],
-    [_f(w) for w in (-0.00961837452, 0.657545865, 0.0, 0.56828469, 0.0, 0.849149227, 0.0, 1.23171735, 0.527823567, 0.0, 0.190223783, 0.725066125, 0.0, -0.399195552, -0.931268632, -0.155157924, -0.489511132, 0.0, -0.782515407, -0.423158973, 0.00677062897, 0.0, -0.742868185, 0.0, -1.66300523, 0.0, 0.0)],
+    [_f(w) for w in (0.0, 0.297577739, 0.598819792, 0.0, 1.82177794, -0.459032685, -0.353032589, 0.0, 0.0, 0.0, 0.296463013, -0.85355109, -1.19986141, 0.2416531, -0.240377426, -0.00528676575, 0.0, 0.0, -0.0654298663, 0.0, -0.609100282, -0.00307417521, 0.0, 0.0, -0.292754084, 0.810804844, 0.0)],
+    [_f(w) for w in (0.308315963, 0.0, 0.937436402, 0.115774266, 0.302131712, 0.251858413, 1.93681812, 0.0, 0.0, -0.171559542, 0.159432262, 0.816965163, -0.271538049, -0.202671885, 0.0, -0.427697569, -0.373627633, -0.0915667564, 0.0, -1.08772492, 0.0, 0.0, -0.986377001, 0.108237967, -1.84513271, 0.0, -0.894509614)],
 ]
-FOLD_C = [_f(c) for c in (5.11150074, -0.887279451,)]
+FOLD_C = [_f(c) for c in (1.08832037, 0.085101068,)]
 
 
 def net_eval(inputs):
@@ -176,7 +176,7 @@ def net_eval(inputs):
 
 # The training task this controller was exported for (its sha256 is in the provenance):
 # the simulator side of snake-sil runs this task.
-TASK_JSON = '{"collision": {"separation_s": 1.0}, "episode": {"goal_radius_eval_m": 0.5, "goal_radius_train_m": 0.5, "max_collisions": 6, "max_steps": 20000, "no_progress_min_m": 0.2, "no_progress_window_steps": 120}, "fitness": {"beta_c": 3.0, "beta_p": 20.0, "epsilon_m": 0.005, "gamma": 20.0, "goal_bonus": 2000.0, "lambda_live": 0.05, "x_max_m": 3.5, "x_min_m": -0.5}, "gait": {"alpha_rad": 0.45, "delta_rad": 0.5235987755982988, "offset_joints": "all", "offset_scale": 0.2}, "head_angle": {"max_deg": 180.0, "override_phi0": 1.0}, "inputs": {"goal_range_m": 5.0, "sector_range_m": 1.5, "sectors": 24, "set": "nav"}, "lidar": {"backend": "analytic", "max_range_m": 5.0, "mount_height_m": 0.1}, "mapping": {"a": 0.5, "b": 2.0, "phi0_slew": 0.3, "tau": 1.0}, "physics": {"control_period_s": 0.08333333333333333, "gravity_m_s2": 9.81, "physics_hz": 60, "routing_step_s": 0.01, "solver_iterations": 25}}'
+TASK_JSON = '{"collision": {"separation_s": 1.0}, "episode": {"goal_radius_eval_m": 0.5, "goal_radius_train_m": 0.5, "max_collisions": 6, "max_steps": 20000, "no_progress_min_m": 0.2, "no_progress_window_steps": 120}, "fitness": {"beta_c": 3.0, "beta_p": 20.0, "epsilon_m": 0.005, "gamma": 20.0, "goal_bonus": 2000.0, "lambda_live": 0.05, "x_max_m": 3.5, "x_min_m": -0.5}, "gait": {"alpha_rad": 0.45, "delta_rad": 0.5235987755982988, "offset_joints": "all", "offset_scale": 0.2}, "head_angle": {"max_deg": 180.0, "override_phi0": 1.0}, "inputs": {"goal_range_m": 5.0, "sector_range_m": 1.5, "sectors": 24, "set": "nav"}, "lidar": {"backend": "analytic", "max_range_m": 5.0, "mount_height_m": 0.1}, "mapping": {"a": 1.1, "b": 2.0, "phi0_slew": 0.3, "tau": 1.0}, "physics": {"control_period_s": 0.08333333333333333, "gravity_m_s2": 9.81, "physics_hz": 60, "routing_step_s": 0.01, "solver_iterations": 25}}'
 INPUT_SET = "nav"
 PROXIMITY_RANGE_MM = 1500
 SERVO_LIMIT = 7853

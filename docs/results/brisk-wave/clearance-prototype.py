@@ -5,7 +5,7 @@ layer in this process instead of changing the deployment contract).
     python docs/results/brisk-wave/clearance-prototype.py MODE FLOOR RANGE_M STARTS LAYOUTS
 
 MODE omega or alpha (none: models/nav as it is): below RANGE_M of the nearest used ray the
-value is scaled linearly from 1 down to FLOOR at contact. Runs models/nav/best.pkl on the
+value is scaled linearly from 1 down to FLOOR at contact. Runs models/nav-v6/best.pkl (models/nav when this was measured) on the
 protocol's selection episodes (STARTS a paper condition, LAYOUTS random layouts; 20 10 are
 the 110 of `snake-train pick`) in one process and prints one JSON line. Measured:
 `none 1 0.5 20 10` 110/110, 1.03 collisions an episode, 41 clean, 715 steps; `omega 0.5 0.5
@@ -44,8 +44,8 @@ def reset(self):
 NeatController.reset = reset
 
 t = time.time()
-res = protocol.run(["models/nav/best.pkl"], starts, layouts, which="select", workers=1)
-rows = protocol.summarise(res, ["models/nav/best.pkl"])
+res = protocol.run(["models/nav-v6/best.pkl"], starts, layouts, which="select", workers=1)
+rows = protocol.summarise(res, ["models/nav-v6/best.pkl"])
 n = len(res); ok = [r for r in res if r["reached_goal"]]
 out = {"mode": mode, "s": s, "R": R, "episodes": n, "reached": len(ok),
        "coll_per_ep": statistics.fmean(r["collisions"] for r in res),

@@ -5,7 +5,7 @@ changing the deployment contract).
     python docs/results/joint-taper/taper-prototype.py CONTROLLER S1,S2,...,S8 STARTS LAYOUTS
 
 Joint i's serpenoid amplitude is alpha x S_i (joint 1 at the head; 1,1,1,1,1,1,1,1 is the
-controller as it is). models/nav's collisions begin at the head link and at the tail link
+controller as it is). models/nav-v6's collisions begin at the head link and at the tail link
 (82 and 80 of 168 in the protocol's nominal condition, almost none between): a smaller wave
 at the ends sweeps the ends less far. Runs CONTROLLER on the protocol's selection episodes
 (STARTS a paper condition, LAYOUTS random layouts; 20 10 are the 110 of `snake-train pick`)
