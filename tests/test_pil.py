@@ -112,10 +112,15 @@ def _alive(pid: int) -> bool:
 
 
 def _start_mid_run(tmp_path, image) -> tuple[subprocess.Popen, int]:
-    """snake-sil --target mcu, once its episode is under way; it and QEMU's pid."""
+    """snake-sil --target mcu, once its episode is under way; it and QEMU's pid.
+
+    SIGINT is reset to its default in the child: a test run started in the background of a
+    non-interactive shell (nohup make test &) inherits SIGINT ignored, and Python then never
+    raises KeyboardInterrupt, which is the shell's rule for background jobs, not snake-sil's."""
     proc = subprocess.Popen([str(BIN / "snake-sil"), "--target", "mcu", "--image", image, "--json", "--deadline-ms", "2000",
                              "--log", str(tmp_path / "k.log"), "--plot", str(tmp_path / "k.png")],
-                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     seen = []
     deadline = time.monotonic() + 120
     while not any("step 100:" in line for line in seen) and time.monotonic() < deadline:

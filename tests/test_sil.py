@@ -118,7 +118,8 @@ def test_python_can_tools_use_the_socketpair_interface(firmware):
     a, b = socket.socketpair(socket.AF_UNIX, socket.SOCK_SEQPACKET)
     logger = subprocess.Popen([sys.executable, "-m", "can.logger", "-i", "socketpair", "-c", f"fd:{b.fileno()}"],
                               pass_fds=[b.fileno()], stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                              stderr=subprocess.PIPE, text=True)
+                              stderr=subprocess.PIPE, text=True,
+                              preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # as test_pil: nohup
     b.close()
     time.sleep(2.0)
     a.send(bytes.fromhex("00020000" "08000000" "0102030405060708"))
