@@ -86,6 +86,7 @@ class FastNet:
             self.A, self.c = self._fold()
         else:
             self._steps, self._outputs = self._slots()
+            self._size = len(self.input_keys) + len(self._steps) + 1  # inputs, nodes, the zero slot
 
     def _fold(self) -> tuple[np.ndarray, np.ndarray]:
         """Compose the affine nodes in float64, then round once to float32."""
@@ -121,9 +122,8 @@ class FastNet:
         x = np.asarray(x, dtype=_F)
         if self.affine:
             return self.A @ x + self.c
-        n_in = len(self.input_keys)
-        values = np.zeros(n_in + len(self._steps) + 1, dtype=_F)
-        values[:n_in] = x
-        for i, (sources, weights, act, agg, bias, response) in enumerate(self._steps):
-            values[n_in + i] = act(bias + response * _F(agg(values[sources] * weights)))
+        values = np.zeros(self._size, dtype=_F)
+        values[:x.size] = x
+        for i, (sources, weights, act, agg, bias, response) in enumerate(self._steps, start=x.size):
+            values[i] = act(bias + response * _F(agg(values[sources] * weights)))
         return values[self._outputs]

@@ -86,12 +86,13 @@ def seed_population(pop: neat.Population, genome, config: neat.Config) -> None:
     tracker.global_counter = max(tracker.global_counter, max((c.innovation for c in genome.connections.values()), default=0))
     gc.node_indexer = count(max(max(genome.nodes, default=0), *(max(g.nodes) for g in pop.population.values())) + 1)
     seeded = {}
-    for k, gid in enumerate(sorted(pop.population)):
-        child = copy.deepcopy(genome)
-        child.key, child.fitness = gid, None
-        if k:
-            child.mutate(gc)
-        seeded[gid] = child
+    with hidden_activation(config):  # the copies' mutations follow the config's rule, as breeding's do
+        for k, gid in enumerate(sorted(pop.population)):
+            child = copy.deepcopy(genome)
+            child.key, child.fitness = gid, None
+            if k:
+                child.mutate(gc)
+            seeded[gid] = child
     pop.population = seeded
     pop.species = config.species_set_type(config.species_set_config, pop.reporters)
     pop.species.speciate(config, pop.population, pop.generation)

@@ -133,8 +133,7 @@ def train(*, neat_config: neat.Config, neat_config_text: str, task, arena_spec: 
             log(f"no checkpoint in {out_dir}: starting a new run")
         state = RunState(neat.Population(neat_config, seed=seed), None, [], None, 0.0, None)
         if init_from is not None:
-            with hidden_activation(neat_config):
-                seed_population(state.population, init_from, neat_config)
+            seed_population(state.population, init_from, neat_config)
     pop = state.population
     results: dict[int, GenomeResult] = {}
     evaluated: dict = {}  # this generation's genomes: after pop.run the population is the next one
