@@ -8,6 +8,7 @@ import pytest
 
 from snakeneat.train import protocol, seeds
 from snakeneat.train.evaluate import start_offsets
+from snakeneat.train.sim.arena import load_layout
 
 from conftest import run_cli
 
@@ -66,7 +67,20 @@ def test_parallel_equals_serial():
         runs = [e for e in serial if e["controller"] == specs.index(r["controller"])
                 and protocol.CONDITIONS[e["condition"]].name == r["condition"]]
         assert sum(r["collisions_begin"].values()) == sum(e["collisions"] for e in runs)
-    assert sum(r["collisions_begin"]["head"] for r in rows if r["controller"] == "straight") > 0  # it drives into the first row
+        # ... and to the obstacle it hit, counted per obstacle where every run has the same ones
+        if r["condition"] == "layouts":
+            assert r["obstacles_hit"] is None
+        else:
+            assert sum(r["obstacles_hit"].values()) == sum(e["collisions"] for e in runs)
+            assert list(r["obstacles_hit"].values()) == sorted(r["obstacles_hit"].values(), reverse=True)
+    straight = [r for r in rows if r["controller"] == "straight"]
+    assert sum(r["collisions_begin"]["head"] for r in straight) > 0  # it drives into the first row
+    hit = protocol.paper_obstacles_hit(rows, "straight")
+    assert sum(hit.values()) == pytest.approx(sum(r["collisions_mean_all"] * r["episodes"] for r in straight
+                                                  if r["obstacles_hit"] is not None))
+    for key in hit:  # real obstacles of paper
+        kind, index = key.split()
+        assert kind in ("cylinder", "wall") and (kind != "cylinder" or int(index) < len(load_layout("paper").cylinders))
 
 
 def test_body_parts():
@@ -91,6 +105,8 @@ def test_protocol_command(tmp_path):
     assert doc["seeds"] == "select" and len(doc["rows"]) == len(protocol.CONDITIONS)
     assert "| straight | nominal" in (tmp_path / "protocol.md").read_text()
     assert (tmp_path / "protocol.png").read_bytes()[:4] == b"\x89PNG"
+    assert (tmp_path / "collisions.png").read_bytes()[:4] == b"\x89PNG"
+    assert "| straight | " in (tmp_path / "protocol.md").read_text().split("Where the collisions")[1]
     assert len(json.loads((tmp_path / "protocol.json").read_text())["episodes"]) == 6
 
 

@@ -30,7 +30,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--starts", type=int, default=200, help="episodes per paper condition (default: 200)")
     ap.add_argument("--layouts", type=int, default=50, help="random layouts, one episode each (default: 50)")
     ap.add_argument("--out", type=Path, default=Path("out/protocol"),
-                    help="folder: protocol.md, protocol.json, protocol.png, representative runs (default: out/protocol)")
+                    help="folder: protocol.md, protocol.json, protocol.png, collisions.png, representative runs "
+                         "(default: out/protocol)")
     return ap
 
 
@@ -57,6 +58,10 @@ def main(argv: list[str] | None = None) -> int:
     out = args.out
     genome_io.write_atomic(out / "protocol.md", md)
     plots.protocol_rates(rows, out / "protocol.png")
+    episodes = sum(r["episodes"] for r in rows if r["obstacles_hit"] is not None) // len(args.controllers)
+    plots.collision_map(arena_mod.load_layout("paper"),
+                        {spec: protocol.paper_obstacles_hit(rows, spec) for spec in dict.fromkeys(args.controllers)},
+                        out / "collisions.png", title=f"collision events per cylinder, {episodes} episodes in paper")
     figures = {}
     for ci, spec in enumerate(args.controllers):
         picks = protocol.representative(results, ci)
@@ -73,7 +78,7 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps({k: v for k, v in doc.items() if k != "episodes"}))
     else:
         print(md)
-    err(f"snake-eval protocol: wrote {out}/protocol.md, protocol.json, protocol.png in {doc['wall_s']:.0f} s")
+    err(f"snake-eval protocol: wrote {out}/protocol.md, protocol.json, protocol.png, collisions.png in {doc['wall_s']:.0f} s")
     return 0
 
 

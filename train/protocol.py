@@ -4,7 +4,8 @@
 same episodes of six conditions and reports, per condition, the success rate with its
 Wilson 95% interval, failures by collision and by timeout, the share of collision-free
 runs, mean collisions and steps of the successful runs and of all runs, and which part of
-the body began each collision (the head, the tail or a segment between):
+the body began each collision (the head, the tail or a segment between), and in ``paper``
+which obstacles were hit and how often (collisions.png):
 
 | condition | arena | start jitter | sensing |
 | --- | --- | --- | --- |
@@ -124,7 +125,8 @@ def _run(ep: Episode) -> dict:
     m, _ = run_episode(env, ctrl, seed=ep.seed, start_offset=jittered_start(ep.seed, cond.jitter))
     return {"controller": ep.controller, "condition": ep.condition, "index": ep.index, "seed": ep.seed, "arena": ep.arena,
             "reached_goal": m["reached_goal"], "failure": episode_mod.failure(m, task.episode.max_collisions), "steps": m["steps"], "collisions": m["collisions"],
-            "collision_segments": m["collision_segments"], "final_distance_m": m["final_distance_m"]}
+            "collision_segments": m["collision_segments"], "collision_obstacles": m["collision_obstacles"],
+            "final_distance_m": m["final_distance_m"]}
 
 
 def run(specs: list[str], starts: int, layouts: int, which: str = "report", workers: int = 1, progress=None,
@@ -177,8 +179,30 @@ def summarise(results: list[dict], specs: list[str]) -> list[dict]:
                 "collisions_mean_all": statistics.fmean(r["collisions"] for r in rs),
                 "steps_mean_all": statistics.fmean(r["steps"] for r in rs),
                 "collisions_begin": body_parts([seg for r in rs for seg in r["collision_segments"]]),
+                "obstacles_hit": None if cond.layouts else obstacles_hit(rs),
             })
     return rows
+
+
+def obstacles_hit(results: list[dict]) -> dict[str, int]:
+    """Collision events per obstacle over episodes in one layout ("cylinder 25": 16), most
+    hit first (ties in the layout's order): where a controller's collisions are."""
+    counts: dict[tuple[str, int], int] = {}
+    for r in results:
+        for kind, index in r["collision_obstacles"]:
+            counts[(kind, index)] = counts.get((kind, index), 0) + 1
+    ranked = sorted(counts.items(), key=lambda kv: (-kv[1], kv[0]))
+    return {f"{kind} {index}": n for (kind, index), n in ranked}
+
+
+def paper_obstacles_hit(rows: list[dict], spec: str) -> dict[str, int]:
+    """``obstacles_hit`` of one controller summed over the conditions run in ``paper``."""
+    total: dict[str, int] = {}
+    for r in rows:
+        if r["controller"] == spec and r["obstacles_hit"] is not None:
+            for key, n in r["obstacles_hit"].items():
+                total[key] = total.get(key, 0) + n
+    return dict(sorted(total.items(), key=lambda kv: -kv[1]))
 
 
 TAIL_SEGMENT = contract.NUM_JOINTS  # the body's segments: 0 (the head) to NUM_JOINTS (the tail)
@@ -211,7 +235,26 @@ def table(rows: list[dict], command: str, which: str) -> str:
             f"{100 * r['success_rate']:.1f}% ({100 * lo:.1f}-{100 * hi:.1f}%) | {r['collision_failures']} | {r['timeouts']} | "
             f"{r['collision_free']} | {_f(r['collisions_mean_success'], '.2f')} / {r['collisions_mean_all']:.2f} | "
             f"{_parts(r['collisions_begin'])} | {_f(r['steps_mean_success'], '.0f')} / {r['steps_mean_all']:.0f} |")
+    lines += ["", f"Where the collisions in `paper` are (every condition but layouts; the {HIT_LIST} obstacles hit most, "
+              "with their centres; collisions.png):", "", "| controller | collision events | obstacles hit most |",
+              "| --- | --- | --- |"]
+    cylinders = arena_mod.load_layout("paper").cylinders
+    for spec in dict.fromkeys(r["controller"] for r in rows):
+        hit = paper_obstacles_hit(rows, spec)
+        where = ", ".join(f"{key}{_centre(key, cylinders)}: {n}" for key, n in list(hit.items())[:HIT_LIST])
+        lines.append(f"| {spec} | {sum(hit.values())} | {where or '-'} |")
     return "\n".join(lines) + "\n"
+
+
+HIT_LIST = 5
+
+
+def _centre(key: str, cylinders) -> str:
+    kind, index = key.split()
+    if kind != "cylinder":
+        return ""
+    x, y = cylinders[int(index)]
+    return f" at ({x:.2f}, {y:.2f})"
 
 
 def representative(results: list[dict], controller: int, condition: int = 0) -> dict:

@@ -156,6 +156,7 @@ class SnakeEnv(gym.Env):
         if self.near:
             self.near.reset()
         self.collision_segments: list[int] = []  # per collision event, the segment that began it (0 = head)
+        self.collision_obstacles: list[tuple[str, int]] = []  # per collision event, what was hit
         self.steps = 0
         self.fitness = 0.0
         self._y_history: list[float] = [self.state.centroid_xy[1]]
@@ -177,7 +178,9 @@ class SnakeEnv(gym.Env):
         self.state = self.world.apply_servo_counts(counts)
         self.steps += 1
         new = self.collisions.update(self.world.t_s, self.state.touched, t_prev)
-        self.collision_segments += [self.state.touched_by[key] for key in new]
+        for key in new:
+            self.collision_segments.append(self.state.touched_by[key])
+            self.collision_obstacles.append(key)
         if self.near:
             close = set(self.world.near(self.near_margin_m, self.state.centroid_xy)) | set(self.state.touched)
             self.near.update(self.world.t_s, close, t_prev)

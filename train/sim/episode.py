@@ -86,6 +86,7 @@ def episode_metrics(env: SnakeEnv, name: str, info: dict | None, path_m: float) 
         "routing_time_10ms_s": env.steps * ph.routing_step_s,
         "collisions": env.collisions.count,
         "collision_segments": list(env.collision_segments),
+        "collision_obstacles": [list(key) for key in env.collision_obstacles],
         "fitness": env.fitness,
         "final_distance_m": env.goal_distance_m(),
         "path_length_m": path_m,

@@ -141,6 +141,27 @@ def layouts_mosaic(results: list[tuple[Layout, list[tuple[float, float]], bool]]
     _save(fig, path)
 
 
+def collision_map(layout: Layout, hits: dict[str, dict[str, int]], path: Path, title: str = "") -> None:
+    """The arena once per controller, each cylinder shaded by the collision events on it
+    (``hits``: controller -> {"cylinder 25": 16, ...}) and labelled with their number."""
+    fig, axes = plt.subplots(1, len(hits), figsize=(3.2 * len(hits), 9.5), squeeze=False)
+    top = max([1] + [n for h in hits.values() for n in h.values()])
+    cmap = plt.get_cmap("Reds")
+    for ax, (label, h) in zip(axes[0], hits.items()):
+        draw_arena(ax, layout)
+        for k, (x, y) in enumerate(layout.cylinders):
+            n = h.get(f"cylinder {k}", 0)
+            ax.add_patch(Circle((x, y), layout.cylinder_radius_m, color=cmap(0.15 + 0.85 * n / top) if n else "0.85",
+                                zorder=3))
+            if n:
+                ax.text(x, y, str(n), ha="center", va="center", fontsize=7, zorder=4,
+                        color="white" if n > 0.6 * top else "black")
+        walls = sum(n for key, n in h.items() if not key.startswith("cylinder"))
+        ax.set_title(f"{label}\n{sum(h.values())} events" + (f" ({walls} on walls)" if walls else ""), fontsize=8)
+    fig.suptitle(title, fontsize=9)
+    _save(fig, path)
+
+
 def protocol_rates(rows: list[dict], path: Path) -> None:
     """Success rate per protocol condition, one bar per controller, with the Wilson 95% interval."""
     import numpy as np
