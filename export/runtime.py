@@ -4,8 +4,10 @@
 and phi mapping, the head-angle rule, the serpenoid gait, servo quantisation): the twin
 generated for that task, loaded once per process. ``FoldedNet`` evaluates an affine
 genome's folded form ``y = A x + c`` with numpy exactly as the folded C does: float32
-products, then a float32 running sum starting from c, in input order. Together they make
-training run the controller ``snake-export --fold-affine`` writes, bit for bit.
+products, then a float32 running sum starting from c, in input order. ``TableNet``
+evaluates a genome of any other shape as the table-driven C does: it is the network of the
+twin ``snake-export`` writes for it. Together they make training run the controller the
+export puts on the chip, bit for bit, whatever the genome's shape.
 """
 
 from __future__ import annotations
@@ -36,6 +38,22 @@ class FoldedNet:
         np.multiply(self.A, np.asarray(x, dtype=np.float32), out=buf[:, 1:])
         total = np.add.accumulate(buf, axis=1, dtype=np.float32)[:, -1]  # sequential, in float32
         return [float(total[0]), float(total[1])]
+
+
+class TableNet:
+    """A genome with nonlinear nodes, node by node in float32 in neat-python's connection
+    order: the ``net_eval`` of its table-mode twin (the same source ``snake-export`` writes),
+    so what training evaluates is what the C computes."""
+
+    def __init__(self, plan: NetPlan):
+        files = generate(plan, c_name="controller.c", header_name="controller.h", twin_name="controller_twin.py",
+                         provenance=["network for the trainer"], task=None, net_only=True, folded=False)
+        module = types.ModuleType("snake_table_net")
+        exec(compile(files["controller_twin.py"], "<table net>", "exec"), module.__dict__)
+        self._eval = module.net_eval
+
+    def __call__(self, x) -> list[float]:
+        return self._eval([float(v) for v in x])
 
 
 @cache

@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 
 from snakeneat import contract
+from snakeneat.export.plan import build_plan, fold_affine
 from snakeneat.neat_config import load_neat_config
-from snakeneat.train.fastnet import FastNet
 
 from exporting import (
     CtrlState,
@@ -145,13 +145,14 @@ def test_controller_c_equals_twin_and_neat(paper_genomes):
             twin = load_twin(path.with_name("controller_twin.py"))
             run_c = c_net(lib, 120, 2)
             net = neat.nn.FeedForwardNetwork.create(g, cfg)
-            fast = FastNet(g, cfg)
+            folded = fold_affine(build_plan(g, cfg))
+            A, c0 = np.array(folded.A, dtype=np.float64), np.array(folded.c, dtype=np.float64)
             for scan in scans(rng):
                 x = [float(v) for v in contract.scan_to_inputs(np.array(scan), 5000)]
                 out_c, out_t = run_c(x), twin.net_eval(x)
                 assert bits(out_c) == bits(out_t)
                 ref = net.activate(x)
-                scale = 1 + np.abs(fast.A.astype(np.float64)) @ np.abs(np.array(x)) + np.abs(fast.c)
+                scale = 1 + np.abs(A) @ np.abs(np.array(x)) + np.abs(c0)
                 assert np.all(np.abs(np.array(out_t) - ref) <= 2e-5 * scale), (path, scan[:4])
 
 
@@ -211,7 +212,6 @@ def test_nav_controller_c_equals_twin_and_trainer(tmp_path, sector_range_m):
     g = genomes(cfg, seed=43, count=1)[0]
     f = save(tmp_path, g, ini, "nav.pkl", task=task.to_dict())
     trained = NeatController(g, cfg, task)
-    assert trained.bit_exact
     for mode in ((), ("--fold-affine",)):
         code, c = export(tmp_path, f, *mode, out_dir="fold" if mode else "table")
         assert code == 0

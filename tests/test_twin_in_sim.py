@@ -1,5 +1,6 @@
-"""An exported twin in the simulator: the folded export is the training controller bit for
-bit; the table-driven one commands the same to within one servo count (1e-4 rad)."""
+"""An exported twin in the simulator: the training controller is the export bit for bit (an
+affine genome folded, one with nonlinear nodes table-driven); an affine genome's table-driven
+export commands the same as its folded one to within one servo count (1e-4 rad)."""
 
 import json
 
@@ -30,6 +31,22 @@ def test_training_controller_is_the_folded_export_bit_for_bit(tmp_path):
     cfg = load_neat_config(ini)
     g = genomes(cfg, seed=5, count=1)[0]
     code, c = export(tmp_path, save(tmp_path, g, ini, task=task.to_dict()), "--fold-affine")
+    assert code == 0
+    env = SnakeEnv("paper", task)
+    trained = run_episode(env, NeatController(g, cfg, task))[0]
+    twin = run_episode(env, TwinController(c.with_name("controller_twin.py")))[0]
+    env.close()
+    assert {k: v for k, v in trained.items() if k != "controller"} == {k: v for k, v in twin.items() if k != "controller"}
+    assert trained["steps"] > 20
+
+
+def test_training_controller_of_a_nonlinear_genome_is_the_table_export_bit_for_bit(tmp_path):
+    """A genome with every activation and aggregation: training runs the table-driven C's arithmetic."""
+    task = task_mod.load_preset("steer")
+    ini = config_file(tmp_path, everything=True)
+    cfg = load_neat_config(ini)
+    g = genomes(cfg, seed=6, count=1, every_function=True)[0]
+    code, c = export(tmp_path, save(tmp_path, g, ini, task=task.to_dict()))
     assert code == 0
     env = SnakeEnv("paper", task)
     trained = run_episode(env, NeatController(g, cfg, task))[0]

@@ -1,9 +1,9 @@
 """A NEAT genome as the controller the robot runs: LiDAR millimetres in, servo counts out.
 
-For an affine genome (the paper's config) this is, bit for bit, what ``snake-export
---fold-affine`` puts on the chip: the folded network in float32 (``export.runtime.FoldedNet``)
-and the export's own controller layer. Other genomes use the float32 ``FastNet`` (close to,
-not bit-identical with, the exported table-driven C).
+Bit for bit what the export puts on the chip, with the export's own controller layer: an
+affine genome (the paper's and the nav configs) as ``snake-export --fold-affine`` writes it
+(``export.runtime.FoldedNet``), one with nonlinear nodes (``train/configs/nav-relu.ini``) as
+the table-driven C evaluates it (``export.runtime.TableNet``).
 """
 
 from __future__ import annotations
@@ -13,9 +13,8 @@ import numpy as np
 
 from snakeneat import contract
 from snakeneat.export.plan import build_plan
-from snakeneat.export.runtime import FoldedNet, layer_of
+from snakeneat.export.runtime import FoldedNet, TableNet, layer_of
 from snakeneat.task import TaskConfig
-from snakeneat.train.fastnet import FastNet
 
 
 class NeatController:
@@ -24,12 +23,7 @@ class NeatController:
     def __init__(self, genome, neat_config: neat.Config, task: TaskConfig):
         self.genome, self.neat_config = genome, neat_config
         plan = build_plan(genome, neat_config)
-        self.bit_exact = plan.affine
-        if plan.affine:
-            self.net = FoldedNet(plan)
-        else:
-            fast = FastNet(genome, neat_config)
-            self.net = lambda x: [float(v) for v in fast.activate(x)]
+        self.net = FoldedNet(plan) if plan.affine else TableNet(plan)
         self.layer = layer_of(task)
         self.max_range_mm = task.lidar.max_range_mm
         self.nav = task.inputs.set == "nav"
