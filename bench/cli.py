@@ -85,7 +85,7 @@ def main(argv: list[str] | None = None) -> int:
             result = bench_mcu.run(Path(args.model), log=log)
             if args.peers:
                 from snakeneat.bench import peers as bench_peers
-                result["peers"] = bench_peers.run(Path(args.model), log=log)
+                result["peers"] = bench_peers.run(bench_mcu.folded_form_model(Path(args.model)), log=log)
         except (bench_mcu.ToolMissing, RuntimeError, ValueError, OSError) as e:
             return fail("snake-bench", f"{e}")
     result["machine"] = {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version()}

@@ -13,6 +13,7 @@ from pathlib import Path
 from snakeneat import genome_io
 from snakeneat import task as task_mod
 from snakeneat.export.cli import main as export_main
+from snakeneat.export.plan import build_plan
 from snakeneat.export.twin_loader import TwinController
 from snakeneat.train.sim.env import SnakeEnv
 from snakeneat.train.sim.episode import run_episode
@@ -29,7 +30,9 @@ class _Recording(TwinController):
 
 
 def run(model: Path, arena: str = "paper", log=print) -> dict:
-    _g, _cfg, _text, task_dict, _arena = genome_io.load_controller(model)
+    genome, cfg, _text, task_dict, _arena = genome_io.load_controller(model)
+    if not build_plan(genome, cfg).affine:
+        raise ValueError(f"{model} has nonlinear nodes: there is no folded form to compare (it ships table-driven)")
     task = task_mod.resolve_task(None, task_dict, str(model))
     with tempfile.TemporaryDirectory(prefix="snake-fold-") as tmp:
         paths = {}

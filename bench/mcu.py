@@ -143,11 +143,32 @@ def measure(model: Path, fold: bool, log=print) -> dict:
 TABLE_REFERENCE = ROOT / "models" / "paper" / "best.pkl"
 
 
+# An affine nav genome (models/nav v7): the folded form is the same 2 x 27 + 2 for every
+# one, so where the shipped genome has nonlinear nodes (and ships table-driven) the folded
+# form is measured on this one.
+FOLD_REFERENCE = ROOT / "models" / "nav-v7" / "best.pkl"
+
+
+def is_affine(model: Path) -> bool:
+    genome, cfg, *_ = genome_io.load_controller(model)
+    return build_plan(genome, cfg).affine
+
+
+def folded_form_model(model: Path) -> Path:
+    """``model`` if it can be folded, else ``FOLD_REFERENCE``."""
+    return model if is_affine(model) else FOLD_REFERENCE
+
+
 def run(model: Path, log=print) -> dict:
     require_tools()
     log(f"Cortex-M4F (QEMU mps2-an386), {model}: instructions, not cycles (QEMU has no cycle model)")
     out = {"benchmark": "mcu", "model": str(model), "unit": "instructions (QEMU -singlestep), not cycles",
-           "table": measure(model, fold=False, log=log), "fold_affine": measure(model, fold=True, log=log)}
+           "table": measure(model, fold=False, log=log)}
+    folded = folded_form_model(model)
+    if folded != model:
+        log(f"{model} has nonlinear nodes (it ships table-driven); the folded form on {folded.relative_to(ROOT)}:")
+    out["fold_affine"] = {"model": str(folded.relative_to(ROOT) if folded.is_relative_to(ROOT) else folded),
+                          **measure(folded, fold=True, log=log)}
     if model.resolve() != TABLE_REFERENCE.resolve():
         log(f"the table form on the paper-size network, {TABLE_REFERENCE.relative_to(ROOT)}:")
         out["table_paper_size"] = {"model": str(TABLE_REFERENCE.relative_to(ROOT)), **measure(TABLE_REFERENCE, fold=False, log=log)}

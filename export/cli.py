@@ -26,7 +26,10 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--config", help="NEAT config of a bare pickled genome")
     ap.add_argument("--task", help="task preset or TOML for a bare genome (default: the genome file's own, else paper)")
     ap.add_argument("--net-only", action="store_true", help="only snake_net_eval, for a genome of any shape")
-    ap.add_argument("--fold-affine", action="store_true", help="emit y = A x + c (every node identity/sum)")
+    form = ap.add_mutually_exclusive_group()
+    form.add_argument("--fold-affine", action="store_true", help="emit y = A x + c (every node identity/sum)")
+    form.add_argument("--fold-when-affine", action="store_true",
+                      help="the firmware's form: folded when every node is identity/sum, else table-driven")
     ap.add_argument("--report", action="store_true", help="print the network's size figures and write nothing")
     ap.add_argument("--json", action="store_true", help="with --report: one JSON object on stdout")
     return ap
@@ -79,6 +82,7 @@ def main(argv: list[str] | None = None) -> int:
         plan = build_plan(genome, neat_config)
         if args.fold_affine:
             fold_affine(plan)  # refuses a network that is not affine
+        args.fold_affine = args.fold_affine or (args.fold_when_affine and plan.affine)
         task = task_mod.resolve_task(args.task, task_dict, args.genome)
         if not args.net_only and (plan.num_inputs != task.num_inputs or plan.num_outputs != 2):
             raise ExportError(f"a controller of input set {task.inputs.set} needs {task.num_inputs} inputs and 2 outputs; "

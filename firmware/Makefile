@@ -112,7 +112,7 @@ $(BUILD)/mcu/snake_pil.elf: $(PIL_SRC) port/mcu/mps2_an386.ld port/mcu/slcan.h p
 
 # the shipped firmware carries the folded network: it is what snake-train evaluated, bit for bit
 generate:
-	$(PYTHON) -m snakeneat.export.cli $(MODEL) --fold-affine -o generated/controller.c
+	$(PYTHON) -m snakeneat.export.cli $(MODEL) --fold-when-affine -o generated/controller.c
 	$(PYTHON) -m snakeneat.export.bus_codec generated
 
 # the one definition of how the image runs under QEMU; snake-bench mcu reads it from here

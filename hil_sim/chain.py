@@ -1,6 +1,6 @@
 """The main job: the shipped controller through the whole chain, and the paper's table.
 
-export (snake-export --fold-affine into out/firmware/ctrl) -> build (make -C firmware host
+export (snake-export --fold-when-affine into out/firmware/ctrl) -> build (make -C firmware host
 CTRL=..., and the Cortex-M4F image where the ARM toolchain exists) -> size and instructions on
 the target (snake-bench mcu) -> one episode of snake-sil over the bus with that firmware and
 the task it was exported for -> where the toolchain exists, the first PIL_STEPS steps of it
@@ -21,6 +21,7 @@ from pathlib import Path
 
 from snakeneat import SHIPPED_MODEL
 from snakeneat.bench import mcu as bench_mcu
+from snakeneat.export.plan import build_plan
 from snakeneat.genome_io import controller_size, load_controller, write_atomic
 from snakeneat.hil_sim import cli as sil_cli
 from snakeneat.hil_sim import pil
@@ -35,13 +36,14 @@ PIL_STEPS = 100  # PIL runs about 14 control steps a second (QEMU's UART): a sho
 
 
 def export_and_build(model: Path, work: Path, log=print) -> tuple[Path, Path]:
-    """The model exported (folded, as the shipped firmware carries it) into ``work/ctrl`` and
-    the host firmware built from it into ``work/build``: (controller folder, binary)."""
+    """The model exported in the form the shipped firmware carries (folded if it is affine,
+    else table-driven) into ``work/ctrl`` and the host firmware built from it into
+    ``work/build``: (controller folder, binary)."""
     from snakeneat.export.cli import main as export_main
 
     ctrl, build = (work / "ctrl").resolve(), (work / "build").resolve()
-    log(f"1. export {model} (snake-export --fold-affine -o {ctrl}/controller.c)")
-    if export_main([str(model), "--fold-affine", "-o", str(ctrl / "controller.c")]) != 0:
+    log(f"1. export {model} (snake-export --fold-when-affine -o {ctrl}/controller.c)")
+    if export_main([str(model), "--fold-when-affine", "-o", str(ctrl / "controller.c")]) != 0:
         raise RuntimeError(f"snake-export {model} failed")
     log(f"2. build the host firmware from it (make -C firmware host CTRL={ctrl} BUILD={build})")
     return ctrl, build_host_firmware(ctrl, build)
@@ -55,7 +57,8 @@ def run(model: Path, out: Path, log=print) -> dict:
     try:
         bench_mcu.require_tools()
         log("3. build the Cortex-M4F image and measure it under QEMU (snake-bench mcu)")
-        target = bench_mcu.measure(model, fold=True, log=log)  # the folded export, as firmware/generated ships it
+        # the form firmware/generated ships: folded where the genome is affine
+        target = bench_mcu.measure(model, fold=build_plan(genome, cfg).affine, log=log)
     except bench_mcu.ToolMissing as e:
         log(f"3. skipped the target: {e}")
     start = representative_start(model)
@@ -134,8 +137,9 @@ def render(sil: dict, size: dict, target: dict | None, pil: dict | None = None, 
     compute = "under 1 us" if compute_us == 0 else f"{compute_us} us"
     lines += ["", f"Routing time is steps x 10 ms (the paper's normalisation). Bus load {100 * bus['load_1mbit_worst_case']:.1f}% "
               f"of 1 Mbit/s with worst-case stuffing; controller compute p50 {compute} on the host; "
-              f"harness round trip p50 {sil['round_trip_ms']['p50']:.2f} ms. Target figures are the shipped (folded) "
-              "controller's flash and instructions per control step under QEMU, not cycles."]
+              f"harness round trip p50 {sil['round_trip_ms']['p50']:.2f} ms. Target figures are the shipped form's "
+              f"({'folded' if target and target['mode'] == 'fold-affine' else 'table-driven'}) flash and instructions per "
+              "control step under QEMU, not cycles."]
     if pil:
         lines += ["", f"Processor-in-the-loop: the Cortex-M4F image itself under QEMU steered the first {pil['steps']} steps over "
                   f"SLCAN on its UART {'exactly as the host build (the same pose, to the bit)' if pil['same_as_host'] else 'DIFFERENTLY from the host build'}; "

@@ -155,6 +155,22 @@ def test_header_comment_describes_the_mode_generated(tmp_path, paper_genome):
         assert says in head and never not in head, mode
 
 
+def test_fold_when_affine_folds_only_affine_genomes(tmp_path, paper_genome):
+    """The firmware's form (make -C firmware generate, make demo): an affine genome folded,
+    one with nonlinear nodes table-driven, where --fold-affine refuses it."""
+    g, cfg, ini = paper_genome
+    code, c = export(tmp_path, save(tmp_path, g, ini), "--fold-when-affine", out_dir="affine")
+    assert code == 0 and "folded affine form" in c.read_text().split("*/", 1)[0]
+    mixed = config_file(tmp_path, everything=True)
+    nonlinear = save(tmp_path, genomes(load_neat_config(mixed), seed=4, count=1, every_function=True)[0], mixed, "n.pkl")
+    code, c = export(tmp_path, nonlinear, "--fold-when-affine", out_dir="nonlinear")
+    assert code == 0 and "table-driven" in c.read_text().split("*/", 1)[0]
+    refused = run_cli("snake-export", str(nonlinear), "--fold-affine", "-o", str(tmp_path / "no" / "controller.c"))
+    assert refused.returncode == 2 and not (tmp_path / "no").exists()
+    both = run_cli("snake-export", str(nonlinear), "--fold-affine", "--fold-when-affine", "--report")
+    assert both.returncode == 2 and "not allowed with" in both.stderr
+
+
 def test_nav_genome_without_its_task_is_refused(tmp_path):
     """A nav genome stored without its task would be exported as a paper controller: refused."""
     from snakeneat.neat_config import load_neat_config

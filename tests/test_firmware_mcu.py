@@ -60,7 +60,8 @@ def test_committed_sources_equal_a_fresh_generation(tmp_path):
     (tmp_path / "models" / model_dir).symlink_to(ROOT / "models" / model_dir)
     fw = tmp_path / "firmware"
     fw.mkdir()
-    r = subprocess.run([sys.executable, "-m", "snakeneat.export.cli", f"../{SHIPPED_MODEL}", "--fold-affine",
+    assert "--fold-when-affine -o generated/controller.c" in makefile
+    r = subprocess.run([sys.executable, "-m", "snakeneat.export.cli", f"../{SHIPPED_MODEL}", "--fold-when-affine",
                         "-o", "generated/controller.c"],
                        cwd=fw, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
@@ -72,8 +73,8 @@ def test_committed_sources_equal_a_fresh_generation(tmp_path):
 def test_peer_table_measures_emlearn_on_the_same_qemu():
     """snake-bench mcu --peers: emlearn's eml_net of the same folded network, side by side with
     ours in one image: it runs without error, nearly the same outputs, and more instructions."""
-    from snakeneat.bench import peers
-    emlearn, onnx2c = peers.run(ROOT / SHIPPED_MODEL, log=lambda s: None)
+    from snakeneat.bench import mcu, peers
+    emlearn, onnx2c = peers.run(mcu.folded_form_model(ROOT / SHIPPED_MODEL), log=lambda s: None)
     assert emlearn["name"].startswith("emlearn") and emlearn["instructions"] > 100
     assert emlearn["max_abs_output_deviation"] < 1e-4  # six printed digits of each weight, the bias added last
     assert emlearn["ours"]["instructions_per_connection"] <= 4.0

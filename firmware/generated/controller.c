@@ -4,7 +4,7 @@
  * NEAT config sha256 913ba39355bf17556b482d7e0f9410cf240195c261363b271f705b81b0929e9b
  * task config sha256 b65e5c7c99604a9148135de22b5aa3d2481fee8b1cb781e580d58dff0728cd25
  * tool snake-export 0.1.0
- * command snake-export ../models/nav/best.pkl --fold-affine -o generated/controller.c
+ * command snake-export ../models/nav/best.pkl --fold-when-affine -o generated/controller.c
  *
  * Network: 27 inputs, 2 outputs, 2 nodes, 35 connections, folded to y = A x + c.
  * Evaluation is the folded affine form: the genome is affine (identity nodes, sum

@@ -4,7 +4,7 @@ genome sha256 33e71eaf1bc78253bb87a56d18c7fd5e60a535f432b1356f7e7186972ae61b9e (
 NEAT config sha256 913ba39355bf17556b482d7e0f9410cf240195c261363b271f705b81b0929e9b
 task config sha256 b65e5c7c99604a9148135de22b5aa3d2481fee8b1cb781e580d58dff0728cd25
 tool snake-export 0.1.0
-command snake-export ../models/nav/best.pkl --fold-affine -o generated/controller.c
+command snake-export ../models/nav/best.pkl --fold-when-affine -o generated/controller.c
 
 Pure Python, standard library only. Every operation of the C is here in the same order,
 its result rounded to float32 (``_f``), so the two compute the same bits. Do not edit.
