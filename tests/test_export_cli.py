@@ -219,18 +219,16 @@ def test_a_controller_moves_onto_another_task(tmp_path):
 
 
 def test_the_shipped_controller_is_what_its_provenance_command_writes(tmp_path):
-    """models/nav/PROVENANCE.md: stage 2's generation-17 best (generation-17.json, as the run
-    wrote it) stored with the nav-brisk task gives models/nav's best.json and best.pkl, byte
-    for byte; so does models/nav-v6's command (models/nav-v4's genome with nav-gentle)."""
+    """models/nav/PROVENANCE.md: stage 3's generation-6 best (best.json, as the run wrote it)
+    stored with its own task gives models/nav's best.pkl byte for byte; models/nav-v7's
+    command (stage 2's generation-17 best with the nav-brisk task) gives models/nav-v7, where
+    stage 3 starts; so does models/nav-v6's (models/nav-v4's genome with nav-gentle)."""
     import sys
-    cmd = [sys.executable, "-m", "snakeneat.genome_io", str(ROOT_MODELS / "nav" / "generation-17.json"), str(tmp_path), "--task", "nav-brisk"]
-    r = subprocess.run(cmd, capture_output=True, text=True)
-    assert r.returncode == 0, r.stderr
-    for name in ("best.json", "best.pkl"):
-        assert (tmp_path / name).read_bytes() == (ROOT_MODELS / "nav" / name).read_bytes(), name
-    v6 = [sys.executable, "-m", "snakeneat.genome_io", str(ROOT_MODELS / "nav-v4" / "best.json"), str(tmp_path / "v6"),
-          "--task", "nav-gentle"]
-    r = subprocess.run(v6, capture_output=True, text=True)
-    assert r.returncode == 0, r.stderr
-    for name in ("best.json", "best.pkl"):
-        assert (tmp_path / "v6" / name).read_bytes() == (ROOT_MODELS / "nav-v6" / name).read_bytes(), name
+    store = [sys.executable, "-m", "snakeneat.genome_io"]
+    for source, out, task, model in (("nav/best.json", "v8", [], "nav"),
+                                     ("nav-v7/generation-17.json", "v7", ["--task", "nav-brisk"], "nav-v7"),
+                                     ("nav-v4/best.json", "v6", ["--task", "nav-gentle"], "nav-v6")):
+        r = subprocess.run(store + [str(ROOT_MODELS / source), str(tmp_path / out), *task], capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
+        for name in ("best.json", "best.pkl"):
+            assert (tmp_path / out / name).read_bytes() == (ROOT_MODELS / model / name).read_bytes(), (model, name)

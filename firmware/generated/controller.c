@@ -1,15 +1,17 @@
 /*
  * controller.c: exported by snake-export 0.1.0; do not edit, re-export.
- * genome sha256 33e71eaf1bc78253bb87a56d18c7fd5e60a535f432b1356f7e7186972ae61b9e (key 362, 2 nodes, 35 connections)
- * NEAT config sha256 913ba39355bf17556b482d7e0f9410cf240195c261363b271f705b81b0929e9b
+ * genome sha256 82075f594cd555c05282016897a2eea430632cef2ca2fb1dacaef2d2b67fe558 (key 64, 3 nodes, 36 connections)
+ * NEAT config sha256 33eaa873582e29f8c91f135cd4c46736b16b007cb51f5ae85c9194040b3a0e3c
  * task config sha256 b65e5c7c99604a9148135de22b5aa3d2481fee8b1cb781e580d58dff0728cd25
  * tool snake-export 0.1.0
  * command snake-export ../models/nav/best.pkl --fold-when-affine -o generated/controller.c
  *
- * Network: 27 inputs, 2 outputs, 2 nodes, 35 connections, folded to y = A x + c.
- * Evaluation is the folded affine form: the genome is affine (identity nodes, sum
- * aggregation), so its nodes compose into one 2 x 27 matrix and an offset, evaluated
- * as running float32 sums from the offset, in input order.
+ * Network: 27 inputs, 2 outputs, 3 nodes, 36 connections.
+ * Evaluation is table-driven (one record per node, one source pointer and one weight per
+ * connection, in neat-python's order, each node's list padded to a multiple of four with
+ * zero weights on a zero source): 8 bytes a connection against about 16 for straight-line
+ * Thumb-2 code. The node values live in one static array (snake_v) so the table can
+ * address them directly: snake_net_eval is not reentrant.
  * Build with -ffp-contract=off: contracting a * b + c into an FMA changes the float32
  * result, and controller_twin.py computes exactly what this does.
  */
@@ -111,76 +113,181 @@ static float snake_sinf(float x)
 }
 
 
-/* y = A x + c, the network composed in float64 and rounded once to float32; stored input
- * by input (row i: the weights of input i to each output), so one load of an input serves
- * every output. */
-static const float snake_a[SNAKE_NET_INPUTS][SNAKE_NET_OUTPUTS] = {
-    { 0.0f, 0.308315963f }, /* input 0 */
-    { 0.297577739f, 0.0f }, /* input 1 */
-    { 0.598819792f, 0.937436402f }, /* input 2 */
-    { 0.0f, 0.115774266f }, /* input 3 */
-    { 1.82177794f, 0.302131712f }, /* input 4 */
-    { -0.459032685f, 0.251858413f }, /* input 5 */
-    { -0.353032589f, 1.93681812f }, /* input 6 */
-    { 0.0f, 0.0f }, /* input 7 */
-    { 0.0f, 0.0f }, /* input 8 */
-    { 0.0f, -0.171559542f }, /* input 9 */
-    { 0.296463013f, 0.159432262f }, /* input 10 */
-    { -0.85355109f, 0.816965163f }, /* input 11 */
-    { -1.19986141f, -0.271538049f }, /* input 12 */
-    { 0.2416531f, -0.202671885f }, /* input 13 */
-    { -0.240377426f, 0.0f }, /* input 14 */
-    { -0.00528676575f, -0.427697569f }, /* input 15 */
-    { 0.0f, -0.373627633f }, /* input 16 */
-    { 0.0f, -0.0915667564f }, /* input 17 */
-    { -0.0654298663f, 0.0f }, /* input 18 */
-    { 0.0f, -1.08772492f }, /* input 19 */
-    { -0.609100282f, 0.0f }, /* input 20 */
-    { -0.00307417521f, 0.0f }, /* input 21 */
-    { 0.0f, -0.986377001f }, /* input 22 */
-    { 0.0f, 0.108237967f }, /* input 23 */
-    { -0.292754084f, -1.84513271f }, /* input 24 */
-    { 0.810804844f, 0.0f }, /* input 25 */
-    { 0.0f, -0.894509614f }, /* input 26 */
+enum {
+    SNAKE_ACT_IDENTITY = 0,
+    SNAKE_ACT_RELU,
+    SNAKE_ACT_COUNT
 };
 
-static const float snake_c[SNAKE_NET_OUTPUTS] = { 1.08832037f, 0.085101068f };
+enum {
+    SNAKE_AGG_SUM = 0,
+    SNAKE_AGG_COUNT
+};
 
-/* Each output is a running float32 sum from its offset, in input order (the twin's order);
- * the outputs' sums advance together, eight inputs a pass, the last 3 written out. */
+typedef struct {
+    uint16_t first;  /* index of the node's first connection slot */
+    uint16_t count;  /* connections into the node */
+    uint16_t quads;  /* slots of the node / 4: its connections and the zero padding after them */
+    uint8_t act;
+    uint8_t agg;
+    float bias;
+    float response;
+} snake_node_t;
+
+#define SNAKE_NODES 3
+#define SNAKE_CONNECTIONS 36
+#define SNAKE_SLOTS 40
+
+/* The network's inputs, then each node's value (node n at SNAKE_NET_INPUTS + n). */
+static float snake_v[SNAKE_NET_INPUTS + SNAKE_NODES];
+
+/* The source of every padding slot: 0 * 0 adds +0, which leaves a running sum from +0 as
+ * it was (it is never -0), so the padding keeps the twin's bits. */
+static const float snake_zero = 0.0f;
+
+/* Nodes in evaluation order. */
+static const snake_node_t snake_nodes[SNAKE_NODES] = {
+    { 0u, 16u, 4u, SNAKE_ACT_IDENTITY, SNAKE_AGG_SUM, 1.55086303f, 1.0f }, /* node 0 */
+    { 16u, 1u, 1u, SNAKE_ACT_RELU, SNAKE_AGG_SUM, -0.201262593f, 1.0f }, /* node 13 */
+    { 20u, 19u, 5u, SNAKE_ACT_IDENTITY, SNAKE_AGG_SUM, 0.0908489078f, 1.0f }, /* node 1 */
+};
+
+static const float *const snake_source[SNAKE_SLOTS] = {
+    &snake_v[1], &snake_v[2], &snake_v[4], &snake_v[5], &snake_v[6], &snake_v[10], &snake_v[11], &snake_v[12],
+    &snake_v[13], &snake_v[14], &snake_v[15], &snake_v[18], &snake_v[20], &snake_v[21], &snake_v[24], &snake_v[25],
+    &snake_v[22], &snake_zero, &snake_zero, &snake_zero, &snake_v[0], &snake_v[2], &snake_v[3], &snake_v[4],
+    &snake_v[5], &snake_v[6], &snake_v[9], &snake_v[10], &snake_v[11], &snake_v[12], &snake_v[13], &snake_v[15],
+    &snake_v[16], &snake_v[17], &snake_v[19], &snake_v[23], &snake_v[24], &snake_v[26], &snake_v[28], &snake_zero,
+};
+
+static const float snake_weight[SNAKE_SLOTS] = {
+    0.781055748f, 0.137756586f, 2.2432158f, -0.932708502f, -0.0644452348f, 0.490149707f,
+    -0.820418596f, -1.13043439f, 0.113194674f, -0.374395013f, 0.21402365f, -0.366215318f,
+    -0.50570488f, 0.135007039f, -0.761518538f, 0.718392789f, 1.33562064f, 0.0f,
+    0.0f, 0.0f, 0.43822214f, 1.00144172f, 0.627470076f, 0.0263717268f,
+    -0.0231903773f, 2.34226775f, 0.179534018f, 0.19118464f, 0.184921354f, -0.284965873f,
+    -0.483990937f, -0.174041301f, -0.0903297067f, -0.627763212f, -1.04540765f, -0.552347898f,
+    -1.7850486f, -0.866610825f, -0.986377001f, 0.0f,
+};
+
+static const int16_t snake_output_index[SNAKE_NET_OUTPUTS] = { 27, 29 };
+
+static float snake_activate(uint8_t act, float z)
+{
+    switch (act) {
+    case SNAKE_ACT_IDENTITY:
+        return z;
+    case SNAKE_ACT_RELU:
+        return z > 0.0f ? z : 0.0f;
+    default:
+        return 0.0f;
+    }
+}
+
+/* The network's two loops: snake_dot, the sum of *source * weight over a node's slots from +0 in slot order (neat-python's connection order), four slots a pass; snake_copy_quads, the inputs into the value array four at a time. */
+#if defined(__GNUC__) && defined(__ARM_ARCH_7EM__) && defined(__ARM_FP) && (__ARM_FP & 4)
+/* Cortex-M4F: VMLA.F32 rounds the product before it adds (it is not fused), so it gives the
+ * bits of s = s + x * w; GCC never emits it under -ffp-contract=off. A pass is 12
+ * instructions: four source pointers in one LDM, four weights in one VLDM, four VLDR, four
+ * VMLA and the loop's two. */
+static float snake_dot(const float *const *src, const float *w, uint16_t quads)
+{
+    float s = 0.0f;
+    uint32_t n = quads;
+    if (n > 0u) {
+        __asm__("1:\n\t"
+                "ldmia %[src]!, {r4, r5, r6, r7}\n\t"
+                "vldmia %[w]!, {s8-s11}\n\t"
+                "vldr s12, [r4]\n\t"
+                "vmla.f32 %[s], s12, s8\n\t"
+                "vldr s13, [r5]\n\t"
+                "vmla.f32 %[s], s13, s9\n\t"
+                "vldr s14, [r6]\n\t"
+                "vmla.f32 %[s], s14, s10\n\t"
+                "vldr s15, [r7]\n\t"
+                "vmla.f32 %[s], s15, s11\n\t"
+                "subs %[n], %[n], #1\n\t"
+                "bne 1b"
+                : [s] "+t"(s), [src] "+r"(src), [w] "+r"(w), [n] "+r"(n)
+                :
+                : "r4", "r5", "r6", "r7", "s8", "s9", "s10", "s11", "s12", "s13", "s14", "s15", "cc", "memory");
+    }
+    return s;
+}
+
+/* quads (> 0) groups of four floats: one LDM and one STM a group (volatile: its only
+ * effect is the stores). */
+static void snake_copy_quads(float *dst, const float *src, uint32_t quads)
+{
+    __asm__ __volatile__("1:\n\t"
+                         "ldmia %[src]!, {r4, r5, r6, r7}\n\t"
+                         "stmia %[dst]!, {r4, r5, r6, r7}\n\t"
+                         "subs %[n], %[n], #1\n\t"
+                         "bne 1b"
+                         : [dst] "+r"(dst), [src] "+r"(src), [n] "+r"(quads)
+                         :
+                         : "r4", "r5", "r6", "r7", "cc", "memory");
+}
+#else
+static float snake_dot(const float *const *src, const float *w, uint16_t quads)
+{
+    float s = 0.0f;
+    for (; quads > 0u; quads--) {
+        s = s + *src[0] * w[0];
+        s = s + *src[1] * w[1];
+        s = s + *src[2] * w[2];
+        s = s + *src[3] * w[3];
+        src += 4;
+        w += 4;
+    }
+    return s;
+}
+
+static void snake_copy_quads(float *dst, const float *src, uint32_t quads)
+{
+    for (; quads > 0u; quads--) {
+        dst[0] = src[0];
+        dst[1] = src[1];
+        dst[2] = src[2];
+        dst[3] = src[3];
+        dst += 4;
+        src += 4;
+    }
+}
+#endif
+
+/* The weighted sum of the sum and mean aggregations. */
+static float snake_weighted_sum(const snake_node_t *node)
+{
+    return snake_dot(&snake_source[node->first], &snake_weight[node->first], node->quads);
+}
+
+static float snake_aggregate(const snake_node_t *node)
+{
+    switch (node->agg) {
+    case SNAKE_AGG_SUM:
+        return snake_weighted_sum(node);
+    default:
+        return 0.0f;
+    }
+}
+
 void snake_net_eval(const float in[], float out[])
 {
-    float s0 = snake_c[0];
-    float s1 = snake_c[1];
     uint16_t i;
-    for (i = 0u; i < SNAKE_NET_INPUTS / 8u; i++) {
-        const float *a = snake_a[8u * i];
-        const float *x = &in[8u * i];
-        s0 = s0 + a[0] * x[0];
-        s1 = s1 + a[1] * x[0];
-        s0 = s0 + a[2] * x[1];
-        s1 = s1 + a[3] * x[1];
-        s0 = s0 + a[4] * x[2];
-        s1 = s1 + a[5] * x[2];
-        s0 = s0 + a[6] * x[3];
-        s1 = s1 + a[7] * x[3];
-        s0 = s0 + a[8] * x[4];
-        s1 = s1 + a[9] * x[4];
-        s0 = s0 + a[10] * x[5];
-        s1 = s1 + a[11] * x[5];
-        s0 = s0 + a[12] * x[6];
-        s1 = s1 + a[13] * x[6];
-        s0 = s0 + a[14] * x[7];
-        s1 = s1 + a[15] * x[7];
+    snake_copy_quads(snake_v, in, SNAKE_NET_INPUTS / 4u);
+    snake_v[24] = in[24];
+    snake_v[25] = in[25];
+    snake_v[26] = in[26];
+    for (i = 0u; i < SNAKE_NODES; i++) {
+        const snake_node_t *node = &snake_nodes[i];
+        float t = node->response * snake_aggregate(node);
+        t = node->bias + t;
+        snake_v[SNAKE_NET_INPUTS + i] = snake_activate(node->act, t);
     }
-    s0 = s0 + snake_a[24][0] * in[24];
-    s1 = s1 + snake_a[24][1] * in[24];
-    s0 = s0 + snake_a[25][0] * in[25];
-    s1 = s1 + snake_a[25][1] * in[25];
-    s0 = s0 + snake_a[26][0] * in[26];
-    s1 = s1 + snake_a[26][1] * in[26];
-    out[0] = s0;
-    out[1] = s1;
+    for (i = 0u; i < SNAKE_NET_OUTPUTS; i++) {
+        out[i] = snake_output_index[i] >= 0 ? snake_v[snake_output_index[i]] : 0.0f;
+    }
 }
 
 /* Gait and deployment contract, from the training config (alpha 0.45, delta 0.523599, phi0 on all; input set nav). */

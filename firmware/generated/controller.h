@@ -1,7 +1,7 @@
 /*
  * controller.h: controller exported by snake-export 0.1.0.
- * genome sha256 33e71eaf1bc78253bb87a56d18c7fd5e60a535f432b1356f7e7186972ae61b9e (key 362, 2 nodes, 35 connections)
- * NEAT config sha256 913ba39355bf17556b482d7e0f9410cf240195c261363b271f705b81b0929e9b
+ * genome sha256 82075f594cd555c05282016897a2eea430632cef2ca2fb1dacaef2d2b67fe558 (key 64, 3 nodes, 36 connections)
+ * NEAT config sha256 33eaa873582e29f8c91f135cd4c46736b16b007cb51f5ae85c9194040b3a0e3c
  * task config sha256 b65e5c7c99604a9148135de22b5aa3d2481fee8b1cb781e580d58dff0728cd25
  * tool snake-export 0.1.0
  * command snake-export ../models/nav/best.pkl --fold-when-affine -o generated/controller.c

@@ -1,7 +1,7 @@
 """controller_twin.py: the float32 twin of controller.c, exported by snake-export 0.1.0.
 
-genome sha256 33e71eaf1bc78253bb87a56d18c7fd5e60a535f432b1356f7e7186972ae61b9e (key 362, 2 nodes, 35 connections)
-NEAT config sha256 913ba39355bf17556b482d7e0f9410cf240195c261363b271f705b81b0929e9b
+genome sha256 82075f594cd555c05282016897a2eea430632cef2ca2fb1dacaef2d2b67fe558 (key 64, 3 nodes, 36 connections)
+NEAT config sha256 33eaa873582e29f8c91f135cd4c46736b16b007cb51f5ae85c9194040b3a0e3c
 task config sha256 b65e5c7c99604a9148135de22b5aa3d2481fee8b1cb781e580d58dff0728cd25
 tool snake-export 0.1.0
 command snake-export ../models/nav/best.pkl --fold-when-affine -o generated/controller.c
@@ -154,25 +154,57 @@ _F_GOAL_SCALE = _f(0.000199999995)
 _F_PHI0_SLEW = _f(0.300000012)
 
 
-FOLD_A = [
-    [_f(w) for w in (0.0, 0.297577739, 0.598819792, 0.0, 1.82177794, -0.459032685, -0.353032589, 0.0, 0.0, 0.0, 0.296463013, -0.85355109, -1.19986141, 0.2416531, -0.240377426, -0.00528676575, 0.0, 0.0, -0.0654298663, 0.0, -0.609100282, -0.00307417521, 0.0, 0.0, -0.292754084, 0.810804844, 0.0)],
-    [_f(w) for w in (0.308315963, 0.0, 0.937436402, 0.115774266, 0.302131712, 0.251858413, 1.93681812, 0.0, 0.0, -0.171559542, 0.159432262, 0.816965163, -0.271538049, -0.202671885, 0.0, -0.427697569, -0.373627633, -0.0915667564, 0.0, -1.08772492, 0.0, 0.0, -0.986377001, 0.108237967, -1.84513271, 0.0, -0.894509614)],
+# (activation, aggregation, bias, response, first connection, count) per node, in order
+NODES = [
+    (0, 0, _f(1.55086303), _f(1.0), 0, 16),  # node 0
+    (1, 0, _f(-0.201262593), _f(1.0), 16, 1),  # node 13
+    (0, 0, _f(0.0908489078), _f(1.0), 17, 19),  # node 1
 ]
-FOLD_C = [_f(c) for c in (1.08832037, 0.085101068,)]
+SOURCE = [
+    1, 2, 4, 5, 6, 10, 11, 12, 13, 14, 15, 18, 20, 21, 24, 25,
+    22, 0, 2, 3, 4, 5, 6, 9, 10, 11, 12, 13, 15, 16, 17, 19,
+    23, 24, 26, 28,
+]
+WEIGHT = [_f(w) for w in (
+    0.781055748, 0.137756586, 2.2432158, -0.932708502, -0.0644452348, 0.490149707, -0.820418596, -1.13043439,
+    0.113194674, -0.374395013, 0.21402365, -0.366215318, -0.50570488, 0.135007039, -0.761518538, 0.718392789,
+    1.33562064, 0.43822214, 1.00144172, 0.627470076, 0.0263717268, -0.0231903773, 2.34226775, 0.179534018,
+    0.19118464, 0.184921354, -0.284965873, -0.483990937, -0.174041301, -0.0903297067, -0.627763212, -1.04540765,
+    -0.552347898, -1.7850486, -0.866610825, -0.986377001,
+)]
+OUTPUT_INDEX = [27, 29]
+
+
+def _act_identity(z):
+    return z
+
+
+def _act_relu(z):
+    return z if z > 0.0 else 0.0
+
+
+def _agg_sum(xs):
+    s = 0.0
+    for x in xs:
+        s = _f(s + x)
+    return s
+
+
+_ACT = [_act_identity, _act_relu]
+_AGG = [_agg_sum]
 
 
 def net_eval(inputs):
-    """y = A x + c (the folded network): 27 floats in, 2 float32 out."""
+    """The network: 27 floats in (rounded to float32), 2 float32 out."""
     if len(inputs) != 27:
         raise ValueError("net_eval takes 27 inputs, not %d" % len(inputs))
-    x = [_f(float(v)) for v in inputs]
-    out = []
-    for row, c in zip(FOLD_A, FOLD_C):
-        s = c
-        for a, xi in zip(row, x):
-            s = _f(s + _f(a * xi))
-        out.append(s)
-    return out
+    v = [_f(float(x)) for x in inputs]
+    for act, agg, bias, response, first, count in NODES:
+        xs = [_f(v[SOURCE[k]] * WEIGHT[k]) for k in range(first, first + count)]
+        t = _f(response * _AGG[agg](xs))
+        t = _f(bias + t)
+        v.append(_ACT[act](t))
+    return [v[i] if i >= 0 else 0.0 for i in OUTPUT_INDEX]
 
 # The training task this controller was exported for (its sha256 is in the provenance):
 # the simulator side of snake-sil runs this task.
