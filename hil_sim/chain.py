@@ -99,8 +99,11 @@ def run_pil(ctrl: Path, build: Path, out: Path, log=print) -> dict:
 
 
 def _protocol_rows(md: str) -> str:
-    """The table of a protocol.md, without its preamble."""
-    return "\n".join(line for line in md.splitlines() if line.startswith("|")) + "\n"
+    """The first table of a protocol.md (the conditions), without its preamble or the tables after it."""
+    lines = md.splitlines()
+    first = next(i for i, line in enumerate(lines) if line.startswith("|"))
+    end = next((i for i in range(first, len(lines)) if not lines[i].startswith("|")), len(lines))
+    return "\n".join(lines[first:end]) + "\n"
 
 
 def representative_start(model: Path) -> tuple[int, tuple[float, float, float]] | None:

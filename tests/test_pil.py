@@ -64,7 +64,7 @@ def test_pil_steers_exactly_as_the_host_build_and_the_twin(tmp_path, image, star
     assert 1000 < p["instructions_step"]["min"] <= p["instructions_step"]["max"] < 20000
     assert p["instructions_scan_assembly"]["min"] > 0
     split = [p[f"instructions_step_{part}"]["median"] for part in ("inputs", "network", "gait")]
-    assert all(v > 0 for v in split) and 150 < split[1] < 300  # snake-bench mcu: 212 for the shipped network
+    assert all(v > 0 for v in split) and 150 < split[1] < 300  # snake-bench mcu: 244 for the shipped network (table form)
     budget = json.loads((FIRMWARE / "budgets.json").read_text())["pil"]  # deterministic under -icount: hard bounds
     assert p["instructions_step"]["max"] <= budget["instructions_step"]
     assert p["instructions_total"]["max"] <= budget["instructions_scan"]

@@ -151,3 +151,13 @@ def test_a_controller_spec_may_name_the_task_it_runs_with():
         load(nav + "@paper")  # 27 inputs against the paper input set's 120
     with pytest.raises(ValueError, match="unknown task 'no-such-task'"):
         load(nav + "@no-such-task")
+
+
+def test_main_job_quotes_the_condition_table_of_the_committed_protocol():
+    from snakeneat import SHIPPED_MODEL
+    from snakeneat.hil_sim.chain import _protocol_rows
+
+    md = (Path(__file__).resolve().parents[1] / SHIPPED_MODEL).parent.joinpath("protocol", "protocol.md").read_text()
+    rows = _protocol_rows(md).splitlines()
+    assert rows[0].startswith("| controller | condition") and len(rows) == 2 + len(protocol.CONDITIONS)
+    assert "Where the collisions" in md and not any("obstacles hit most" in r for r in rows)
