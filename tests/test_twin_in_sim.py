@@ -4,6 +4,8 @@ export commands the same as its folded one to within one servo count (1e-4 rad).
 
 import json
 
+import pytest
+
 from snakeneat import task as task_mod
 from snakeneat.export.twin_loader import TwinController
 from snakeneat.neat_config import load_neat_config
@@ -24,29 +26,16 @@ def _export(tmp_path, task):
     return g, cfg, c.with_name("controller_twin.py")
 
 
-def test_training_controller_is_the_folded_export_bit_for_bit(tmp_path):
-    """What snake-train evaluates is what snake-export --fold-affine puts on the chip."""
+@pytest.mark.parametrize("nonlinear", [False, True], ids=["affine-folded", "nonlinear-table"])
+def test_training_controller_is_the_export_bit_for_bit(tmp_path, nonlinear):
+    """What snake-train evaluates is what the export puts on the chip: an affine genome as
+    snake-export --fold-affine writes it, one with every activation and aggregation as the
+    table-driven C computes it."""
     task = task_mod.load_preset("steer")
-    ini = config_file(tmp_path)
+    ini = config_file(tmp_path, everything=nonlinear)
     cfg = load_neat_config(ini)
-    g = genomes(cfg, seed=5, count=1)[0]
-    code, c = export(tmp_path, save(tmp_path, g, ini, task=task.to_dict()), "--fold-affine")
-    assert code == 0
-    env = SnakeEnv("paper", task)
-    trained = run_episode(env, NeatController(g, cfg, task))[0]
-    twin = run_episode(env, TwinController(c.with_name("controller_twin.py")))[0]
-    env.close()
-    assert {k: v for k, v in trained.items() if k != "controller"} == {k: v for k, v in twin.items() if k != "controller"}
-    assert trained["steps"] > 20
-
-
-def test_training_controller_of_a_nonlinear_genome_is_the_table_export_bit_for_bit(tmp_path):
-    """A genome with every activation and aggregation: training runs the table-driven C's arithmetic."""
-    task = task_mod.load_preset("steer")
-    ini = config_file(tmp_path, everything=True)
-    cfg = load_neat_config(ini)
-    g = genomes(cfg, seed=6, count=1, every_function=True)[0]
-    code, c = export(tmp_path, save(tmp_path, g, ini, task=task.to_dict()))
+    g = genomes(cfg, seed=6 if nonlinear else 5, count=1, every_function=nonlinear)[0]
+    code, c = export(tmp_path, save(tmp_path, g, ini, task=task.to_dict()), *(() if nonlinear else ("--fold-affine",)))
     assert code == 0
     env = SnakeEnv("paper", task)
     trained = run_episode(env, NeatController(g, cfg, task))[0]
