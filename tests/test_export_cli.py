@@ -191,7 +191,7 @@ def test_nav_genome_without_its_task_is_refused(tmp_path):
 def test_a_generation_file_becomes_a_shipped_controller(tmp_path):
     """python -m snakeneat.genome_io: a run's generations/NNNN.json as best.pkl + best.json."""
     import sys
-    src = ROOT_MODELS / "nav" / "stage1" / "best.json"
+    src = ROOT_MODELS / "nav-v7" / "stage1" / "best.json"
     r = subprocess.run([sys.executable, "-m", "snakeneat.genome_io", str(src), str(tmp_path / "m")], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     a = genome_io.load_controller(tmp_path / "m" / "best.pkl")
@@ -206,7 +206,7 @@ def test_a_controller_moves_onto_another_task(tmp_path):
     """genome_io --task: the same genome stored with another task (here a narrower gait);
     a task that feeds another number of inputs is a one-line error and writes nothing."""
     import sys
-    src = ROOT_MODELS / "nav" / "stage1" / "best.json"
+    src = ROOT_MODELS / "nav-v7" / "stage1" / "best.json"
     cmd = [sys.executable, "-m", "snakeneat.genome_io", str(src)]
     r = subprocess.run(cmd + [str(tmp_path / "m"), "--task", "nav-narrow"], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
