@@ -53,7 +53,7 @@ class TableNet:
         self._eval = module.net_eval
 
     def __call__(self, x) -> list[float]:
-        return self._eval([float(v) for v in x])
+        return self._eval(x)  # net_eval rounds each input to float32 itself
 
 
 @cache

@@ -31,6 +31,7 @@ from __future__ import annotations
 import dataclasses
 import multiprocessing as mp
 import statistics
+from collections import Counter
 
 from snakeneat import contract
 from snakeneat.task import START_JITTER
@@ -187,22 +188,15 @@ def summarise(results: list[dict], specs: list[str]) -> list[dict]:
 def obstacles_hit(results: list[dict]) -> dict[str, int]:
     """Collision events per obstacle over episodes in one layout ("cylinder 25": 16), most
     hit first (ties in the layout's order): where a controller's collisions are."""
-    counts: dict[tuple[str, int], int] = {}
-    for r in results:
-        for kind, index in r["collision_obstacles"]:
-            counts[(kind, index)] = counts.get((kind, index), 0) + 1
-    ranked = sorted(counts.items(), key=lambda kv: (-kv[1], kv[0]))
-    return {f"{kind} {index}": n for (kind, index), n in ranked}
+    counts = Counter((kind, index) for r in results for kind, index in r["collision_obstacles"])
+    return {f"{kind} {index}": n for (kind, index), n in sorted(counts.items(), key=lambda kv: (-kv[1], kv[0]))}
 
 
 def paper_obstacles_hit(rows: list[dict], spec: str) -> dict[str, int]:
     """``obstacles_hit`` of one controller summed over the conditions run in ``paper``."""
-    total: dict[str, int] = {}
-    for r in rows:
-        if r["controller"] == spec and r["obstacles_hit"] is not None:
-            for key, n in r["obstacles_hit"].items():
-                total[key] = total.get(key, 0) + n
-    return dict(sorted(total.items(), key=lambda kv: -kv[1]))
+    total = sum((Counter(r["obstacles_hit"]) for r in rows if r["controller"] == spec and r["obstacles_hit"] is not None),
+                Counter())
+    return dict(total.most_common())
 
 
 TAIL_SEGMENT = contract.NUM_JOINTS  # the body's segments: 0 (the head) to NUM_JOINTS (the tail)
