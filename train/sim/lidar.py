@@ -48,11 +48,15 @@ class AnalyticLidar:
         """Distance to the perimeter. From inside the corridor a ray leaves it through the
         inner face it meets first; from anywhere else, the slab test against each wall."""
         x0, x1, y0, y1 = self._corridor
+        if x0 < x < x1 and y0 < y < y1:
+            tx = np.full(dx.shape, np.inf)
+            np.divide(x1 - x, dx, out=tx, where=dx > 0)
+            np.divide(x0 - x, dx, out=tx, where=dx < 0)
+            ty = np.full(dy.shape, np.inf)
+            np.divide(y1 - y, dy, out=ty, where=dy > 0)
+            np.divide(y0 - y, dy, out=ty, where=dy < 0)
+            return np.minimum(tx, ty, out=tx)
         with np.errstate(divide="ignore", invalid="ignore"):
-            if x0 < x < x1 and y0 < y < y1:
-                tx = np.where(dx > 0, (x1 - x) / dx, np.where(dx < 0, (x0 - x) / dx, np.inf))
-                ty = np.where(dy > 0, (y1 - y) / dy, np.where(dy < 0, (y0 - y) / dy, np.inf))
-                return np.minimum(tx, ty)
             inv_x = 1.0 / dx
             inv_y = 1.0 / dy
             tx0 = np.outer(inv_x, self._rmin[:, 0] - x)
@@ -69,20 +73,22 @@ class AnalyticLidar:
         cy, sy = np.cos(yaw_rad), np.sin(yaw_rad)
         dx = ca * cy - sa * sy  # rotate the head-relative directions by the head's yaw
         dy = sa * cy + ca * sy
-        best = np.full(dx.shape, np.inf)
         # circles within reach only: |centre - origin| - r < max range
         c = self._circles
         ox, oy = c[:, 0] - x, c[:, 1] - y
         near = np.hypot(ox, oy) - c[:, 2] < self.max_range_m
+        best = self._walls(x, y, dx, dy)
         if near.any():
             ox, oy, rr = ox[near], oy[near], c[near, 2]
             # ray o + t d hits circle |p - c| = r where t^2 - 2 t (d.w) + |w|^2 - r^2 = 0, w = c - o
-            b = np.outer(dx, ox) + np.outer(dy, oy)
-            disc = b * b - (ox * ox + oy * oy - rr * rr)
-            t = b - np.sqrt(np.maximum(disc, 0.0))
+            b = np.multiply.outer(dx, ox)
+            b += np.multiply.outer(dy, oy)
+            disc = b * b
+            disc -= ox * ox + oy * oy - rr * rr
+            root = np.maximum(disc, 0.0)
+            t = np.subtract(b, np.sqrt(root, out=root), out=b)
             t[(disc < 0) | (t < 0)] = np.inf
-            best = t.min(axis=1)
-        best = np.minimum(best, self._walls(x, y, dx, dy))
+            np.minimum(best, t.min(axis=1), out=best)
         best[best > self.max_range_m] = np.inf
         return best
 
