@@ -56,6 +56,10 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--train-layouts", type=int, default=0, metavar="N",
                     help="also run every genome's starts in N random layouts drawn anew each generation "
                          "(random:100000 and up, apart from the report's random:1-50)")
+    ap.add_argument("--segment-m", type=float, default=0.0, metavar="M",
+                    help="train on course segments: each episode starts at a random point of the course clear of the "
+                         "obstacles (heading within the --jitter degrees) and ends M metres further up it, or at the "
+                         "goal; needs --score goal or clean (default: 0, the whole course from the layout's start)")
     ap.add_argument("--range-noise-mm", type=float, default=0.0,
                     help="Gaussian LiDAR range noise of this standard deviation in every training episode")
     ap.add_argument("--generations", type=int, default=100, help="generations to run at most (default: 100)")
@@ -107,6 +111,10 @@ def main(argv: list[str] | None = None) -> int:
                              "must be 0 or more")
         if not 0 <= args.inflate_m <= 0.1:
             raise ValueError("--inflate-m must be in [0, 0.1] m (the narrowest random-layout gap is 0.65 m)")
+        if args.segment_m < 0:
+            raise ValueError("--segment-m must be 0 or more")
+        if args.segment_m and args.score == "fitness":
+            raise ValueError("--segment-m needs --score goal or clean (the paper's fitness pays its goal bonus at the goal)")
         if args.margin_m and args.score == "fitness":
             raise ValueError("--margin-m needs --score goal or clean (the paper's fitness counts contacts only)")
         init_genome, run_info = neat_setup.load_seed_genome(args.init_from, neat_config) if args.init_from else (None, None)
@@ -116,7 +124,7 @@ def main(argv: list[str] | None = None) -> int:
                      gate=not args.every_start, max_collisions=args.max_collisions, jitter=jitter, score=args.score,
                      layouts=args.train_layouts, range_noise_mm=args.range_noise_mm,
                      collision_penalty=args.collision_penalty, episode_offset=args.episode_offset, margin_m=args.margin_m,
-                     inflate_m=args.inflate_m)
+                     inflate_m=args.inflate_m, segment_m=args.segment_m)
     if args.executor == "ray":
         try:
             executor = RayExecutor(arenas, task, neat_config, args.workers, args.address, rule)

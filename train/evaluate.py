@@ -52,7 +52,7 @@ import neat
 import numpy as np
 
 from snakeneat.task import START_JITTER, TaskConfig
-from snakeneat.train import seeds
+from snakeneat.train import seeds, segments
 from snakeneat.train.neat_controller import NeatController
 from snakeneat.train.sim.arena import generate_random
 from snakeneat.train.sim.env import SnakeEnv, draw_start
@@ -76,6 +76,7 @@ class TrainRule:
     episode_offset: int = 0  # episodes of generation g are drawn as those of g + offset (a fine-tune meets new ones)
     margin_m: float = 0.0  # --score goal/clean: the score counts the body within this of an obstacle as a collision
     inflate_m: float = 0.0  # every training layout's cylinders this much wider in radius (seen and touched)
+    segment_m: float = 0.0  # episodes on course segments this long from clear points along the course (train/segments.py)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -100,7 +101,8 @@ def start_offsets(count: int, generation: int | None = None, nominal: bool = Tru
     return [(0.0, 0.0, 0.0)] * int(nominal) + jittered
 
 
-def episode_score(env: SnakeEnv, m: dict, collision_penalty: float = 0.1, score: str = "goal") -> float:
+def episode_score(env: SnakeEnv, m: dict, collision_penalty: float = 0.1, score: str = "goal",
+                  segment: tuple[float, float] | None = None) -> float:
     """``--score goal``: 2 for reaching the goal, plus the fraction of the start's distance to
     it covered, minus ``collision_penalty`` (0.1) a collision and, for a run that reached it,
     0.1 per 1,000 steps.
@@ -112,10 +114,15 @@ def episode_score(env: SnakeEnv, m: dict, collision_penalty: float = 0.1, score:
 
     Bounded per episode (unlike the paper's fitness, where one goal bonus outweighs every
     other episode), so a genome's mean over many episodes ranks how often it succeeds.
+    On a course ``segment`` (its start and finish y) the progress is the head's along it.
     """
-    (sx, sy), (gx, gy) = env.layout.start, env.layout.goal
-    d0 = max(1e-6, ((gx - sx) ** 2 + (gy - sy) ** 2) ** 0.5)
-    progress = min(1.0, max(0.0, (d0 - m["final_distance_m"]) / d0))
+    if segment is None:
+        (sx, sy), (gx, gy) = env.layout.start, env.layout.goal
+        d0 = max(1e-6, ((gx - sx) ** 2 + (gy - sy) ** 2) ** 0.5)
+        progress = min(1.0, max(0.0, (d0 - m["final_distance_m"]) / d0))
+    else:
+        y0, y1 = segment
+        progress = min(1.0, max(0.0, (m["final_head_pose"][1] - y0) / (y1 - y0)))
     time_cost = 0.1e-3 * m["steps"] if m["reached_goal"] else 0.0
     if score == "clean":
         return (1.0 + 1.0 / (1 + m["collisions"])) * m["reached_goal"] + progress - time_cost
@@ -159,10 +166,13 @@ def evaluate(genome, generation: int = 0) -> GenomeResult:
     starts = start_offsets(rule.starts, generation if rule.resample else None, rule.nominal, rule.jitter)
     for li, env in enumerate(envs):
         layout_total = 0.0
-        for i, offset in enumerate(starts):
-            m, _ = run_episode(env, controller, seed=seeds.train_episode(generation, li, i), start_offset=offset)
+        for i, (offset, finish_y) in enumerate(_episodes(env, li, starts, generation, rule)):
+            m, _ = run_episode(env, controller, seed=seeds.train_episode(generation, li, i), start_offset=offset,
+                               finish_y=finish_y)
             scored = {**m, "collisions": env.near_events} if rule.margin_m else m
-            layout_total += (m["fitness"] if rule.score == "fitness" else episode_score(env, scored, rule.collision_penalty, rule.score))
+            segment = None if finish_y is None else (env.layout.start[1] + offset[1], finish_y)
+            layout_total += (m["fitness"] if rule.score == "fitness"
+                             else episode_score(env, scored, rule.collision_penalty, rule.score, segment))
             steps += m["steps"]
             collisions += m["collisions"]
             reached += int(m["reached_goal"])
@@ -170,3 +180,13 @@ def evaluate(genome, generation: int = 0) -> GenomeResult:
                 break
         total += layout_total / (i + 1)
     return GenomeResult(total / len(envs), steps, collisions, reached)
+
+
+def _episodes(env: SnakeEnv, layout_index: int, starts: list, generation: int, rule: TrainRule) -> list:
+    """(start offset, finish y or None) of each of a genome's episodes on one layout: the
+    starts, or with ``segment_m`` as many course segments, drawn per layout (they depend on
+    where its obstacles are) and, with ``resample``, per generation."""
+    if not rule.segment_m:
+        return [(offset, None) for offset in starts]
+    rng = np.random.default_rng([STARTS_SEED, generation if rule.resample else 0, layout_index])
+    return [segments.segment(env.layout, rng, rule.segment_m, rule.jitter[1]) for _ in starts]

@@ -78,6 +78,8 @@ class SnakeEnv(gym.Env):
     ## Episode End
     Terminated: the head within the goal radius (``goal_radius="train"`` or ``"eval"``: the
     task's, 1.5 m / 0.5 m in ``paper``), or more than ``max_collisions`` collision events.
+    ``reset(options={"finish_y": y})`` (training on course segments) also counts the head
+    reaching ``y`` on the goal axis as reaching the goal.
     Truncated: the task's ``max_steps`` control steps (also given to ``gymnasium.make`` as
     ``max_episode_steps``), or the optional no-progress cutoff.
 
@@ -147,6 +149,7 @@ class SnakeEnv(gym.Env):
         elif any(self.start_jitter):
             dx, dy, dyaw_deg = draw_start(self.np_random, self.start_jitter)
             offset = (dx, dy, math.radians(dyaw_deg))
+        self.finish_y = float(options["finish_y"]) if options and options.get("finish_y") is not None else None
         self.state = self.world.reset(offset)
         if self.task.lidar.backend == "pybullet":
             self.lidar = PyBulletLidar(self.world.client, self.task.lidar.max_range_m,
@@ -189,7 +192,8 @@ class SnakeEnv(gym.Env):
         terms = step_terms(self.task.fitness, gy - prev.centroid_xy[1], gy - self.state.centroid_xy[1],
                            self.state.head_xy[0], new_events > 0)
         reward = terms.total
-        reached = self.goal_distance_m() <= self.goal_radius_m
+        reached = self.goal_distance_m() <= self.goal_radius_m or (
+            self.finish_y is not None and self.state.head_xy[1] >= self.finish_y)
         if reached:
             reward += self.task.fitness.goal_bonus
         self.fitness += reward
