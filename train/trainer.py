@@ -40,7 +40,7 @@ CHECKPOINT = "checkpoint.pkl.gz"
 GENERATIONS_DIR = "generations"  # generations/NNNN.json: the best genome of generation NNNN
 PROVEN_GENERATIONS = 3
 STATS_FIELDS = ["generation", "best_fitness", "mean_fitness", "stdev_fitness", "species", "best_steps",
-                "best_collisions", "best_reached", "genomes_reached", "generation_s"]
+                "best_collisions", "best_reached", "genomes_reached", "generation_steps", "generation_s"]
 
 
 class Interrupted(Exception):
@@ -180,7 +180,8 @@ def train(*, neat_config: neat.Config, neat_config_text: str, task, arena_spec: 
                        "stdev_fitness": math.sqrt(sum((f - mean) ** 2 for f in fits) / len(fits)),
                        "species": len(pop.species.species), "best_steps": best.steps,
                        "best_collisions": best.collisions, "best_reached": best.reached,
-                       "genomes_reached": reached, "generation_s": dt}
+                       "genomes_reached": reached, "generation_steps": sum(r.steps for r in results.values()),
+                       "generation_s": dt}
                 state.stats.append(row)
                 # each generation's best, for a selection on held-out seeds (snake-train pick)
                 (out_dir / GENERATIONS_DIR).mkdir(exist_ok=True)
@@ -199,7 +200,7 @@ def train(*, neat_config: neat.Config, neat_config_text: str, task, arena_spec: 
                 eta = (generations - gen - 1) * state.wall_s / len(state.stats)
                 log(f"gen {gen:4d}  best {best.fitness:9.3f}  mean {mean:8.3f}  species {row['species']:2d}  "
                     f"best: {best.steps} steps {best.collisions} coll {'GOAL' if best.reached else ''}  "
-                    f"{dt:5.1f} s/gen  ETA {_fmt_eta(eta)}"
+                    f"{dt:5.1f} s/gen ({row['generation_steps'] / 1e3:.0f}k steps)  ETA {_fmt_eta(eta)}"
                     + (f"  champion {state.best_result['fitness']:.1f} over {state.best_result['generations_evaluated']} "
                        f"generations" if accumulate else ""))
                 _write_outputs(state, neat_config_text, task, arena_spec, seed, command, out_dir, generations, run_info)
@@ -222,7 +223,7 @@ def _write_outputs(state: RunState, neat_config_text, task, arena_spec, seed, co
     if best is not None:
         genome_io.save_controller(out_dir, best, neat_config_text, task.to_dict(), arena_spec)
     buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=STATS_FIELDS, lineterminator="\n")
+    w = csv.DictWriter(buf, fieldnames=STATS_FIELDS, lineterminator="\n", restval="")  # rows of older checkpoints lack steps
     w.writeheader()
     for row in state.stats:
         w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
@@ -236,6 +237,8 @@ def _write_outputs(state: RunState, neat_config_text, task, arena_spec, seed, co
         "generations_run": len(state.stats),
         "first_goal_generation": state.first_goal_generation,
         "wall_s": round(state.wall_s, 1),
+        # every control step simulated: the run's cost on any machine (wall_s is this one's)
+        "control_steps": sum(r["generation_steps"] for r in state.stats) if all("generation_steps" in r for r in state.stats) else None,
         "wall_s_to_first_goal": round(sum(r["generation_s"] for r in state.stats[: state.first_goal_generation + 1]), 1)
         if state.first_goal_generation is not None else None,
         "best": state.best_result,
