@@ -1,6 +1,8 @@
 """The trainer's fitness over jittered starts: the extra starts run only after the nominal one reaches the goal."""
 
 
+import pytest
+
 from snakeneat import task as task_mod
 from snakeneat.neat_config import load_neat_config
 from snakeneat.train import evaluate as ev
@@ -102,3 +104,17 @@ def test_inflated_cylinders_are_seen_and_touched_wider_in_training_only():
     assert paper.cylinder_radius_m == 0.25
     for env in (plain, wide):
         env.close()
+
+
+def test_the_two_parts_of_a_race_add_up_to_the_whole_evaluation():
+    """evaluate(part="first") and part="rest" split the layouts in two (the first half rounded
+    up); their sum is the whole evaluation: the same episodes, the mean fitness over all."""
+    task = task_mod.load_preset("steer").replace(episode={"max_steps": 30})
+    cfg = load_neat_config(PAPER_CONFIG)
+    g = _genome(cfg)
+    ev.init_worker(arena_mod.parse_arena_list("paper"), task, cfg, ev.TrainRule(2, resample=True, gate=False, layouts=2))
+    whole, first, rest = ev.evaluate(g, 3), ev.evaluate(g, 3, "first"), ev.evaluate(g, 3, "rest")
+    assert (first.layouts, rest.layouts, whole.layouts) == (2, 1, 3)
+    both = first + rest
+    assert (both.steps, both.collisions, both.reached, both.layouts) == (whole.steps, whole.collisions, whole.reached, 3)
+    assert both.fitness == pytest.approx(whole.fitness, rel=1e-12)

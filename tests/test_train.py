@@ -111,6 +111,9 @@ def test_crossover_fix_breeds_the_same_genomes():
     (["--margin-m", "0.05"], "--margin-m needs --score goal or clean"),
     (["--margin-m", "-0.05", "--score", "clean"], "--margin-m must be 0 or more"),
     (["--inflate-m", "0.2"], "--inflate-m must be in [0, 0.1]"),
+    (["--race"], "--race needs two layouts or more"),
+    (["--segment-m", "5"], "--segment-m needs --score goal or clean"),
+    (["--segment-m", "-1", "--score", "goal"], "--segment-m must be 0 or more"),
 ])
 def test_bad_arguments(tmp_path, args, message):
     r = run_cli("snake-train", "--out", str(tmp_path / "o"), *args)
@@ -229,6 +232,18 @@ def test_pop_size_and_every_start(small, tmp_path):
         assert len(pickle.load(fh).population.population) == 5
     steps = [int(line.split(",")[5]) for out in (gated, every) for line in (out / "statistics.csv").read_text().splitlines()[1:]]
     assert steps == [36, 3 * 36]  # no genome reaches the goal in 36 steps: the gate stops at one episode
+
+
+def test_race_runs_the_rest_of_the_layouts_for_the_better_half_only(small, tmp_path):
+    """--race over two layouts: all 12 genomes run the first, the better 6 the second: 18 of
+    the 24 episodes (each runs the task's 36 steps), and the run is still deterministic."""
+    full, raced, again = tmp_path / "full", tmp_path / "raced", tmp_path / "again"
+    for out, extra in ((full, []), (raced, ["--race"]), (again, ["--race"])):
+        r = train(small, out, "--workers", "1", "--train-layouts", "1", *extra, generations=1)
+        assert r.returncode == 0, r.stderr
+    steps = {out: int((out / "statistics.csv").read_text().splitlines()[1].split(",")[9]) for out in (full, raced)}
+    assert steps[full] == 24 * 36 and steps[raced] == 18 * 36
+    assert outcome(raced) == outcome(again)
 
 
 NAV_SMALL = """

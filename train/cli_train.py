@@ -60,6 +60,10 @@ def build_parser() -> argparse.ArgumentParser:
                     help="train on course segments: each episode starts at a random point of the course clear of the "
                          "obstacles (heading within the --jitter degrees) and ends M metres further up it, or at the "
                          "goal; needs --score goal or clean (default: 0, the whole course from the layout's start)")
+    ap.add_argument("--race", action="store_true",
+                    help="score every genome on the first half of its layouts (the arenas, then --train-layouts), and "
+                         "only the better half of the generation on the rest too; the other half keeps its first-half "
+                         "score: about a quarter fewer episodes (needs two layouts or more)")
     ap.add_argument("--range-noise-mm", type=float, default=0.0,
                     help="Gaussian LiDAR range noise of this standard deviation in every training episode")
     ap.add_argument("--generations", type=int, default=100, help="generations to run at most (default: 100)")
@@ -111,6 +115,8 @@ def main(argv: list[str] | None = None) -> int:
                              "must be 0 or more")
         if not 0 <= args.inflate_m <= 0.1:
             raise ValueError("--inflate-m must be in [0, 0.1] m (the narrowest random-layout gap is 0.65 m)")
+        if args.race and len(arenas) + args.train_layouts < 2:
+            raise ValueError("--race needs two layouts or more (--arena A,B or --train-layouts N)")
         if args.segment_m < 0:
             raise ValueError("--segment-m must be 0 or more")
         if args.segment_m and args.score == "fitness":
@@ -137,7 +143,7 @@ def main(argv: list[str] | None = None) -> int:
         state = train(neat_config=neat_config, neat_config_text=neat_text, task=task, arena_spec=args.arena,
                       executor=executor, generations=args.generations, seed=args.seed, out_dir=args.out,
                       resume=args.resume, checkpoint_every=args.checkpoint_every, command=command,
-                      init_from=init_genome, run_info=run_info, accumulate=args.accumulate)
+                      init_from=init_genome, run_info=run_info, accumulate=args.accumulate, race=args.race)
     except Interrupted:
         return 130
     finally:

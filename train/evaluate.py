@@ -81,10 +81,17 @@ class TrainRule:
 
 @dataclasses.dataclass(frozen=True)
 class GenomeResult:
-    fitness: float
+    fitness: float  # the mean over the layouts run of each layout's mean over its starts
     steps: int  # summed over episodes (layouts x starts)
     collisions: int
     reached: int  # episodes that reached the goal
+    layouts: int = 1  # layouts run
+
+    def __add__(self, other: "GenomeResult") -> "GenomeResult":
+        """The result over both parts' layouts (``--race``: the first half, then the rest)."""
+        n = self.layouts + other.layouts
+        return GenomeResult((self.fitness * self.layouts + other.fitness * other.layouts) / n, self.steps + other.steps,
+                            self.collisions + other.collisions, self.reached + other.reached, n)
 
 
 STARTS_SEED = 20261214
@@ -156,15 +163,19 @@ def _generation_envs(generation: int) -> list[SnakeEnv]:
     return envs
 
 
-def evaluate(genome, generation: int = 0) -> GenomeResult:
+def evaluate(genome, generation: int = 0, part: str | None = None) -> GenomeResult:
+    """``part``: None, every layout; "first", the first half of the layouts (rounded up);
+    "rest", the others (``--race``)."""
     task, cfg = _WORKER["task"], _WORKER["neat_config"]
     rule = _WORKER["rule"]
     generation += rule.episode_offset  # only ever used to draw this generation's episodes
     envs = _WORKER["envs"] + (_generation_envs(generation) if rule.layouts else [])
+    half = (len(envs) + 1) // 2
+    lo, hi = {None: (0, len(envs)), "first": (0, half), "rest": (half, len(envs))}[part]
     controller = NeatController(genome, cfg, task)
     total, steps, collisions, reached = 0.0, 0, 0, 0
     starts = start_offsets(rule.starts, generation if rule.resample else None, rule.nominal, rule.jitter)
-    for li, env in enumerate(envs):
+    for li, env in enumerate(envs[lo:hi], start=lo):
         layout_total = 0.0
         for i, (offset, finish_y) in enumerate(_episodes(env, li, starts, generation, rule)):
             m, _ = run_episode(env, controller, seed=seeds.train_episode(generation, li, i), start_offset=offset,
@@ -179,7 +190,7 @@ def evaluate(genome, generation: int = 0) -> GenomeResult:
             if rule.gate and i == 0 and not m["reached_goal"]:
                 break
         total += layout_total / (i + 1)
-    return GenomeResult(total / len(envs), steps, collisions, reached)
+    return GenomeResult(total / (hi - lo), steps, collisions, reached, hi - lo)
 
 
 def _episodes(env: SnakeEnv, layout_index: int, starts: list, generation: int, rule: TrainRule) -> list:

@@ -117,9 +117,11 @@ def _fmt_eta(s: float) -> str:
 
 def train(*, neat_config: neat.Config, neat_config_text: str, task, arena_spec: str, executor, generations: int,
           seed: int, out_dir: Path, resume: bool, checkpoint_every: int, command: list[str],
-          init_from=None, run_info: dict | None = None, accumulate: bool = False,
+          init_from=None, run_info: dict | None = None, accumulate: bool = False, race: bool = False,
           log=lambda s: print(s, file=sys.stderr, flush=True)) -> RunState:
-    """Evolve; ``init_from`` (a genome) seeds generation 0 of a new run, ``run_info`` goes into run.json."""
+    """Evolve; ``init_from`` (a genome) seeds generation 0 of a new run, ``run_info`` goes into run.json.
+    ``race``: every genome runs the first half of its layouts, and only the better half of the
+    generation by that score runs the rest as well (``_raced``)."""
     provenance()  # the commit and packages as this process starts: the code it runs, not what the tree holds later
     out_dir.mkdir(parents=True, exist_ok=True)
     if resume and (out_dir / CHECKPOINT).is_file():
@@ -143,7 +145,9 @@ def train(*, neat_config: neat.Config, neat_config_text: str, task, arena_spec: 
         evaluated.clear()
         evaluated.update(genomes)
         t0 = time.perf_counter()
-        for k, ((gid, g), r) in enumerate(zip(genomes, executor.map([g for _, g in genomes], pop.generation))):
+        population = [g for _, g in genomes]
+        scored = _raced(executor, population, pop.generation) if race else executor.map(population, pop.generation)
+        for k, ((gid, g), r) in enumerate(zip(genomes, scored)):
             if accumulate:
                 n, mean = state.history.get(gid, (0, 0.0))
                 r = dataclasses.replace(r, fitness=mean + (r.fitness - mean) / (n + 1))
@@ -215,6 +219,17 @@ def train(*, neat_config: neat.Config, neat_config_text: str, task, arena_spec: 
         log(f"interrupted: checkpoint of generation {pop.generation} saved; continue with --resume")
         raise Interrupted from None
     return state
+
+
+def _raced(executor, genomes: list, generation: int) -> list[GenomeResult]:
+    """``--race``: the first half of every genome's layouts, then the rest for the better half
+    of the generation only (ties in genome order), whose fitness is then the mean over all of
+    them; the other half keeps its first-half score. The breeding pool (the best 30% of a
+    species) comes from the fully scored half, at about three quarters of the episodes."""
+    first = list(executor.map(genomes, generation, part="first"))
+    better = sorted(range(len(genomes)), key=lambda k: -first[k].fitness)[: (len(genomes) + 1) // 2]
+    rest = dict(zip(better, executor.map([genomes[k] for k in better], generation, part="rest")))
+    return [first[k] + rest[k] if k in rest else first[k] for k in range(len(genomes))]
 
 
 def _write_outputs(state: RunState, neat_config_text, task, arena_spec, seed, command, out_dir: Path, generations,
