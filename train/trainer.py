@@ -224,8 +224,9 @@ def train(*, neat_config: neat.Config, neat_config_text: str, task, arena_spec: 
 def _raced(executor, genomes: list, generation: int) -> list[GenomeResult]:
     """``--race``: the first half of every genome's layouts, then the rest for the better half
     of the generation only (ties in genome order), whose fitness is then the mean over all of
-    them; the other half keeps its first-half score. The breeding pool (the best 30% of a
-    species) comes from the fully scored half, at about three quarters of the episodes."""
+    them; the other half keeps its first-half score. The breeding pool (a species' best
+    survival_threshold, 0.3 in the nav configs) comes from the fully scored half, at about
+    three quarters of the episodes."""
     first = list(executor.map(genomes, generation, part="first"))
     better = sorted(range(len(genomes)), key=lambda k: -first[k].fitness)[: (len(genomes) + 1) // 2]
     rest = dict(zip(better, executor.map([genomes[k] for k in better], generation, part="rest")))
