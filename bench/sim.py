@@ -6,9 +6,12 @@
     120 used rays) and the controller snake-train evaluates: the folded float32 network and
     the export's own float32 controller layer, the deployed C bit for bit.
 Both drive the same 120-40-2 full_direct genome of the paper config through the same
-episode prefix. Then where a training episode's time goes: the shipped controller from the
-nominal start, its time split between the physics (PyBullet's substeps, contacts, motors),
-the LiDAR, the controller and the rest of the environment. Then the gait on open ground at
+episode prefix. Then the C forms of the LiDAR and the controller (train/sim/native.py: lidar.c
+and the genome's compiled controller.c) against their Python forms, on the shipped
+controller's training episode (nominal start, 10 mm range noise): time per step of each and
+whether the two episodes are the same. Then where that episode's time goes, split between
+the physics (PyBullet's substeps, contacts, motors), the LiDAR, the controller and the rest
+of the environment. Then the gait on open ground at
 each physics rate: speed at omega 0.5, 1.5, 2.5 and turning rate for each offset placement.
 """
 
@@ -21,14 +24,14 @@ import time
 import neat
 import numpy as np
 
-from snakeneat import SHIPPED_MODEL, contract
+from snakeneat import SHIPPED_MODEL, contract, genome_io
 from snakeneat import task as task_mod
 from snakeneat.bench import ROOT
 from snakeneat.neat_config import load_neat_config
-from snakeneat.train.controllers import load
 from snakeneat.train.neat_controller import NeatController
 from snakeneat.train.neat_setup import PAPER_CONFIG
 from snakeneat.train.sim import arena as arena_mod
+from snakeneat.train.sim import native
 from snakeneat.train.sim.env import SnakeEnv
 from snakeneat.train.sim.episode import run_episode
 from snakeneat.train.sim.gait import Serpenoid, head_angle_rule, map_outputs
@@ -89,10 +92,39 @@ def _timed(obj, name: str, totals: dict, key: str) -> None:
     setattr(obj, name, call)
 
 
+def _training_episode(model: str, use_native: bool):
+    """The shipped controller's env and controller as training runs them: 10 mm range noise,
+    the C forms from the first step (``use_native``) or never."""
+    genome, neat_config, _text, task_dict, _arena = genome_io.load_controller(ROOT / model)
+    task = task_mod.from_dict(task_dict, model)
+    env = SnakeEnv("paper", task, range_noise_mm=10)
+    if not use_native:
+        env.lidar = AnalyticLidar(env.layout, task.lidar.max_range_m, use_native=False)
+    return env, NeatController(genome, neat_config, task, compile_after=0 if use_native else None)
+
+
+def native_speedup(model: str = SHIPPED_MODEL, repeats: int = 3) -> dict:
+    """Time per step of the training episode with the C forms against without, interleaved,
+    the least disturbed of ``repeats`` each; and whether the episodes are the same."""
+    best: dict[bool, float] = {}
+    metrics: dict[bool, dict] = {}
+    for _ in range(repeats):
+        for use_native in (True, False):
+            env, controller = _training_episode(model, use_native)
+            t0 = time.perf_counter()
+            m, _ = run_episode(env, controller, seed=0)
+            per_step = (time.perf_counter() - t0) / m["steps"]
+            env.close()
+            best[use_native] = min(best.get(use_native, per_step), per_step)
+            metrics[use_native] = {k: m[k] for k in ("steps", "collisions", "fitness", "final_head_pose")}
+    return {"model": model, "repeats": repeats, "ms_per_step_native": 1e3 * best[True],
+            "ms_per_step_python": 1e3 * best[False], "ratio": best[False] / best[True],
+            "identical": metrics[True] == metrics[False], "steps": metrics[True]["steps"]}
+
+
 def episode_split(model: str = SHIPPED_MODEL, repeats: int = 3) -> dict:
     """Where one training episode's wall time goes (the least disturbed of ``repeats``)."""
-    controller, task = load(str(ROOT / model))[:2]
-    env = SnakeEnv("paper", task)
+    env, controller = _training_episode(model, native.compiler() is not None)
     totals = dict.fromkeys(("physics", "lidar", "controller"), 0.0)
     _timed(env.world, "apply_servo_counts", totals, "physics")
     _timed(env, "scan_used_mm", totals, "lidar")
@@ -108,7 +140,7 @@ def episode_split(model: str = SHIPPED_MODEL, repeats: int = 3) -> dict:
     env.close()
     best["environment_share"] = 1.0 - sum(best[f"{k}_share"] for k in totals)
     best["ms_per_step"] = 1e3 * best["seconds"] / best["steps"]
-    best["model"], best["repeats"] = model, repeats
+    best["model"], best["repeats"], best["native"] = model, repeats, native.compiler() is not None
     return best
 
 
@@ -164,9 +196,14 @@ def run(steps: int = 200, seed: int = 1, repeats: int = 3, log=print) -> dict:
         "gait": {},
     }
     log(f"  paper-style {a['steps_per_s']:.0f} steps/s, training {b['steps_per_s']:.0f} steps/s, ratio {out['ratio']:.1f}x")
+    if native.compiler() is not None:
+        fast = native_speedup(repeats=repeats)
+        out["native"] = fast
+        log(f"  the C forms of LiDAR and controller: {fast['ms_per_step_native']:.2f} ms/step against "
+            f"{fast['ms_per_step_python']:.2f} ms/step in Python, {fast['ratio']:.2f}x; the same episode: {fast['identical']}")
     split = episode_split(repeats=repeats)
     out["episode_split"] = split
-    log(f"  one training episode ({split['model']}, nominal start): {split['steps']} steps, "
+    log(f"  one training episode ({split['model']}, nominal start, {'C' if split['native'] else 'Python'} forms): {split['steps']} steps, "
         f"{split['ms_per_step']:.2f} ms/step; physics {100 * split['physics_share']:.0f}%, LiDAR "
         f"{100 * split['lidar_share']:.0f}%, controller {100 * split['controller_share']:.0f}%, "
         f"the rest {100 * split['environment_share']:.0f}%")

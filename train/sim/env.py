@@ -229,10 +229,8 @@ class SnakeEnv(gym.Env):
     def scan_used_mm(self) -> np.ndarray:
         """The 120 used rays from the head, quantised as the sensor reports them."""
         hx, hy = self.state.head_xy
-        ranges = self.lidar.scan(hx, hy, self.state.head_yaw_rad, USED_RAYS)
-        if self.range_noise_m:
-            ranges = ranges + self.np_random.normal(0.0, self.range_noise_m, ranges.shape)
-        return contract.ranges_to_mm(ranges, self.task.lidar.max_range_m)
+        noise = self.np_random.normal(0.0, self.range_noise_m, USED_RAYS.shape) if self.range_noise_m else None
+        return self.lidar.scan_mm(hx, hy, self.state.head_yaw_rad, USED_RAYS, noise)
 
     def goal_vector(self) -> tuple[int, int, int]:
         """GOAL_VECTOR as the robot's localisation would give it, from ground truth: the goal's

@@ -1,7 +1,9 @@
 """The planar LiDAR of the deployment contract, in two implementations.
 
-``AnalyticLidar`` intersects rays with the arena's circles and wall rectangles in 2-D with
-numpy: exact for static, vertical obstacles, and about 20x cheaper than PyBullet's ray test.
+``AnalyticLidar`` intersects rays with the arena's circles and wall rectangles in 2-D:
+exact for static, vertical obstacles, and about 20x cheaper than PyBullet's ray test. It
+runs lidar.c, the same arithmetic compiled (``native``), where there is a C compiler, and
+numpy otherwise; the two give the same bits.
 ``PyBulletLidar`` casts the same rays with ``rayTestBatch`` against the simulated world and
 is the reference the tests hold the analytic caster to.
 
@@ -11,10 +13,15 @@ ray indices (default: all 360); ``snakeneat.contract.ranges_to_mm`` quantises th
 
 from __future__ import annotations
 
+import ctypes
+from functools import cache
+from pathlib import Path
+
 import numpy as np
 import pybullet as p
 
 from snakeneat import contract
+from snakeneat.train.sim import native
 from snakeneat.train.sim.arena import Layout
 
 ALL_RAYS = np.arange(contract.LIDAR_RAYS)
@@ -26,15 +33,67 @@ def ray_angles(yaw_rad: float, rays: np.ndarray) -> np.ndarray:
     return yaw_rad + rays * contract.LIDAR_STEP_RAD
 
 
+@cache
+def _native_scan():
+    """lidar.c's ``lidar_scan`` and ``lidar_scan_mm``, or None without a C compiler."""
+    defines = "".join(f"#define {name} {value!r}\n" for name, value in (
+        ("MM_PER_M", float(contract.MM_PER_M)), ("LIDAR_MAX_VALID_MM", float(contract.LIDAR_MAX_VALID_MM)),
+        ("LIDAR_NO_RETURN", contract.LIDAR_NO_RETURN)))
+    lib = native.load(defines + (Path(__file__).parent / "lidar.c").read_text(), "lidar")
+    if lib is None:
+        return None
+    d, ptr, i = ctypes.c_double, ctypes.c_void_p, ctypes.c_int
+    common = [i, ptr, ptr, d, d, d, d, i, ptr, i, ptr, ptr, d]
+    lib.lidar_scan.argtypes = common + [ptr]
+    lib.lidar_scan_mm.argtypes = common + [ptr, ptr, ptr]
+    lib.lidar_scan.restype = lib.lidar_scan_mm.restype = None
+    return lib
+
+
 class AnalyticLidar:
-    def __init__(self, layout: Layout, max_range_m: float):
+    def __init__(self, layout: Layout, max_range_m: float, use_native: bool = True):
+        """``use_native``: run lidar.c where it builds (False: numpy, the reference)."""
         self.max_range_m = max_range_m
         self._circles = layout.circles()
         rects = np.array(layout.wall_rects(), dtype=np.float64)
+        self._rects = np.ascontiguousarray(rects)
         self._rmin = rects[:, :2]
         self._rmax = rects[:, 2:]
         self._corridor = (*layout.corridor_x, *layout.corridor_y)
+        self._corridor_array = np.array(self._corridor, dtype=np.float64)
         self._dirs: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+        self._lib = _native_scan() if use_native else None
+        self._c_fixed: dict[bytes, tuple] = {}
+
+    @property
+    def native(self) -> bool:
+        """Whether scans run lidar.c."""
+        return self._lib is not None
+
+    def _c_args(self, x: float, y: float, yaw_rad: float, rays: np.ndarray) -> tuple:
+        """lidar.c's arguments; the arrays' addresses are taken once (each ``.ctypes`` costs
+        a few microseconds)."""
+        key = rays.tobytes()
+        if key not in self._c_fixed:
+            ca, sa = self._unit(rays)
+            c = self._circles
+            self._c_fixed[key] = ((ca.size, ca.ctypes.data, sa.ctypes.data),
+                                  (len(c), c.ctypes.data, len(self._rects), self._rects.ctypes.data,
+                                   self._corridor_array.ctypes.data, self.max_range_m))
+        rays_part, world_part = self._c_fixed[key]
+        return (*rays_part, x, y, np.cos(yaw_rad), np.sin(yaw_rad), *world_part)
+
+    def scan_mm(self, x: float, y: float, yaw_rad: float, rays: np.ndarray, noise: np.ndarray | None = None) -> np.ndarray:
+        """``contract.ranges_to_mm(scan(...) + noise)``: the ranges plus ``noise`` (metres, one
+        per ray, or None) as the sensor reports them, in one native call where there is one."""
+        if self._lib is None:
+            return _to_mm(self.scan(x, y, yaw_rad, rays), noise, self.max_range_m)
+        ranges = np.empty(len(rays))
+        out = np.empty(len(rays), dtype=np.uint16)
+        noise = None if noise is None else np.ascontiguousarray(noise, dtype=np.float64)
+        self._lib.lidar_scan_mm(*self._c_args(x, y, yaw_rad, rays), None if noise is None else noise.ctypes.data,
+                                ranges.ctypes.data, out.ctypes.data)
+        return out
 
     def _unit(self, rays: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """cos and sin of the rays' angles relative to the head, cached per ray set."""
@@ -69,6 +128,10 @@ class AnalyticLidar:
         return tnear.min(axis=1)
 
     def scan(self, x: float, y: float, yaw_rad: float, rays: np.ndarray = ALL_RAYS) -> np.ndarray:
+        if self._lib is not None:
+            out = np.empty(len(rays))
+            self._lib.lidar_scan(*self._c_args(x, y, yaw_rad, rays), out.ctypes.data)
+            return out
         ca, sa = self._unit(rays)
         cy, sy = np.cos(yaw_rad), np.sin(yaw_rad)
         dx = ca * cy - sa * sy  # rotate the head-relative directions by the head's yaw
@@ -93,6 +156,10 @@ class AnalyticLidar:
         return best
 
 
+def _to_mm(ranges: np.ndarray, noise: np.ndarray | None, max_range_m: float) -> np.ndarray:
+    return contract.ranges_to_mm(ranges if noise is None else ranges + noise, max_range_m)
+
+
 class PyBulletLidar:
     """rayTestBatch from the mount point; the snake itself is excluded from the hits."""
 
@@ -113,3 +180,7 @@ class PyBulletLidar:
             if obj >= 0 and obj != self.snake_id:
                 out[k] = frac * self.max_range_m
         return out
+
+    def scan_mm(self, x: float, y: float, yaw_rad: float, rays: np.ndarray, noise: np.ndarray | None = None) -> np.ndarray:
+        """As ``AnalyticLidar.scan_mm``."""
+        return _to_mm(self.scan(x, y, yaw_rad, rays), noise, self.max_range_m)
