@@ -194,12 +194,13 @@ class World:
                                     force=self.robot.joint_torque_limit_nm,
                                     maxVelocity=self.robot.joint_speed_limit_rad_s, physicsClientId=c)
         touched: dict = {}
+        snake, keys, segment_of = self.snake, self.obstacle_keys, self.segment_of
         for _ in range(self.task.physics.substeps):
             p.stepSimulation(physicsClientId=c)
-            for cp in p.getContactPoints(bodyA=self.snake, physicsClientId=c):
-                key = self.obstacle_keys.get(cp[2])
+            for cp in p.getContactPoints(bodyA=snake, physicsClientId=c):
+                key = keys.get(cp[2])
                 if key is not None:
-                    seg = self.segment_of[cp[3]]
+                    seg = segment_of[cp[3]]
                     touched[key] = min(seg, touched.get(key, seg))
         self.t_s += self.task.physics.control_period_s
         return self._state(touched)
@@ -225,7 +226,7 @@ class World:
         links = p.getLinkStates(self.snake, self.joints, physicsClientId=c)
         pts = [(pos[0], pos[1])] + [(s[0][0], s[0][1]) for s in links]
         n = len(pts)
-        centroid = (sum(q[0] for q in pts) / n, sum(q[1] for q in pts) / n)
+        centroid = (sum([q[0] for q in pts]) / n, sum([q[1] for q in pts]) / n)
         yaw = p.getEulerFromQuaternion(orn)[2]
         return BodyState((pos[0], pos[1]), yaw, centroid, body_heading(pts), np.array(pts), touched_by)
 
