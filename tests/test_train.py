@@ -49,6 +49,8 @@ def test_same_seed_same_run_serial_or_parallel(small, tmp_path):
     assert outcome(tmp_path / "serial") == outcome(tmp_path / "parallel")
     run = json.loads((tmp_path / "serial" / "run.json").read_text())
     assert run["seed"] == 7 and run["generations_run"] == 4 and "neat-python" in run["versions"]
+    from snakeneat.train.sim import native
+    assert (run["native"] or {}).get("compiler") == native.compiler()  # which forms ran: the C or the Python
     stats = outcome(tmp_path / "serial")[0]
     assert stats[0][9] == "generation_steps" and run["control_steps"] == sum(int(row[9]) for row in stats[1:]) > 0
     assert (tmp_path / "serial" / "fitness.png").stat().st_size > 1000

@@ -35,6 +35,7 @@ import neat
 from snakeneat import __version__, genome_io
 from snakeneat.train.evaluate import GenomeResult
 from snakeneat.train.neat_setup import fast_crossover, hidden_activation, seed_population
+from snakeneat.train.sim import native
 
 CHECKPOINT = "checkpoint.pkl.gz"
 GENERATIONS_DIR = "generations"  # generations/NNNN.json: the best genome of generation NNNN
@@ -261,6 +262,7 @@ def _write_outputs(state: RunState, neat_config_text, task, arena_spec, seed, co
         "versions": {"snake-neat": __version__, "python": platform.python_version(), "neat-python": _version("neat-python"),
                      "pybullet": _version("pybullet"), "numpy": numpy.__version__},
         "machine": {"cpus": __import__("os").cpu_count(), "platform": platform.platform()},
+        "native": native.describe(),  # the C forms of LiDAR and controller, or None: the Python forms (the same bits)
         **provenance(),
         **(run_info or {}),
     }

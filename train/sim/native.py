@@ -45,6 +45,17 @@ def compiler() -> str | None:
     return shutil.which(os.environ.get("CC", "gcc"))
 
 
+@cache
+def describe() -> dict | None:
+    """What a run records of its C forms: the compiler and its version, or None when the
+    Python forms run."""
+    cc = compiler()
+    if cc is None:
+        return None
+    version = subprocess.run([cc, "--version"], capture_output=True, text=True).stdout.splitlines()
+    return {"compiler": cc, "version": version[0] if version else None, "cflags": CFLAGS}
+
+
 def _compile(cc: str, source: str, name: str, headers: dict[str, str], out: Path) -> None:
     """Compile ``source`` into the shared library ``out`` by way of a temporary name."""
     out.parent.mkdir(parents=True, exist_ok=True)
