@@ -25,7 +25,7 @@ $(VENV)/.ray-installed: $(STAMP)
 test: $(STAMP) $(VENV)/.ray-installed
 	$(VENV)/bin/python -m pytest -q tests
 
-# models/nav from nothing, by the commands of models/nav/PROVENANCE.md (about 45 minutes on
+# models/nav from nothing, by the commands of models/nav/PROVENANCE.md (45-56 minutes on
 # 2 cores): three stages, the two selections, the stores at the deployment task, then a byte
 # comparison with the shipped files. Each stage resumes from its checkpoint when run again.
 NAV_OUT ?= runs/reproduce-nav

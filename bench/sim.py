@@ -3,8 +3,8 @@
 (a) paper-style: PyBullet's defaults (240 Hz, 50 solver iterations), the paper's walls of 0.5 m cubes, PyBullet ``rayTestBatch``
     over all 360 rays, neat-python's ``FeedForwardNetwork.activate`` (float64);
 (b) training: the shipped task preset (60 Hz, 25 solver iterations, analytic 2-D caster over the
-    120 used rays) and the controller snake-train evaluates: the folded float32 network and
-    the export's own float32 controller layer, the deployed C bit for bit.
+    120 used rays) and the controller snake-train evaluates: the genome's exported C compiled
+    for the host, with lidar.c (the float32 twin and numpy where there is no gcc; the same bits).
 Both drive the same 120-40-2 full_direct genome of the paper config through the same
 episode prefix. Then the C forms of the LiDAR and the controller (train/sim/native.py: lidar.c
 and the genome's compiled controller.c) against their Python forms, on the shipped
@@ -58,7 +58,7 @@ def control_loop_rate(task, path: str, genome, neat_config, steps: int) -> dict:
         gait = Serpenoid(task.gait, world.robot.num_joints, task.physics.control_period_s)
     else:
         lidar = AnalyticLidar(layout, task.lidar.max_range_m)
-        controller = NeatController(genome, neat_config, task)  # what snake-train evaluates
+        controller = NeatController(genome, neat_config, task, compile_after=0)  # what snake-train evaluates
     state = world._state(frozenset())
     t0 = time.perf_counter()
     for _ in range(steps):
@@ -103,9 +103,10 @@ def _training_episode(model: str, use_native: bool):
     return env, NeatController(genome, neat_config, task, compile_after=0 if use_native else None)
 
 
-def native_speedup(model: str = SHIPPED_MODEL, repeats: int = 3) -> dict:
+def native_speedup(model: str = SHIPPED_MODEL, repeats: int = 5) -> dict:
     """Time per step of the training episode with the C forms against without, interleaved,
-    the least disturbed of ``repeats`` each; and whether the episodes are the same."""
+    the least disturbed of ``repeats`` each (half a second an episode: five, so that a burst
+    of load from elsewhere does not decide it); and whether the episodes are the same."""
     best: dict[bool, float] = {}
     metrics: dict[bool, dict] = {}
     for _ in range(repeats):
@@ -190,14 +191,14 @@ def run(steps: int = 200, seed: int = 1, repeats: int = 3, log=print) -> dict:
         "paper_style": dict(a, physics_hz=240, solver_iterations=50, lidar="pybullet rayTestBatch, 360 rays", network="neat-python activate (float64)",
                             walls="0.5 m cubes"),
         "training": dict(b, physics_hz=training.physics.physics_hz, solver_iterations=training.physics.solver_iterations, lidar="analytic 2-D caster, 120 rays",
-                         network="folded float32 + the export's controller layer",
+                         network="the exported controller.c compiled for the host" if native.compiler() else "folded float32 + the export's controller layer",
                          walls="one box per side"),
         "ratio": b["steps_per_s"] / a["steps_per_s"],
         "gait": {},
     }
     log(f"  paper-style {a['steps_per_s']:.0f} steps/s, training {b['steps_per_s']:.0f} steps/s, ratio {out['ratio']:.1f}x")
     if native.compiler() is not None:
-        fast = native_speedup(repeats=repeats)
+        fast = native_speedup(repeats=max(repeats, 5))
         out["native"] = fast
         log(f"  the C forms of LiDAR and controller: {fast['ms_per_step_native']:.2f} ms/step against "
             f"{fast['ms_per_step_python']:.2f} ms/step in Python, {fast['ratio']:.2f}x; the same episode: {fast['identical']}")
