@@ -6,10 +6,11 @@ forms compute the same IEEE 754 double and float operations in the same order (n
 contraction, no fast-math), so they return the same bits, and the tests hold them to the
 Python forms on random inputs (tests/test_native.py).
 
-A library is built from its source text into a cache folder (``SNAKE_NEAT_CACHE``, else
-``~/.cache/snake-neat``), named by the sha256 of the source, the compiler and its flags,
-written to a temporary name and renamed, so parallel workers never load a half-written
-file. Without a compiler (``CC``, default gcc) ``load`` returns None and the callers use
+A fixed source (lidar.c) is built into the ``native/`` folder of a cache
+(``SNAKE_NEAT_CACHE``, else ``~/.cache/snake-neat``), named by the sha256 of the source, the
+compiler and its flags, written to a temporary name and renamed, so parallel workers never
+load a half-written file; a genome's controller, built once, goes to a temporary folder
+that is gone once the library is open. Without a compiler (``CC``, default gcc) ``load`` returns None and the callers use
 their Python forms; ``SNAKE_NEAT_NATIVE=0`` asks for those too.
 """
 
