@@ -62,7 +62,7 @@ class CompiledController:
         return None if lib is None else cls(lib)
 
     def reset(self) -> None:
-        self._init(ctypes.byref(self._state))
+        self._init(self._state_ref)
 
     def step(self, scan_mm: np.ndarray, heading_counts: int, goal) -> list[int]:
         scan = np.ascontiguousarray(scan_mm, dtype=np.uint16)

@@ -74,8 +74,9 @@ void lidar_scan(int n, const double *ca, const double *sa, double x, double y, d
  * negative millimetre count to uint16 through a 32-bit integer, modulo 2^16; so does this. */
 void lidar_scan_mm(int n, const double *ca, const double *sa, double x, double y, double cy, double sy,
                    int n_circles, const double *circles, int n_rects, const double *rects, const double *corridor,
-                   double max_range, const double *noise, double *ranges, uint16_t *mm_out)
+                   double max_range, const double *noise, uint16_t *mm_out)
 {
+    double ranges[n > 0 ? n : 1];
     int k;
     lidar_scan(n, ca, sa, x, y, cy, sy, n_circles, circles, n_rects, rects, corridor, max_range, ranges);
     for (k = 0; k < n; k++) {

@@ -45,7 +45,7 @@ def _native_scan():
     d, ptr, i = ctypes.c_double, ctypes.c_void_p, ctypes.c_int
     common = [i, ptr, ptr, d, d, d, d, i, ptr, i, ptr, ptr, d]
     lib.lidar_scan.argtypes = common + [ptr]
-    lib.lidar_scan_mm.argtypes = common + [ptr, ptr, ptr]
+    lib.lidar_scan_mm.argtypes = common + [ptr, ptr]
     lib.lidar_scan.restype = lib.lidar_scan_mm.restype = None
     return lib
 
@@ -56,7 +56,7 @@ class AnalyticLidar:
         self.max_range_m = max_range_m
         self._circles = layout.circles()
         rects = np.array(layout.wall_rects(), dtype=np.float64)
-        self._rects = np.ascontiguousarray(rects)
+        self._rects = rects
         self._rmin = rects[:, :2]
         self._rmax = rects[:, 2:]
         self._corridor = (*layout.corridor_x, *layout.corridor_y)
@@ -88,11 +88,10 @@ class AnalyticLidar:
         per ray, or None) as the sensor reports them, in one native call where there is one."""
         if self._lib is None:
             return _to_mm(self.scan(x, y, yaw_rad, rays), noise, self.max_range_m)
-        ranges = np.empty(len(rays))
         out = np.empty(len(rays), dtype=np.uint16)
         noise = None if noise is None else np.ascontiguousarray(noise, dtype=np.float64)
         self._lib.lidar_scan_mm(*self._c_args(x, y, yaw_rad, rays), None if noise is None else noise.ctypes.data,
-                                ranges.ctypes.data, out.ctypes.data)
+                                out.ctypes.data)
         return out
 
     def _unit(self, rays: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
