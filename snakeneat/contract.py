@@ -49,14 +49,12 @@ def ranges_to_mm(ranges_m: np.ndarray, max_range_m: float) -> np.ndarray:
     """Quantise ranges in metres to the sensor's uint16 millimetres.
 
     Rays with no hit (``inf``) or beyond ``max_range_m`` report ``LIDAR_NO_RETURN``.
-    Rounding is to nearest, as a real scanner's firmware reports. A known defect, kept so
-    that trained runs reproduce: a range pushed below zero by the simulator's range noise
-    wraps modulo 2^16 in numpy's cast (-7 mm reads 65529) instead of reading 0. It needs
-    noise of about -2 sigma on a ray already within 2 cm of an obstacle; none occurred in 30
-    noisy episodes of models/nav (17,676 scans, nearest reading 18 mm).
+    Rounding is to nearest, as a real scanner's firmware reports. A range that the
+    simulator's range noise pushes below zero reads 0 mm, an obstacle at the sensor
+    (SnakeNeat-v0 let numpy's cast wrap it to 65,529 mm, "nothing there").
     """
     r = np.asarray(ranges_m, dtype=np.float64)
-    mm = np.rint(r * MM_PER_M)
+    mm = np.maximum(np.rint(r * MM_PER_M), 0.0)
     out = np.full(r.shape, LIDAR_NO_RETURN, dtype=np.uint16)
     valid = np.isfinite(r) & (r <= max_range_m) & (mm <= LIDAR_MAX_VALID_MM)
     out[valid] = mm[valid].astype(np.uint16)

@@ -171,6 +171,20 @@ def controller_size(genome, config) -> dict:
     return {"parameters": params, "weights": weights, "nodes": nodes, "size_kb": round(params * 4 / 1024, 2)}
 
 
+def store(controller: str | Path, out_dir: Path, task: str | None = None) -> None:
+    """Write ``controller`` (best.pkl, best.json or a run's generations/NNNN.json) as
+    out_dir/best.pkl and best.json, with ``task`` (a preset or TOML) instead of its own."""
+    from snakeneat import task as task_mod
+    genome, config, text, own_task, arena = load_controller(controller)
+    if task:
+        new = task_mod.load_task(task)
+        if new.num_inputs != config.genome_config.num_inputs:
+            raise task_mod.ConfigError(f"task {task} feeds {new.num_inputs} inputs; the genome's config has "
+                                       f"{config.genome_config.num_inputs}")
+        own_task = new.to_dict()
+    save_controller(out_dir, genome, text, own_task, arena or "paper")
+
+
 def main(argv: list[str] | None = None) -> int:
     """``python -m snakeneat.genome_io CONTROLLER OUT_DIR [--task TASK]``: write CONTROLLER
     (best.pkl or best.json, e.g. a run's generations/NNNN.json) as OUT_DIR/best.pkl and
@@ -178,7 +192,6 @@ def main(argv: list[str] | None = None) -> int:
     retuned gait: the task is baked into its export)."""
     import argparse
 
-    from snakeneat import task as task_mod
     from snakeneat.cli_options import fail
     prog = "python -m snakeneat.genome_io"
     parser = argparse.ArgumentParser(prog=prog, description=main.__doc__.split("\n\n")[0].replace("``", ""))
@@ -187,14 +200,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--task", help="task preset or TOML to store with the genome instead of its own")
     args = parser.parse_args(argv)
     try:
-        genome, config, text, task, arena = load_controller(args.controller)
-        if args.task:
-            new = task_mod.load_task(args.task)
-            if new.num_inputs != config.genome_config.num_inputs:
-                raise task_mod.ConfigError(f"task {args.task} feeds {new.num_inputs} inputs; the genome's config has "
-                                           f"{config.genome_config.num_inputs}")
-            task = new.to_dict()
-        save_controller(args.out_dir, genome, text, task, arena or "paper")
+        store(args.controller, args.out_dir, args.task)
     except (ValueError, OSError) as e:
         return fail(prog, str(e))
     return 0

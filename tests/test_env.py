@@ -5,17 +5,17 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-import snakeneat.train.sim.env  # noqa: F401  (registers SnakeNeat-v0)
+import snakeneat.train.sim.env  # noqa: F401  (registers SnakeNeat-v1)
 
 
 def test_passes_gymnasium_checker(task):
-    env = gym.make("SnakeNeat-v0", task=task).unwrapped
+    env = gym.make("SnakeNeat-v1", task=task).unwrapped
     check_env(env, skip_render_check=True)
     env.close()
 
 
 def test_registration_and_rgb_array_rendering(task):
-    env = gym.make("SnakeNeat-v0", task=task, render_mode="rgb_array")
+    env = gym.make("SnakeNeat-v1", task=task, render_mode="rgb_array")
     assert env.spec.max_episode_steps == task.episode.max_steps
     env.reset(seed=1)
     frame = env.render()
@@ -27,7 +27,7 @@ def test_registration_and_rgb_array_rendering(task):
 
 
 def test_observation_and_info(task):
-    env = gym.make("SnakeNeat-v0", task=task)
+    env = gym.make("SnakeNeat-v1", task=task)
     obs, info = env.reset(seed=3)
     assert obs["scan_mm"].dtype == np.uint16 and obs["scan_mm"].shape == (120,)
     assert obs["heading"].dtype == np.int16
@@ -40,7 +40,7 @@ def test_observation_and_info(task):
 
 @pytest.mark.parametrize("action", [(np.nan, 0.0), (3.0, 0.0), (1.0, -1.5), (1.0,)])
 def test_bad_actions_raise(task, action):
-    env = gym.make("SnakeNeat-v0", task=task).unwrapped
+    env = gym.make("SnakeNeat-v1", task=task).unwrapped
     env.reset(seed=0)
     with pytest.raises(ValueError):
         env.step(action)
@@ -61,7 +61,7 @@ def test_goal_vector_is_quantised_ground_truth(task):
     import math
 
     from snakeneat import contract
-    env = gym.make("SnakeNeat-v0", task=task).unwrapped
+    env = gym.make("SnakeNeat-v1", task=task).unwrapped
     obs, _ = env.reset(options={"start_offset": (0.0, 0.0, 0.0)})
     bearing, distance, yaw = (int(v) for v in obs["goal"])
     assert (bearing, yaw) == (0, 0) and distance == 16000  # facing the beacon 16 m ahead, body straight
@@ -76,14 +76,14 @@ def test_goal_vector_is_quantised_ground_truth(task):
 
 
 def test_range_noise_is_seeded_and_changes_ranges(task):
-    a = gym.make("SnakeNeat-v0", task=task, range_noise_mm=10.0).unwrapped
-    b = gym.make("SnakeNeat-v0", task=task, range_noise_mm=10.0).unwrapped
-    clean = gym.make("SnakeNeat-v0", task=task).unwrapped
+    a = gym.make("SnakeNeat-v1", task=task, range_noise_mm=10.0).unwrapped
+    b = gym.make("SnakeNeat-v1", task=task, range_noise_mm=10.0).unwrapped
+    clean = gym.make("SnakeNeat-v1", task=task).unwrapped
     sa, sb, sc = a.reset(seed=4)[0]["scan_mm"], b.reset(seed=4)[0]["scan_mm"], clean.reset(seed=4)[0]["scan_mm"]
     assert np.array_equal(sa, sb) and not np.array_equal(sa, sc)
     hit = sc != 0xFFFF
     assert 3 < np.abs(sa[hit].astype(int) - sc[hit].astype(int)).mean() < 15  # about 8 mm for sigma 10
     with pytest.raises(ValueError):
-        gym.make("SnakeNeat-v0", task=task, range_noise_mm=-1.0)
+        gym.make("SnakeNeat-v1", task=task, range_noise_mm=-1.0)
     for env in (a, b, clean):
         env.close()

@@ -1,7 +1,6 @@
 """The trainer's fitness over jittered starts: the extra starts run only after the nominal one reaches the goal."""
 
 
-import pytest
 
 from snakeneat import task as task_mod
 from snakeneat.neat_config import load_neat_config
@@ -59,21 +58,6 @@ def test_resampled_starts_change_with_the_generation_only():
     assert ev.evaluate(genome, 4) != g4 and ev.evaluate(genome, 4).reached == 3
 
 
-def test_training_collision_limit_ends_episodes_earlier_than_the_tasks():
-    from snakeneat.train.sim.baselines import Straight
-    from snakeneat.train.sim.env import SnakeEnv
-    from snakeneat.train.sim.episode import run_episode
-
-    task = task_mod.load_preset("steer")
-    stock = run_episode(SnakeEnv("paper", task), Straight())[0]
-    strict = run_episode(SnakeEnv("paper", task, max_collisions=1), Straight())[0]
-    assert stock["collisions"] == task.episode.max_collisions + 1 and strict["collisions"] == 2
-    assert strict["steps"] < stock["steps"]
-    cfg = load_neat_config(PAPER_CONFIG)
-    ev.init_worker(arena_mod.parse_arena_list("paper"), task, cfg, ev.TrainRule(max_collisions=1))
-    assert ev._WORKER["envs"][0].max_collisions == 1
-
-
 def test_episode_offset_draws_another_generations_episodes():
     """--episode-offset N: generation g of a fine-tune runs generation g+N's episodes (starts,
     layouts, noise), none of those of the run it starts from."""
@@ -87,34 +71,3 @@ def test_episode_offset_draws_another_generations_episodes():
     ev.init_worker(arenas, task, cfg, ev.TrainRule(**rule))
     assert ev.evaluate(g, 1003) == offset
     assert ev.evaluate(g, 3) != offset
-
-
-def test_inflated_cylinders_are_seen_and_touched_wider_in_training_only():
-    """snake-train --inflate-m: the training env's cylinders are wider to the physics and to
-    the LiDAR (the first row's middle cylinder, straight ahead of the start, reads 30 mm
-    nearer), and the layout the controller is evaluated in is left as it was."""
-    task = task_mod.load_preset("nav-near")
-    paper = arena_mod.load_layout("paper")
-    plain = ev._env(paper, task, ev.TrainRule())
-    wide = ev._env(paper, task, ev.TrainRule(inflate_m=0.03))
-    for env in (plain, wide):
-        env.reset(seed=0)
-    assert wide.world.layout.cylinder_radius_m == plain.world.layout.cylinder_radius_m + 0.03 == 0.28
-    assert int(plain.scan_used_mm()[0]) - int(wide.scan_used_mm()[0]) == 30
-    assert paper.cylinder_radius_m == 0.25
-    for env in (plain, wide):
-        env.close()
-
-
-def test_the_two_parts_of_a_race_add_up_to_the_whole_evaluation():
-    """evaluate(part="first") and part="rest" split the layouts in two (the first half rounded
-    up); their sum is the whole evaluation: the same episodes, the mean fitness over all."""
-    task = task_mod.load_preset("steer").replace(episode={"max_steps": 30})
-    cfg = load_neat_config(PAPER_CONFIG)
-    g = _genome(cfg)
-    ev.init_worker(arena_mod.parse_arena_list("paper"), task, cfg, ev.TrainRule(2, resample=True, gate=False, layouts=2))
-    whole, first, rest = ev.evaluate(g, 3), ev.evaluate(g, 3, "first"), ev.evaluate(g, 3, "rest")
-    assert (first.layouts, rest.layouts, whole.layouts) == (2, 1, 3)
-    both = first + rest
-    assert (both.steps, both.collisions, both.reached, both.layouts) == (whole.steps, whole.collisions, whole.reached, 3)
-    assert both.fitness == pytest.approx(whole.fitness, rel=1e-12)

@@ -71,6 +71,13 @@ def test_quantisation_to_millimetres():
     assert mm.tolist() == [0, 0, 0, 1234, 5000, 5000, contract.LIDAR_NO_RETURN, contract.LIDAR_NO_RETURN]
 
 
+def test_a_range_pushed_below_zero_reads_zero():
+    """Noise can push a range under the sensor: it reads 0 mm (an obstacle at the sensor),
+    never a wrapped 65,529 mm that the network would take for "nothing there"."""
+    mm = contract.ranges_to_mm(np.array([-0.007, -0.0004, -3.0, 0.002]), 5.0)
+    assert mm.tolist() == [0, 0, 0, 2]
+
+
 def test_used_rays_and_inputs():
     scan = np.arange(360, dtype=np.uint16) * 10
     used = contract.used_rays(scan)

@@ -38,7 +38,7 @@ def test_lidar_c_equals_numpy(spec):
     assert fast.native and not ref.native
     rng = np.random.default_rng(len(spec))
     (x0, x1), (y0, y1) = layout.corridor_x, layout.corridor_y
-    wrapped = 0
+    below_zero = 0
     for k in range(4000):
         # a margin of 1 m: poses outside the corridor take the slab test against each wall
         x, y, yaw = rng.uniform(x0 - 1, x1 + 1), rng.uniform(y0 - 1, y1 + 1), rng.uniform(-4, 4)
@@ -49,8 +49,12 @@ def test_lidar_c_equals_numpy(spec):
         mm = fast.scan_mm(x, y, yaw, rays, noise)
         assert mm.dtype == np.uint16
         assert np.array_equal(mm, ref.scan_mm(x, y, yaw, rays, noise)), (x, y, yaw)
-        wrapped += int(np.sum((mm > contract.LIDAR_MAX_VALID_MM // 2) & (mm != contract.LIDAR_NO_RETURN)))
-    assert wrapped > 0  # some noisy ranges went below zero, and both cast them the same way
+        if noise is not None:
+            clipped = np.rint((b + noise) * contract.MM_PER_M) < 0
+            below_zero += int(np.sum(clipped))
+            assert np.all(mm[clipped] == 0), (x, y, yaw)
+        assert not np.any((mm > contract.LIDAR_MAX_VALID_MM // 2) & (mm != contract.LIDAR_NO_RETURN))
+    assert below_zero > 0  # some noisy ranges went below zero, and both read them as 0 mm
 
 
 def _random_steps(rng, nav):

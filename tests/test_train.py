@@ -108,14 +108,10 @@ def test_crossover_fix_breeds_the_same_genomes():
     (["--generations", "0"], "at least 1"),
     (["--arena", "nowhere"], "no such layout"),
     (["--config", "nowhere.ini"], "no such NEAT config"),
-    (["--accumulate"], "needs --resample-starts"),
-    (["--pop-size", "1"], "at least 2"),
-    (["--margin-m", "0.05"], "--margin-m needs --score goal or clean"),
-    (["--margin-m", "-0.05", "--score", "clean"], "--margin-m must be 0 or more"),
-    (["--inflate-m", "0.2"], "--inflate-m must be in [0, 0.1]"),
-    (["--race"], "--race needs two layouts or more"),
-    (["--segment-m", "5"], "--segment-m needs --score goal or clean"),
-    (["--segment-m", "-1", "--score", "goal"], "--segment-m must be 0 or more"),
+    (["--accumulate"], "accumulate needs resample_starts"),
+    (["--pop-size", "1"], "pop_size = 1 must be at least 2"),
+    (["--range-noise-mm", "-1"], "range_noise_mm = -1.0 must be at least 0"),
+    (["--jitter", "0.1"], "--jitter takes metres,degrees"),
 ])
 def test_bad_arguments(tmp_path, args, message):
     r = run_cli("snake-train", "--out", str(tmp_path / "o"), *args)
@@ -236,18 +232,6 @@ def test_pop_size_and_every_start(small, tmp_path):
     assert steps == [36, 3 * 36]  # no genome reaches the goal in 36 steps: the gate stops at one episode
 
 
-def test_race_runs_the_rest_of_the_layouts_for_the_better_half_only(small, tmp_path):
-    """--race over two layouts: all 12 genomes run the first, the better 6 the second: 18 of
-    the 24 episodes (each runs the task's 36 steps), and the run is still deterministic."""
-    full, raced, again = tmp_path / "full", tmp_path / "raced", tmp_path / "again"
-    for out, extra in ((full, []), (raced, ["--race"]), (again, ["--race"])):
-        r = train(small, out, "--workers", "1", "--train-layouts", "1", *extra, generations=1)
-        assert r.returncode == 0, r.stderr
-    steps = {out: int((out / "statistics.csv").read_text().splitlines()[1].split(",")[9]) for out in (full, raced)}
-    assert steps[full] == 24 * 36 and steps[raced] == 18 * 36
-    assert outcome(raced) == outcome(again)
-
-
 NAV_SMALL = """
 [episode]
 max_steps = 30
@@ -277,7 +261,8 @@ def test_nav_training_is_deterministic_and_keeps_each_generations_best(tmp_path)
 
 
 def test_cma_learner_resumes_exactly(tmp_path):
-    args = ["--popsize", "4", "--starts", "1", "--workers", "1", "--score", "clean", "--task", str(_nav_small(tmp_path))]
+    args = ["--pop-size", "4", "--starts", "1", "--resample-starts", "all", "--every-start",
+            "--config", str(ROOT / "train" / "configs" / "nav.ini"), "--workers", "1", "--score", "clean", "--task", str(_nav_small(tmp_path))]
     whole = run_cli("snake-train", "cma", "--out", str(tmp_path / "whole"), "--generations", "2", *args)
     assert whole.returncode == 0, whole.stderr
     part = run_cli("snake-train", "cma", "--out", str(tmp_path / "part"), "--generations", "1", *args)
@@ -316,7 +301,8 @@ def test_cma_starts_from_the_folded_weights_of_a_neat_genome(tmp_path):
     assert any(k not in cfg.genome_config.output_keys for k in neat_genome.nodes)  # it has hidden nodes
     a, b = (fold_affine(build_plan(g, cfg)) for g in (linear_genome(cfg, x0), neat_genome))
     assert np.array_equal(a.A, b.A) and np.array_equal(a.c, b.c)
-    bad = run_cli("snake-train", "cma", "--out", str(tmp_path / "x"), "--init-from", str(ROOT / "models" / "paper" / "best.pkl"))
+    bad = run_cli("snake-train", "cma", "--out", str(tmp_path / "x"), "--task", "nav", "--config",
+                  str(ROOT / "train" / "configs" / "nav.ini"), "--init-from", str(ROOT / "models" / "paper" / "best.pkl"))
     assert bad.returncode == 2 and bad.stderr.strip().splitlines()[-1].startswith("snake-train cma: error: --init-from")
 
 

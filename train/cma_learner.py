@@ -4,10 +4,10 @@ The policy is a NEAT genome of the task's input set with no hidden node and ever
 connected to both outputs (a fixed topology is a NEAT genome with fixed connections), so it
 goes through the same export, C, twin and firmware path as a NEAT-trained one. CMA-ES tunes
 its weights and the two output biases (56 numbers for the nav set). Each candidate is scored
-by the same evaluation as ``snake-train`` (``evaluate.evaluate``, with the same TrainRule:
-resampled jittered starts, random layouts and noise keyed by the generation, ``--score
-goal`` or ``clean``). The distribution mean of each generation is the run's controller (``best.pkl``:
-the mean, not the luckiest candidate, as measured in NOTES.md), and
+by the same evaluation as ``snake-train`` (``evaluate.evaluate``), with the same training
+options (train/options.py: starts, their resampling, random layouts and noise keyed by the
+generation, the score), under the same names and defaults. The distribution mean of each generation is the run's controller (``best.pkl``:
+the mean, not the luckiest candidate), and
 ``generations/NNNN.json`` keeps every generation's mean for a selection on held-out seeds.
 
 Checkpoints are the pickled ``CMAEvolutionStrategy`` after each generation; ``--resume``
@@ -31,14 +31,13 @@ from neat.innovation import InnovationTracker
 
 from snakeneat import __version__, genome_io
 from snakeneat import task as task_mod
-from snakeneat.cli_options import fail, parents, parse_jitter
+from snakeneat.cli_options import fail, parents
 from snakeneat.export.plan import build_plan, fold_affine
 from snakeneat.neat_config import load_neat_config
-from snakeneat.train import neat_setup
-from snakeneat.train.evaluate import TrainRule
+from snakeneat.train import neat_setup, options
 from snakeneat.train.executors import local_executor
 from snakeneat.train.sim import arena as arena_mod
-from snakeneat.train.trainer import GENERATIONS_DIR, provenance
+from snakeneat.train.trainer import GENERATIONS_DIR, Interrupted, SigtermAsInterrupt, provenance
 
 CHECKPOINT = "cma-checkpoint.pkl"
 
@@ -77,94 +76,89 @@ def initial_mean(path: Path, neat_config: neat.Config) -> tuple[np.ndarray, dict
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from snakeneat.train.cli_train import add_run_flags
     ap = argparse.ArgumentParser(prog="snake-train cma", description=__doc__.splitlines()[0],
-                                 parents=parents(task="nav", arena="paper", jitter=True, seed=1, workers=True))
-    ap.add_argument("--out", type=Path, required=True, help="output folder: best.pkl, best.json, run.json, generations/")
-    ap.add_argument("--config", default=str(neat_setup.CONFIGS_DIR / "nav.ini"),
-                    help="NEAT config giving the genome's shape (default: train/configs/nav.ini)")
-    ap.add_argument("--generations", type=int, default=60)
-    ap.add_argument("--popsize", type=int, default=12)
-    ap.add_argument("--sigma", type=float, default=0.5)
-    ap.add_argument("--omega-bias", type=float, default=1.0, help="initial bias of the omega output (default: 1)")
-    ap.add_argument("--starts", type=int, default=3, help="jittered starts per layout and candidate (default: 3)")
-    ap.add_argument("--train-layouts", type=int, default=0, help="random layouts per generation (default: 0)")
-    ap.add_argument("--range-noise-mm", type=float, default=0.0)
-    ap.add_argument("--score", choices=("goal", "clean"), default="goal",
-                    help="per-episode score, as snake-train's: 'goal' (default) or 'clean', where the goal is "
-                         "worth 1 + 1 / (1 + collisions) and --collision-penalty is not used")
-    ap.add_argument("--collision-penalty", type=float, default=0.05,
-                    help="--score goal: subtracted per collision (default: 0.05, as NOTES.md's spike)")
-    ap.add_argument("--init-from", type=Path, default=None, metavar="GENOME",
-                    help="start the distribution mean at this affine genome's folded weights (best.pkl or a "
-                         "generations/NNNN.json of snake-train): CMA-ES tuning the weights of a topology NEAT found")
-    ap.add_argument("--episode-offset", type=int, default=0, metavar="N",
-                    help="draw generation g's episodes as generation g+N's (a fine-tune meets episodes its seed never saw)")
-    ap.add_argument("--resume", action="store_true")
+                                 parents=parents(workers=True),
+                                 epilog="docs/training-options.md: every option, with its recipe key")
+    options.add_flags(ap, options.CMA)
+    add_run_flags(ap)
     return ap
 
 
 def main(argv: list[str]) -> int:
     args = build_parser().parse_args(argv)
-    err = lambda s: print(s, file=sys.stderr, flush=True)  # noqa: E731
     try:
-        if min(args.generations, args.popsize, args.starts, args.workers) < 1 or args.sigma <= 0:
-            raise ValueError("--generations, --popsize, --starts, --workers must be at least 1 and --sigma positive")
-        task = task_mod.load_task(args.task)
-        neat_config = load_neat_config(args.config, num_inputs=task.num_inputs)
-        neat_text = Path(args.config).read_text()
-        arenas = arena_mod.parse_arena_list(args.arena)
-        rule = TrainRule(args.starts, resample=True, nominal=False, gate=False, jitter=parse_jitter(args.jitter),
-                         score=args.score, layouts=args.train_layouts, range_noise_mm=args.range_noise_mm,
-                         collision_penalty=args.collision_penalty, episode_offset=args.episode_offset)
-        x0, run_info = (initial_mean(args.init_from, neat_config) if args.init_from
-                        else (np.eye(1, 2 * (task.num_inputs + 1), task.num_inputs)[0] * args.omega_bias, {}))
+        if args.workers < 1:
+            raise ValueError("--workers must be at least 1")
+        if args.executor != "local":
+            raise ValueError("snake-train cma runs on local workers only (--executor local)")
+        opts = options.from_args(args, options.CMA)
+        train_cma(opts, out=args.out, workers=args.workers, resume=args.resume, command=["snake-train", "cma", *argv],
+                  init_from=Path(opts["init_from"]) if opts["init_from"] else None)
     except (ValueError, OSError) as e:  # GenomeFileError and ExportError are ValueErrors
         return fail("snake-train cma", str(e))
+    except Interrupted:
+        return 130
+    print(f"snake-train cma: done; wrote {args.out}/best.pkl (the distribution mean)", file=sys.stderr)
+    return 0
+
+
+def train_cma(opts: dict, *, out: Path, workers: int, resume: bool, command: list[str], init_from: Path | None = None,
+              run_info: dict | None = None, log=lambda s: print(s, file=sys.stderr, flush=True)) -> None:
+    """One CMA-ES run of resolved options (train/options.py). ValueError or OSError on bad
+    input, before anything runs; Interrupted (with the checkpoint saved) on Ctrl-C or SIGTERM."""
+    task = task_mod.load_task(opts["task"])
+    neat_config = load_neat_config(opts["config"], num_inputs=task.num_inputs)
+    neat_text = Path(opts["config"]).read_text()
+    arenas = arena_mod.parse_arena_list(opts["arena"])
+    rule = options.rule(opts, options.CMA)
+    x0, seed_info = (initial_mean(init_from, neat_config) if init_from
+                     else (np.eye(1, 2 * (task.num_inputs + 1), task.num_inputs)[0] * opts["omega_bias"], {}))
     provenance()  # the code this process runs, before a commit made while it trains
-    n_in = task.num_inputs
-    out = args.out
     out.mkdir(parents=True, exist_ok=True)
     stats: list[dict] = []
-    if args.resume and (out / CHECKPOINT).is_file():
+    if resume and (out / CHECKPOINT).is_file():
         with open(out / CHECKPOINT, "rb") as fh:
             es, stats = pickle.load(fh)  # our own file
-        err(f"resumed from {out / CHECKPOINT} at generation {len(stats)}")
+        log(f"resumed from {out / CHECKPOINT} at generation {len(stats)}")
     else:
-        es = cma.CMAEvolutionStrategy(x0, args.sigma, {"popsize": args.popsize, "seed": args.seed, "verbose": -9})
-    executor = local_executor(arenas, task, neat_config, args.workers, rule)
-    command = ["snake-train", "cma", *argv]
+        cma_opts = {"seed": opts["seed"], "verbose": -9, **({"popsize": opts["pop_size"]} if opts["pop_size"] else {})}
+        es = cma.CMAEvolutionStrategy(x0, opts["sigma"], cma_opts)
+    executor = local_executor(arenas, task, neat_config, workers, rule)
     wall = sum(r["generation_s"] for r in stats)
     try:
-        while len(stats) < args.generations:
-            gen = len(stats)
-            t0 = time.perf_counter()
-            xs = es.ask()
-            genomes = [linear_genome(neat_config, np.asarray(x), key=k + 1) for k, x in enumerate(xs)]
-            results = list(executor.map(genomes, gen))
-            es.tell(xs, [-r.fitness for r in results])
-            dt = time.perf_counter() - t0
-            wall += dt
-            mean_genome = linear_genome(neat_config, es.mean, key=0)
-            row = {"generation": gen, "best_score": max(r.fitness for r in results),
-                   "mean_score": float(np.mean([r.fitness for r in results])),
-                   "reached": int(sum(r.reached for r in results)), "sigma": float(es.sigma), "generation_s": dt}
-            stats.append(row)
-            (out / GENERATIONS_DIR).mkdir(exist_ok=True)
-            genome_io.save_controller_json(out / GENERATIONS_DIR / f"{gen:04d}.json", mean_genome, neat_text,
-                                           task.to_dict(), args.arena)
-            genome_io.save_controller(out, mean_genome, neat_text, task.to_dict(), args.arena)
-            genome_io.write_atomic(out / CHECKPOINT, pickle.dumps((es, stats)))
-            run = {"command": command, "learner": "cma-es", "seed": args.seed, "generations_run": len(stats),
-                   "wall_s": round(wall, 1), "stats": stats, **run_info,
-                   "versions": {"snake-neat": __version__, "python": platform.python_version(), "cma": cma.__version__},
-                   **provenance()}
-            genome_io.write_atomic(out / "run.json", json.dumps(run, indent=1) + "\n")
-            err(f"cma gen {gen:3d}  best {row['best_score']:.3f}  mean {row['mean_score']:.3f}  "
-                f"episodes reached {row['reached']}  sigma {row['sigma']:.3f}  {dt:.1f} s/gen")
+        with SigtermAsInterrupt():
+            while len(stats) < opts["generations"]:
+                gen = len(stats)
+                t0 = time.perf_counter()
+                xs = es.ask()
+                genomes = [linear_genome(neat_config, np.asarray(x), key=k + 1) for k, x in enumerate(xs)]
+                results = list(executor.map(genomes, gen))
+                es.tell(xs, [-r.fitness for r in results])
+                dt = time.perf_counter() - t0
+                wall += dt
+                mean_genome = linear_genome(neat_config, es.mean, key=0)
+                row = {"generation": gen, "best_score": max(r.fitness for r in results),
+                       "mean_score": float(np.mean([r.fitness for r in results])),
+                       "reached": int(sum(r.reached for r in results)), "sigma": float(es.sigma),
+                       "generation_steps": int(sum(r.steps for r in results)), "generation_s": dt}
+                stats.append(row)
+                (out / GENERATIONS_DIR).mkdir(exist_ok=True)
+                genome_io.save_controller_json(out / GENERATIONS_DIR / f"{gen:04d}.json", mean_genome, neat_text,
+                                               task.to_dict(), opts["arena"])
+                genome_io.save_controller(out, mean_genome, neat_text, task.to_dict(), opts["arena"])
+                genome_io.write_atomic(out / CHECKPOINT, pickle.dumps((es, stats)))
+                run = {"command": command, "learner": "cma-es", "seed": opts["seed"], "generations_run": len(stats),
+                       "wall_s": round(wall, 1), "control_steps": sum(r.get("generation_steps", 0) for r in stats),
+                       "stats": stats, "options": {k: (list(v) if isinstance(v, tuple) else v) for k, v in opts.items()},
+                       **seed_info, **(run_info or {}),
+                       "versions": {"snake-neat": __version__, "python": platform.python_version(), "cma": cma.__version__},
+                       **provenance()}
+                genome_io.write_atomic(out / "run.json", json.dumps(run, indent=1) + "\n")
+                log(f"cma gen {gen:3d}  best {row['best_score']:.3f}  mean {row['mean_score']:.3f}  "
+                    f"episodes reached {row['reached']}  sigma {row['sigma']:.3f}  {dt:.1f} s/gen")
     except KeyboardInterrupt:
-        err(f"interrupted: the checkpoint of generation {len(stats)} is in {out}; continue with --resume")
-        return 130
+        log(f"interrupted: the checkpoint of generation {len(stats)} is in {out}; continue with --resume")
+        raise Interrupted from None
     finally:
         executor.close()
-    err(f"snake-train cma: done, {len(stats)} generations; wrote {out}/best.pkl (the distribution mean)")
-    return 0

@@ -16,9 +16,9 @@ class SerialExecutor:
     def __init__(self, arenas, task, neat_config, rule: ev.TrainRule = ev.TrainRule()):
         ev.init_worker(arenas, task, neat_config, rule)
 
-    def map(self, genomes, generation: int = 0, part: str | None = None):
+    def map(self, genomes, generation: int = 0):
         for g in genomes:
-            yield ev.evaluate(g, generation, part)
+            yield ev.evaluate(g, generation)
 
     def close(self):
         for env in ev._WORKER.get("envs", []):
@@ -32,8 +32,8 @@ class PoolExecutor:
         ctx = mp.get_context("spawn")
         self.pool = ctx.Pool(workers, initializer=ev.init_worker, initargs=(arenas, task, neat_config, rule))
 
-    def map(self, genomes, generation: int = 0, part: str | None = None):
-        return self.pool.imap(partial(ev.evaluate, generation=generation, part=part), genomes, chunksize=1)
+    def map(self, genomes, generation: int = 0):
+        return self.pool.imap(partial(ev.evaluate, generation=generation), genomes, chunksize=1)
 
     def close(self):
         self.pool.terminate()
@@ -64,13 +64,13 @@ class RayExecutor:
             def __init__(self):
                 ev.init_worker(arenas, task, neat_config, rule)
 
-            def evaluate(self, genome, generation, part):
-                return ev.evaluate(genome, generation, part)
+            def evaluate(self, genome, generation):
+                return ev.evaluate(genome, generation)
 
         self.actors = [Worker.remote() for _ in range(workers)]
 
-    def map(self, genomes, generation: int = 0, part: str | None = None):
-        refs = [self.actors[i % len(self.actors)].evaluate.remote(g, generation, part) for i, g in enumerate(genomes)]
+    def map(self, genomes, generation: int = 0):
+        refs = [self.actors[i % len(self.actors)].evaluate.remote(g, generation) for i, g in enumerate(genomes)]
         for ref in refs:
             yield self.ray.get(ref)
 

@@ -29,6 +29,31 @@ from snakeneat.train import protocol, seeds
 from snakeneat.train.sim.results import wilson
 
 
+RANK_KEYS = {"reached": "episodes that reached the goal, most first", "clean": "collision-free successes, most first",
+             "collisions": "mean collisions an episode, fewest first", "steps": "mean steps an episode, fewest first"}
+DEFAULT_RANK = ("reached", "collisions", "steps")
+
+
+def rank(candidates: list[str], starts: int, layouts: int, workers: int, skip: int = 0,
+         order: tuple[str, ...] = DEFAULT_RANK, progress=None) -> tuple[list[dict], list[dict]]:
+    """Every candidate on the same selection episodes, ranked by ``order`` (keys of
+    ``RANK_KEYS``), ties kept in the candidates' order; (ranking, every episode)."""
+    results = protocol.run(candidates, starts, layouts, "select", workers, progress=progress, skip=skip)
+    ranking = []
+    for ci, spec in enumerate(candidates):
+        rs = [r for r in results if r["controller"] == ci]
+        reached = sum(r["reached_goal"] for r in rs)
+        ranking.append({"candidate": spec, "reached": reached, "episodes": len(rs), "wilson95": list(wilson(reached, len(rs))),
+                        "collision_free": sum(r["reached_goal"] and r["collisions"] == 0 for r in rs),
+                        "collisions_mean": statistics.fmean(r["collisions"] for r in rs),
+                        "steps_mean": statistics.fmean(r["steps"] for r in rs),
+                        "control_steps": sum(r["steps"] for r in rs)})
+    sort_value = {"reached": lambda r: -r["reached"], "clean": lambda r: -r["collision_free"],
+                  "collisions": lambda r: r["collisions_mean"], "steps": lambda r: r["steps_mean"]}
+    ranking.sort(key=lambda r: tuple(sort_value[k](r) for k in order))  # a stable sort: ties keep the given order
+    return ranking, results
+
+
 def main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(prog="snake-train pick", description=__doc__.splitlines()[0],
                                  parents=parents(workers=True, json=True))
@@ -45,19 +70,10 @@ def main(argv: list[str]) -> int:
             raise ValueError("--starts, --layouts and --workers must be at least 1")
         if args.skip < 0:
             raise ValueError("--skip must be 0 or more")
-        results = protocol.run(args.candidates, args.starts, args.layouts, "select", args.workers,
-                               progress=lambda d, t: err(f"  {d}/{t} episodes"), skip=args.skip)
+        ranking, results = rank(args.candidates, args.starts, args.layouts, args.workers, args.skip,
+                                progress=lambda d, t: err(f"  {d}/{t} episodes"))
     except (ValueError, OSError) as e:  # a bad candidate or layout count, before any episode runs
         return fail("snake-train pick", str(e))
-    ranking = []
-    for ci, spec in enumerate(args.candidates):
-        rs = [r for r in results if r["controller"] == ci]
-        reached = sum(r["reached_goal"] for r in rs)
-        ranking.append({"candidate": spec, "reached": reached, "episodes": len(rs), "wilson95": list(wilson(reached, len(rs))),
-                        "collision_free": sum(r["reached_goal"] and r["collisions"] == 0 for r in rs),
-                        "collisions_mean": statistics.fmean(r["collisions"] for r in rs),
-                        "steps_mean": statistics.fmean(r["steps"] for r in rs)})
-    ranking.sort(key=lambda r: (-r["reached"], r["collisions_mean"], r["steps_mean"]))
     command = "snake-train pick " + " ".join(argv)
     first = seeds.SELECT_LAYOUTS.start + args.skip
     span = (f"selection seeds: episodes {seeds.SELECT_EPISODES.start:,} and up"

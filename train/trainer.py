@@ -36,6 +36,7 @@ from snakeneat import __version__, genome_io
 from snakeneat.train.evaluate import GenomeResult
 from snakeneat.train.neat_setup import fast_crossover, hidden_activation, seed_population
 from snakeneat.train.sim import native
+from snakeneat.train.sim.env import ENV_ID
 
 CHECKPOINT = "checkpoint.pkl.gz"
 GENERATIONS_DIR = "generations"  # generations/NNNN.json: the best genome of generation NNNN
@@ -94,7 +95,7 @@ def load_checkpoint(out_dir: Path) -> RunState:
     return state
 
 
-class _Signals:
+class SigtermAsInterrupt:
     """Turn SIGTERM into KeyboardInterrupt for the duration of a run."""
 
     def __enter__(self):
@@ -118,11 +119,9 @@ def _fmt_eta(s: float) -> str:
 
 def train(*, neat_config: neat.Config, neat_config_text: str, task, arena_spec: str, executor, generations: int,
           seed: int, out_dir: Path, resume: bool, checkpoint_every: int, command: list[str],
-          init_from=None, run_info: dict | None = None, accumulate: bool = False, race: bool = False,
+          init_from=None, run_info: dict | None = None, accumulate: bool = False,
           log=lambda s: print(s, file=sys.stderr, flush=True)) -> RunState:
-    """Evolve; ``init_from`` (a genome) seeds generation 0 of a new run, ``run_info`` goes into run.json.
-    ``race``: every genome runs the first half of its layouts, and only the better half of the
-    generation by that score runs the rest as well (``_raced``)."""
+    """Evolve; ``init_from`` (a genome) seeds generation 0 of a new run, ``run_info`` goes into run.json."""
     provenance()  # the commit and packages as this process starts: the code it runs, not what the tree holds later
     out_dir.mkdir(parents=True, exist_ok=True)
     if resume and (out_dir / CHECKPOINT).is_file():
@@ -147,7 +146,7 @@ def train(*, neat_config: neat.Config, neat_config_text: str, task, arena_spec: 
         evaluated.update(genomes)
         t0 = time.perf_counter()
         population = [g for _, g in genomes]
-        scored = _raced(executor, population, pop.generation) if race else executor.map(population, pop.generation)
+        scored = executor.map(population, pop.generation)
         for k, ((gid, g), r) in enumerate(zip(genomes, scored)):
             if accumulate:
                 n, mean = state.history.get(gid, (0, 0.0))
@@ -163,7 +162,7 @@ def train(*, neat_config: neat.Config, neat_config_text: str, task, arena_spec: 
 
     snapshot = None
     try:
-        with _Signals(), fast_crossover(neat_config), hidden_activation(neat_config):
+        with SigtermAsInterrupt(), fast_crossover(neat_config), hidden_activation(neat_config):
             while pop.generation < generations:
                 state.random_state = random.getstate()
                 snapshot = _snapshot(state)
@@ -222,18 +221,6 @@ def train(*, neat_config: neat.Config, neat_config_text: str, task, arena_spec: 
     return state
 
 
-def _raced(executor, genomes: list, generation: int) -> list[GenomeResult]:
-    """``--race``: the first half of every genome's layouts, then the rest for the better half
-    of the generation only (ties in genome order), whose fitness is then the mean over all of
-    them; the other half keeps its first-half score. The breeding pool (a species' best
-    survival_threshold, 0.3 in the nav configs) comes from the fully scored half, at about
-    three quarters of the episodes."""
-    first = list(executor.map(genomes, generation, part="first"))
-    better = sorted(range(len(genomes)), key=lambda k: -first[k].fitness)[: (len(genomes) + 1) // 2]
-    rest = dict(zip(better, executor.map([genomes[k] for k in better], generation, part="rest")))
-    return [first[k] + rest[k] if k in rest else first[k] for k in range(len(genomes))]
-
-
 def _write_outputs(state: RunState, neat_config_text, task, arena_spec, seed, command, out_dir: Path, generations,
                    run_info: dict | None):
     best = state.best_genome
@@ -262,6 +249,7 @@ def _write_outputs(state: RunState, neat_config_text, task, arena_spec, seed, co
         "versions": {"snake-neat": __version__, "python": platform.python_version(), "neat-python": _version("neat-python"),
                      "pybullet": _version("pybullet"), "numpy": numpy.__version__},
         "machine": {"cpus": __import__("os").cpu_count(), "platform": platform.platform()},
+        "env": ENV_ID,
         "native": native.describe(),  # the C forms of LiDAR and controller, or None: the Python forms (the same bits)
         **provenance(),
         **(run_info or {}),

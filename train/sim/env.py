@@ -1,4 +1,4 @@
-"""``SnakeEnv``: the paper's task as a ``gymnasium.Env`` (registered as ``SnakeNeat-v0``)."""
+"""``SnakeEnv``: the paper's task as a ``gymnasium.Env`` (registered as ``SnakeNeat-v1``)."""
 
 from __future__ import annotations
 
@@ -78,8 +78,6 @@ class SnakeEnv(gym.Env):
     ## Episode End
     Terminated: the head within the goal radius (``goal_radius="train"`` or ``"eval"``: the
     task's, 1.5 m / 0.5 m in ``paper``), or more than ``max_collisions`` collision events.
-    ``reset(options={"finish_y": y})`` (training on course segments) also counts the head
-    reaching ``y`` on the goal axis as reaching the goal.
     Truncated: the task's ``max_steps`` control steps (also given to ``gymnasium.make`` as
     ``max_episode_steps``), or the optional no-progress cutoff.
 
@@ -90,9 +88,13 @@ class SnakeEnv(gym.Env):
     ## Arguments
     ``arena`` (a layout name, ``random:SEED``, a file path, or a ``Layout``), ``task`` (a
     ``TaskConfig`` or a preset name), ``goal_radius``, ``start_jitter``, ``max_collisions``
-    (training's stricter limit; None: the task's), ``range_noise_mm``, ``render_mode``,
-    ``near_margin_m`` (training: also count ``near_events``, the body coming within this
-    distance of an obstacle, for a score that selects for clearance; it changes nothing else).
+    (None: the task's), ``range_noise_mm``, ``render_mode``.
+
+    ## Version History
+    * v1: a LiDAR range that the range noise pushes below zero reads 0 mm (an obstacle at the
+      sensor); v0 wrapped it modulo 2^16 to about 65,529 mm, which the network reads as
+      "nothing there" (snakeneat/contract.py ``ranges_to_mm``, train/sim/lidar.c).
+    * v0: the first version.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 12}
@@ -100,7 +102,7 @@ class SnakeEnv(gym.Env):
     def __init__(self, arena: str | arena_mod.Layout = "paper", task: str | config_mod.TaskConfig = "paper",
                  goal_radius: str | float = "train", start_jitter: tuple[float, float] = (0.0, 0.0),
                  visuals: bool = False, max_collisions: int | None = None, range_noise_mm: float = 0.0,
-                 render_mode: str | None = None, near_margin_m: float = 0.0):
+                 render_mode: str | None = None):
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, not {render_mode!r}")
         self.render_mode = render_mode
@@ -120,10 +122,6 @@ class SnakeEnv(gym.Env):
         # one step path, the deployed one: the export's own controller layer (float32, as the C)
         self._layer_module = layer_of(self.task)
         self.collisions = CollisionCounter(self.task.collision.separation_s)
-        if near_margin_m < 0:
-            raise ValueError(f"near_margin_m must be 0 or more, not {near_margin_m}")
-        self.near_margin_m = near_margin_m
-        self.near = CollisionCounter(self.task.collision.separation_s) if near_margin_m else None
         if self.task.lidar.backend == "analytic":
             self.lidar = AnalyticLidar(self.layout, self.task.lidar.max_range_m)
         else:
@@ -149,15 +147,12 @@ class SnakeEnv(gym.Env):
         elif any(self.start_jitter):
             dx, dy, dyaw_deg = draw_start(self.np_random, self.start_jitter)
             offset = (dx, dy, math.radians(dyaw_deg))
-        self.finish_y = float(options["finish_y"]) if options and options.get("finish_y") is not None else None
         self.state = self.world.reset(offset)
         if self.task.lidar.backend == "pybullet":
             self.lidar = PyBulletLidar(self.world.client, self.task.lidar.max_range_m,
                                        self.task.lidar.mount_height_m, self.world.snake)
         self._layer = self._layer_module.Controller(net=lambda x: (0.0, 0.0))  # its gait; the network is the caller's
         self.collisions.reset()
-        if self.near:
-            self.near.reset()
         self.collision_segments: list[int] = []  # per collision event, the segment that began it (0 = head)
         self.collision_obstacles: list[tuple[str, int]] = []  # per collision event, what was hit
         self.steps = 0
@@ -184,16 +179,12 @@ class SnakeEnv(gym.Env):
         for key in new:
             self.collision_segments.append(self.state.touched_by[key])
             self.collision_obstacles.append(key)
-        if self.near:
-            close = set(self.world.near(self.near_margin_m, self.state.centroid_xy)) | set(self.state.touched)
-            self.near.update(self.world.t_s, close, t_prev)
         new_events = len(new)
         gy = self.layout.goal[1]
         terms = step_terms(self.task.fitness, gy - prev.centroid_xy[1], gy - self.state.centroid_xy[1],
                            self.state.head_xy[0], new_events > 0)
         reward = terms.total
-        reached = self.goal_distance_m() <= self.goal_radius_m or (
-            self.finish_y is not None and self.state.head_xy[1] >= self.finish_y)
+        reached = self.goal_distance_m() <= self.goal_radius_m
         if reached:
             reward += self.task.fitness.goal_bonus
         self.fitness += reward
@@ -216,12 +207,6 @@ class SnakeEnv(gym.Env):
         self.world.close()
 
     # -- helpers ---------------------------------------------------------------------------
-    @property
-    def near_events(self) -> int:
-        """Events of the body coming within ``near_margin_m`` of an obstacle (counted as
-        collisions are, contacts included); the collisions themselves without a margin."""
-        return self.near.count if self.near else self.collisions.count
-
     def goal_distance_m(self) -> float:
         hx, hy = self.state.head_xy
         return math.hypot(self.layout.goal[0] - hx, self.layout.goal[1] - hy)
@@ -266,5 +251,7 @@ class SnakeEnv(gym.Env):
         }
 
 
-gym.register(id="SnakeNeat-v0", entry_point="snakeneat.train.sim.env:SnakeEnv",
+ENV_ID = "SnakeNeat-v1"  # run.json records it: the environment's version a run trained in
+
+gym.register(id=ENV_ID, entry_point="snakeneat.train.sim.env:SnakeEnv",
              max_episode_steps=config_mod.load_preset("paper").episode.max_steps)

@@ -40,13 +40,10 @@ class Trace:
 
 
 def run_episode(env: SnakeEnv, controller: Controller, seed: int | None = None, record: bool = False,
-                start_offset: tuple[float, float, float] | None = None, render_every: int = 0,
-                finish_y: float | None = None):
+                start_offset: tuple[float, float, float] | None = None, render_every: int = 0):
     """Returns (metrics dict, Trace or None). ``start_offset``: (dx m, dy m, dyaw deg);
-    ``render_every``: with ``record``, an off-screen frame every that many steps; ``finish_y``:
-    a course segment's finish line, which counts as the goal (``SnakeEnv.reset``)."""
-    options = {k: v for k, v in (("start_offset", start_offset), ("finish_y", finish_y)) if v is not None}
-    obs, info = env.reset(seed=seed, options=options or None)
+    ``render_every``: with ``record``, an off-screen frame every that many steps."""
+    obs, info = env.reset(seed=seed, options={"start_offset": start_offset} if start_offset is not None else None)
     controller.reset()
     trace = Trace() if record else None
     path_m = 0.0

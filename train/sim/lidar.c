@@ -70,8 +70,8 @@ void lidar_scan(int n, const double *ca, const double *sa, double x, double y, d
                 double max_range, double *out);
 
 /* The ranges plus noise (NULL: none), quantised as contract.ranges_to_mm does: rint to
- * millimetres, LIDAR_NO_RETURN where not finite, beyond max_range or LIDAR_MAX_VALID_MM. numpy casts a
- * negative millimetre count to uint16 through a 32-bit integer, modulo 2^16; so does this. */
+ * millimetres, LIDAR_NO_RETURN where not finite, beyond max_range or LIDAR_MAX_VALID_MM, and a
+ * range that noise pushes below zero reads 0 mm. */
 void lidar_scan_mm(int n, const double *ca, const double *sa, double x, double y, double cy, double sy,
                    int n_circles, const double *circles, int n_rects, const double *rects, const double *corridor,
                    double max_range, const double *noise, uint16_t *mm_out)
@@ -81,8 +81,8 @@ void lidar_scan_mm(int n, const double *ca, const double *sa, double x, double y
     lidar_scan(n, ca, sa, x, y, cy, sy, n_circles, circles, n_rects, rects, corridor, max_range, ranges);
     for (k = 0; k < n; k++) {
         const double r = noise ? ranges[k] + noise[k] : ranges[k];
-        const double mm = rint(r * MM_PER_M);
-        mm_out[k] = (isfinite(r) && r <= max_range && mm <= LIDAR_MAX_VALID_MM) ? (uint16_t)(int32_t)mm : (uint16_t)LIDAR_NO_RETURN;
+        const double mm = fmax(rint(r * MM_PER_M), 0.0);
+        mm_out[k] = (isfinite(r) && r <= max_range && mm <= LIDAR_MAX_VALID_MM) ? (uint16_t)mm : (uint16_t)LIDAR_NO_RETURN;
     }
 }
 

@@ -159,15 +159,11 @@ class World:
         # one static rigid body per obstacle: static bodies cost the solver nothing, where
         # the links of one obstacle multibody were integrated every step (+50% per step)
         self.obstacle_keys = {}
-        self._cylinders = []  # (body, x, y): the obstacles ``near`` checks only when the body is close
         for shape, pos, key in zip(shapes, positions, keys):
             visual = self._visual(key) if self.visuals else -1
             body = p.createMultiBody(baseMass=0, baseCollisionShapeIndex=shape, baseVisualShapeIndex=visual,
                                      basePosition=pos, physicsClientId=c)
             self.obstacle_keys[body] = key
-            if key[0] == "cylinder":
-                self._cylinders.append((body, pos[0], pos[1]))
-        self._always_near = [b for b, key in self.obstacle_keys.items() if key[0] != "cylinder"]
 
     def _visual(self, key: tuple[str, int]) -> int:
         """The paper's Fig. 2 colours: blue cylinders, white walls, a green beacon."""
@@ -204,21 +200,6 @@ class World:
                     touched[key] = min(seg, touched.get(key, seg))
         self.t_s += self.task.physics.control_period_s
         return self._state(touched)
-
-    def near(self, margin_m: float, centroid_xy: tuple[float, float]) -> dict:
-        """The obstacles within ``margin_m`` of the body now, each with the segment nearest the
-        head that comes that close (0 = head): contact with a safety margin. Only cylinders
-        whose centre is within reach of the body (``centroid_xy``) are asked of PyBullet."""
-        c = self.client
-        reach = self.robot.num_joints * self.robot.link_length_m + self.layout.cylinder_radius_m + margin_m
-        cx, cy = centroid_xy
-        bodies = self._always_near + [b for b, x, y in self._cylinders if (x - cx) ** 2 + (y - cy) ** 2 < reach * reach]
-        found: dict = {}
-        for body in bodies:
-            for cp in p.getClosestPoints(self.snake, body, margin_m, physicsClientId=c):
-                key, seg = self.obstacle_keys[body], self.segment_of[cp[3]]
-                found[key] = min(seg, found.get(key, seg))
-        return found
 
     def _state(self, touched_by: dict) -> BodyState:
         c = self.client

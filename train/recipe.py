@@ -1,0 +1,368 @@
+"""``snake-train run RECIPE.toml``: a whole training pipeline from one file, choosing for itself.
+
+A recipe has training stages, selections and a store (recipes/quick.toml is the shortest):
+
+    [defaults]                 # options every stage shares (docs/training-options.md)
+    task = "nav-near"
+
+    [[stage]]                  # one learner run: its name, the learner, any training option
+    name = "stage1"
+    config = "train/configs/nav.ini"
+    generations = 14
+
+    [[stage]]
+    name = "stage2"
+    init_from = "stage1"       # a stage (its champion, best.json) or a selection (its winner)
+
+    [[selection]]              # rank candidates on the selection seeds (train/seeds.py)
+    name = "pick"
+    from = "stage2"
+    generations = [-1, -1]     # the distinct generation bests of this range (negative: from the end)
+    champion = true            # and the stage's champion
+    rank = ["reached", "collisions", "steps"]
+
+    [store]                    # the pipeline's controller: OUT/model/best.pkl and best.json
+    from = "pick"
+
+Nothing is picked by hand: a selection's winner feeds what names it. Ties in a ranking go to
+the candidate listed first: the later generation, and the champion after the generations.
+Steps run in dependency order (a stage after what its ``init_from`` names, a selection
+after its stage), file order otherwise. OUT/run.json records the recipe's text and sha256,
+every step's resolved options, outputs, control steps and wall time, and is rewritten after
+each step; ``--resume`` skips the steps it records as done and continues an interrupted
+stage from its checkpoint, so the result is the uninterrupted run's, bit for bit.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import hashlib
+import json
+import sys
+import time
+import tomllib
+from pathlib import Path
+
+from snakeneat import genome_io
+from snakeneat import task as task_mod
+from snakeneat.cli_options import fail, parents
+from snakeneat.train import options, pick
+from snakeneat.train.neat_setup import CONFIGS_DIR
+from snakeneat.train.trainer import GENERATIONS_DIR, Interrupted, SigtermAsInterrupt, provenance
+
+TOP_KEYS = {"description", "defaults", "stage", "selection", "store"}
+STAGE_KEYS = {"name", "learner"}
+SELECTION_KEYS = {"name", "from", "generations", "champion", "task", "starts", "layouts", "rank"}
+STORE_KEYS = {"from", "task"}
+MODEL_DIR = "model"
+
+
+@dataclasses.dataclass(frozen=True)
+class Stage:
+    name: str
+    learner: str
+    opts: dict  # every option of the learner, resolved (train/options.py); init_from: a step's name or None
+
+
+@dataclasses.dataclass(frozen=True)
+class Selection:
+    name: str
+    source: str  # the stage whose outputs are the candidates
+    generations: tuple[int, int] | None
+    champion: bool
+    task: str | None  # run every candidate with this task instead of its own
+    starts: int
+    layouts: int
+    rank: tuple[str, ...]
+
+
+@dataclasses.dataclass(frozen=True)
+class Recipe:
+    path: Path
+    text: str
+    description: str
+    stages: list[Stage]
+    selections: list[Selection]
+    store_from: str
+    store_task: str | None
+
+    @property
+    def sha256(self) -> str:
+        return hashlib.sha256(self.text.encode()).hexdigest()
+
+    def steps(self) -> list[Stage | Selection]:
+        """Stages and selections in dependency order, file order otherwise."""
+        pending: list[Stage | Selection] = [*self.stages, *self.selections]
+        done: set[str] = set()
+        out = []
+        while pending:
+            step = next((s for s in pending if _needs(s) <= done), None)
+            if step is None:
+                raise ValueError(f"{self.path}: steps {', '.join(s.name for s in pending)} wait on each other "
+                                 "(init_from and from make a cycle)")
+            pending.remove(step)
+            done.add(step.name)
+            out.append(step)
+        return out
+
+
+def _needs(step: Stage | Selection) -> set[str]:
+    if isinstance(step, Selection):
+        return {step.source}
+    return {step.opts["init_from"]} if step.opts.get("init_from") else set()
+
+
+def load(path: str | Path) -> Recipe:
+    """Read and check a recipe; ValueError naming the file and the key on anything wrong."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+        doc = tomllib.loads(text)
+    except OSError as e:
+        raise ValueError(f"{path}: {e.strerror}") from None
+    except tomllib.TOMLDecodeError as e:
+        raise ValueError(f"{path}: not TOML: {e}") from None
+    _known(doc, TOP_KEYS, f"{path}")
+    defaults = doc.get("defaults", {})
+    if not isinstance(defaults, dict):
+        raise ValueError(f"{path}: defaults must be a table")
+    stages, names = [], set()
+    for k, raw in enumerate(_tables(doc, "stage", path)):
+        where = f"{path}: stage {raw.get('name', k + 1)!r}"
+        name = _name(raw, where, names)
+        learner = raw.get("learner", options.NEAT)
+        shared = {k: v for k, v in defaults.items() if k not in options.BY_NAME or learner in options.BY_NAME[k].learners}
+        opts = options.resolve({**shared, **{k: v for k, v in raw.items() if k not in STAGE_KEYS}}, learner, where)
+        opts["config"] = _find_config(opts["config"], where, path)
+        _check_task(opts["task"], where, path)
+        stages.append(Stage(name, learner, opts))
+        names.add(name)
+    if not stages:
+        raise ValueError(f"{path}: no [[stage]]")
+    stage_by = {s.name: s for s in stages}
+    selections = []
+    for k, raw in enumerate(_tables(doc, "selection", path)):
+        where = f"{path}: selection {raw.get('name', k + 1)!r}"
+        _known(raw, SELECTION_KEYS, where)
+        name = _name(raw, where, names)
+        source = raw.get("from")
+        if source not in stage_by:
+            raise ValueError(f"{where}: from {source!r} names no stage")
+        gens = raw.get("generations")
+        if gens is not None and not (isinstance(gens, list) and len(gens) == 2 and all(isinstance(g, int) for g in gens)):
+            raise ValueError(f"{where}: generations must be [first, last] (negative counts from the end)")
+        champion = raw.get("champion", False)
+        n = stage_by[source].opts["generations"]
+        if not isinstance(champion, bool):
+            raise ValueError(f"{where}: champion must be true or false")
+        if not champion and (gens is None or not _range(gens, n)):
+            raise ValueError(f"{where}: no candidates (generations {gens} of a {n}-generation stage, champion false)")
+        rank = tuple(raw.get("rank", pick.DEFAULT_RANK))
+        bad = [r for r in rank if r not in pick.RANK_KEYS]
+        if bad or not rank:
+            raise ValueError(f"{where}: rank {list(rank)} must name some of {', '.join(pick.RANK_KEYS)}")
+        starts, layouts = raw.get("starts", 20), raw.get("layouts", 10)
+        if not all(isinstance(v, int) and not isinstance(v, bool) and v >= 1 for v in (starts, layouts)):
+            raise ValueError(f"{where}: starts and layouts must be integers of 1 or more")
+        task = raw.get("task")
+        if task is not None:
+            _check_task(task, where, path)
+        selections.append(Selection(name, source, tuple(gens) if gens else None, champion, task, starts, layouts, rank))
+        names.add(name)
+    for stage in stages:
+        if stage.opts["init_from"] is not None and stage.opts["init_from"] not in names - {stage.name}:
+            raise ValueError(f"{path}: stage {stage.name!r}: init_from {stage.opts['init_from']!r} names no stage "
+                             "or selection")
+    store = doc.get("store")
+    if not isinstance(store, dict) or "from" not in store:
+        raise ValueError(f"{path}: [store] with from = a stage or selection is missing")
+    _known(store, STORE_KEYS, f"{path}: store")
+    if store["from"] not in names:
+        raise ValueError(f"{path}: store: from {store['from']!r} names no stage or selection")
+    if store.get("task") is not None:
+        _check_task(store["task"], f"{path}: store", path)
+    out = Recipe(path, text, doc.get("description", ""), stages, selections, store["from"], store.get("task"))
+    out.steps()
+    return out
+
+
+def _tables(doc: dict, key: str, path: Path) -> list[dict]:
+    items = doc.get(key, [])
+    if not isinstance(items, list) or not all(isinstance(t, dict) for t in items):
+        raise ValueError(f"{path}: {key} must be [[{key}]] tables")
+    return items
+
+
+def _known(table: dict, allowed: set[str], where: str) -> None:
+    for key in table:
+        if key not in allowed:
+            raise ValueError(f"{where}: unknown key {key!r}")
+
+
+def _name(raw: dict, where: str, names: set[str]) -> str:
+    name = raw.get("name")
+    if not isinstance(name, str) or not name or "/" in name or name == MODEL_DIR:
+        raise ValueError(f"{where}: name must be a folder name (not {MODEL_DIR!r})")
+    if name in names:
+        raise ValueError(f"{where}: a step named {name!r} exists already")
+    return name
+
+
+def _check_task(task: str, where: str, path: Path) -> None:
+    try:
+        task_mod.load_task(task)
+    except (ValueError, OSError) as e:
+        raise ValueError(f"{where}: task {task!r}: {e}") from None
+
+
+def _find_config(name: str, where: str, path: Path) -> str:
+    """A NEAT config as named: relative to the current folder, else to the recipe's, else one
+    of the project's own (train/configs/NAME)."""
+    for place in (Path(name), path.parent / name, CONFIGS_DIR / Path(name).name):
+        if place.is_file():
+            return str(place)
+    raise ValueError(f"{where}: config {name!r}: no such file")
+
+
+def _range(gens: list[int] | tuple[int, int], n: int) -> range:
+    lo, hi = (g + n if g < 0 else g for g in gens)
+    return range(max(lo, 0), min(hi, n - 1) + 1)
+
+
+def candidates(sel: Selection, stage_out: Path, generations_run: int) -> list[str]:
+    """The selection's candidate files: the distinct genomes among the generation bests of its
+    range (a genome that stayed best over several generations counts once, as the latest),
+    latest first, then the champion unless it is one of them; each with ``@task`` if set."""
+    files: list[Path] = []
+    seen: set[str] = set()
+    if sel.generations:
+        for g in reversed(_range(sel.generations, generations_run)):
+            f = stage_out / GENERATIONS_DIR / f"{g:04d}.json"
+            genome = _genome_text(f)
+            if genome not in seen:
+                seen.add(genome)
+                files.append(f)
+    if sel.champion and _genome_text(stage_out / "best.json") not in seen:
+        files.append(stage_out / "best.json")
+    return [f"{f}@{sel.task}" if sel.task else str(f) for f in files]
+
+
+def _genome_text(path: Path) -> str:
+    return json.dumps(json.loads(path.read_text())["genome"], sort_keys=True)
+
+
+class Runner:
+    """Runs a recipe's steps into ``out``, recording each in OUT/run.json."""
+
+    def __init__(self, recipe: Recipe, out: Path, workers: int, resume: bool, command: list[str], log):
+        self.recipe, self.out, self.workers, self.log = recipe, out, workers, log
+        self.record_path = out / "run.json"
+        if self.record_path.is_file():
+            record = json.loads(self.record_path.read_text())
+            if not resume:
+                raise ValueError(f"{out} holds a run already: --resume to continue it, or another --out")
+            if record["recipe"]["sha256"] != recipe.sha256:
+                raise ValueError(f"{out} holds a run of another recipe (sha256 {record['recipe']['sha256'][:12]}): "
+                                 "another --out")
+            self.record = record
+        else:
+            self.record = {"command": command, "recipe": {"path": str(recipe.path), "sha256": recipe.sha256,
+                                                          "text": recipe.text}, "steps": {}, **provenance()}
+
+    def run(self) -> Path:
+        """Every step not done yet, then the store; Interrupted on Ctrl-C or SIGTERM."""
+        try:
+            with SigtermAsInterrupt():
+                return self._run()
+        except KeyboardInterrupt:
+            raise Interrupted from None
+
+    def _run(self) -> Path:
+        for step in self.recipe.steps():
+            done = self.record["steps"].get(step.name, {}).get("status") == "done"
+            if done:
+                self.log(f"snake-train run: {step.name}: done already")
+                continue
+            self.log(f"snake-train run: {step.name} ({type(step).__name__.lower()})")
+            info = self._stage(step) if isinstance(step, Stage) else self._select(step)
+            self.record["steps"][step.name] = {**info, "status": "done"}
+            self._save()
+        model = self.out / MODEL_DIR
+        source, task = self._winner(self.recipe.store_from)
+        task = self.recipe.store_task or task
+        genome_io.store(source, model, task)
+        steps = self.record["steps"].values()
+        self.record["store"] = {"from": self.recipe.store_from, "controller": str(source), "task": task, "out": str(model)}
+        self.record["control_steps"] = sum(s["control_steps"] for s in steps)
+        self.record["wall_s"] = round(sum(s["wall_s"] for s in steps), 1)
+        self._save()
+        return model
+
+    def _save(self) -> None:
+        genome_io.write_atomic(self.record_path, json.dumps(self.record, indent=1) + "\n")
+
+    def _winner(self, name: str) -> tuple[Path, str | None]:
+        """A stage's champion file, or a selection's winner file and the task it was ranked with."""
+        step = self.record["steps"][name]
+        if "winner" not in step:
+            return Path(step["out"]) / "best.json", None
+        path, _, task = step["winner"].partition("@")
+        return Path(path), task or None
+
+    def _stage(self, stage: Stage) -> dict:
+        from snakeneat.train.cli_train import train_neat
+        from snakeneat.train.cma_learner import train_cma
+        out = self.out / stage.name
+        init_from = self._winner(stage.opts["init_from"])[0] if stage.opts["init_from"] else None
+        opts = {**stage.opts, "init_from": str(init_from) if init_from else None}
+        command = ["snake-train", "run", str(self.recipe.path), "--out", str(self.out)]
+        self.record["steps"][stage.name] = {"status": "running", "out": str(out)}
+        self._save()
+        learn = train_neat if stage.learner == options.NEAT else train_cma
+        learn(opts, out=out, workers=self.workers, resume=True, command=command, init_from=init_from,
+              run_info={"recipe": {"path": str(self.recipe.path), "sha256": self.recipe.sha256, "stage": stage.name}})
+        run = json.loads((out / "run.json").read_text())
+        return {"kind": "stage", "learner": stage.learner, "out": str(out), "options": run["options"],
+                "generations_run": run["generations_run"], "control_steps": run["control_steps"], "wall_s": run["wall_s"]}
+
+    def _select(self, sel: Selection) -> dict:
+        stage = self.record["steps"][sel.source]
+        cands = candidates(sel, Path(stage["out"]), stage["generations_run"])
+        t0 = time.perf_counter()
+        ranking, results = pick.rank(cands, sel.starts, sel.layouts, self.workers, order=sel.rank,
+                                     progress=lambda d, t: self.log(f"  {sel.name}: {d}/{t} episodes"))
+        wall = time.perf_counter() - t0
+        out = self.out / sel.name
+        genome_io.write_atomic(out / "pick.json", json.dumps({"ranking": ranking, "episodes": results}, indent=1) + "\n")
+        for r in ranking:
+            self.log(f"  {r['candidate']}: {r['reached']}/{r['episodes']} reached, {r['collision_free']} clean, "
+                     f"{r['collisions_mean']:.2f} collisions, {r['steps_mean']:.0f} steps")
+        return {"kind": "selection", "out": str(out), "candidates": cands, "rank": list(sel.rank), "starts": sel.starts,
+                "layouts": sel.layouts, "winner": ranking[0]["candidate"],
+                "control_steps": sum(r["control_steps"] for r in ranking), "wall_s": round(wall, 1)}
+
+
+def main(argv: list[str]) -> int:
+    ap = argparse.ArgumentParser(prog="snake-train run", description=__doc__.splitlines()[0].replace("``", ""),
+                                 parents=parents(workers=True))
+    ap.add_argument("recipe", type=Path, help="the recipe file (recipes/quick.toml, recipes/nav.toml, recipes/paper.toml)")
+    ap.add_argument("--out", type=Path, default=None, help="output folder (default: runs/RECIPE-NAME)")
+    ap.add_argument("--resume", action="store_true", help="continue the run in --out where it stopped")
+    args = ap.parse_args(argv)
+    log = lambda s: print(s, file=sys.stderr, flush=True)  # noqa: E731
+    out = args.out or Path("runs") / args.recipe.stem
+    try:
+        if args.workers < 1:
+            raise ValueError("--workers must be at least 1")
+        recipe = load(args.recipe)
+        runner = Runner(recipe, out, args.workers, args.resume, ["snake-train", "run", *argv], log)
+        model = runner.run()
+    except (ValueError, OSError, RuntimeError) as e:
+        return fail("snake-train run", str(e))
+    except Interrupted:
+        log(f"snake-train run: interrupted; continue with: snake-train run {args.recipe} --out {out} --resume")
+        return 130
+    rec = runner.record
+    log(f"snake-train run: done: {model}/best.pkl, {rec['control_steps']:,} control steps, {rec['wall_s']:.0f} s")
+    return 0
