@@ -2,8 +2,13 @@
 
 best.pkl holds a dict of builtins and one ``neat.DefaultGenome``: the NEAT config as ini text,
 the task config as a dict, the arena spec. Loading uses a restricted unpickler that admits
-only neat-python's genome and gene classes and plain builtins, so a crafted pickle cannot
-run code.
+only neat-python's genome and gene classes, plain builtins and numpy's numeric scalars
+(a genome pickled by plain neat-python often has a numpy fitness; they are read as Python
+numbers), so a crafted pickle cannot run code.
+
+neat-python's own files are read too: a pickled ``neat.DefaultGenome`` (with its NEAT config)
+and the network JSON of ``neat.export.export_network_json`` (format 1.0, feed-forward
+networks), which carries its config's shape in itself (``network_json_genome``).
 """
 
 from __future__ import annotations
@@ -36,11 +41,37 @@ _ALLOWED = {
 }
 
 
+_NUMPY_SCALAR = {("numpy._core.multiarray", "scalar"), ("numpy.core.multiarray", "scalar")}  # numpy 2, numpy 1
+_NUMPY_DTYPE = {("numpy", "dtype")}
+NUMERIC_KINDS = "biuf"  # bool, int, unsigned, float: numpy scalars that are plain data
+
+
+def _numpy_dtype(*args):
+    import numpy as np
+    dtype = np.dtype(*args)
+    if dtype.kind not in NUMERIC_KINDS:
+        raise GenomeFileError(f"refusing to unpickle a numpy {dtype} value: only numeric scalars are data")
+    return dtype
+
+
+def _numpy_scalar(dtype, data: bytes = b""):
+    """numpy's scalar constructor for a numeric dtype only, read as the Python number it is."""
+    import numpy as np
+    if not isinstance(dtype, np.dtype) or dtype.kind not in NUMERIC_KINDS or not isinstance(data, bytes):
+        raise GenomeFileError("refusing to unpickle a numpy scalar that is not a number")
+    return np.frombuffer(data, dtype=dtype, count=1)[0].item()
+
+
 class _SafeUnpickler(pickle.Unpickler):
     def find_class(self, module: str, name: str):
         if (module, name) in _ALLOWED:
             return super().find_class(module, name)
-        raise GenomeFileError(f"refusing to unpickle {module}.{name}: only neat-python genomes and builtins are allowed")
+        if (module, name) in _NUMPY_SCALAR:
+            return _numpy_scalar
+        if (module, name) in _NUMPY_DTYPE:
+            return _numpy_dtype
+        raise GenomeFileError(f"refusing to unpickle {module}.{name}: only neat-python genomes, builtins and "
+                              "numeric numpy scalars are allowed")
 
 
 def safe_load_pickle(path: str | Path):
@@ -115,6 +146,115 @@ def save_controller_json(path: Path, genome, neat_config_text: str, task: dict, 
     write_atomic(path, json.dumps(plain, indent=1) + "\n")
 
 
+NETWORK_JSON_VERSION = "1.0"
+_NETWORK_CONFIG = """# The shape of a network read from neat-python's network JSON (snakeneat.genome_io).
+[NEAT]
+fitness_criterion = max
+fitness_threshold = 1
+no_fitness_termination = True
+pop_size = 2
+reset_on_extinction = False
+
+[DefaultGenome]
+num_inputs = {num_inputs}
+num_outputs = {num_outputs}
+num_hidden = 0
+feed_forward = True
+initial_connection = unconnected
+activation_default = {activation_default}
+activation_options = {activations}
+activation_mutate_rate = 0.0
+aggregation_default = {aggregation_default}
+aggregation_options = {aggregations}
+aggregation_mutate_rate = 0.0
+bias_init_mean = 0.0
+bias_init_stdev = 1.0
+bias_max_value = 1e30
+bias_min_value = -1e30
+bias_mutate_power = 0.0
+bias_mutate_rate = 0.0
+bias_replace_rate = 0.0
+response_init_mean = 1.0
+response_init_stdev = 0.0
+response_max_value = 1e30
+response_min_value = -1e30
+response_mutate_power = 0.0
+response_mutate_rate = 0.0
+response_replace_rate = 0.0
+weight_init_mean = 0.0
+weight_init_stdev = 1.0
+weight_max_value = 1e30
+weight_min_value = -1e30
+weight_mutate_power = 0.0
+weight_mutate_rate = 0.0
+weight_replace_rate = 0.0
+enabled_default = True
+enabled_mutate_rate = 0.0
+compatibility_disjoint_coefficient = 1.0
+compatibility_weight_coefficient = 0.5
+conn_add_prob = 0.0
+conn_delete_prob = 0.0
+node_add_prob = 0.0
+node_delete_prob = 0.0
+
+[DefaultSpeciesSet]
+compatibility_threshold = 3.0
+
+[DefaultStagnation]
+species_fitness_func = max
+max_stagnation = 20
+species_elitism = 0
+
+[DefaultReproduction]
+elitism = 0
+survival_threshold = 0.2
+"""
+
+
+def network_json_genome(path: Path, doc: dict) -> dict:
+    """A controller record from neat-python's network JSON: the genome of its nodes and
+    connections (each node's links in the file's order, which is neat-python's evaluation
+    order) and a NEAT config of its shape. GenomeFileError for anything but format 1.0 of a
+    feed-forward network of neat-python's built-in functions with neat's key convention."""
+    if doc.get("format_version") != NETWORK_JSON_VERSION:
+        raise GenomeFileError(f"{path}: neat-python network JSON format {doc.get('format_version')!r}: "
+                              f"snake-export reads format {NETWORK_JSON_VERSION}")
+    if doc.get("network_type") != "feedforward":
+        raise GenomeFileError(f"{path}: a {doc.get('network_type')} network: snake-export reads feed-forward networks "
+                              "(neat.nn.FeedForwardNetwork) only")
+    try:
+        topo = doc["topology"]
+        n_in, n_out = int(topo["num_inputs"]), int(topo["num_outputs"])
+        if list(topo["input_keys"]) != [-k for k in range(1, n_in + 1)] or list(topo["output_keys"]) != list(range(n_out)):
+            raise GenomeFileError(f"{path}: input keys {topo['input_keys']} and output keys {topo['output_keys']} are not "
+                                  "neat-python's -1..-n and 0..m-1")
+        nodes = [n for n in doc["nodes"] if n["type"] != "input"]
+        for n in nodes:
+            for kind in ("activation", "aggregation"):
+                if n[kind].get("custom"):
+                    raise GenomeFileError(f"{path}: node {n['id']} has the custom {kind} {n[kind]['name']!r}: only "
+                                          f"neat-python's built-in {kind} functions can be exported")
+        acts = sorted({n["activation"]["name"] for n in nodes}) or ["identity"]
+        aggs = sorted({n["aggregation"]["name"] for n in nodes}) or ["sum"]
+        text = _NETWORK_CONFIG.format(num_inputs=n_in, num_outputs=n_out, activations=" ".join(acts),
+                                      aggregations=" ".join(aggs), activation_default=acts[0],
+                                      aggregation_default=aggs[0])
+        meta = doc.get("metadata", {})
+        genome = {"key": int(meta.get("genome_id", 0) or 0), "fitness": meta.get("fitness"),
+                  "nodes": {str(int(n["id"])): {"bias": float(n["bias"]), "response": float(n["response"]),
+                                                "activation": n["activation"]["name"],
+                                                "aggregation": n["aggregation"]["name"]} for n in nodes},
+                  # the file has no innovation numbers: the order of the connections stands in for them
+                  "connections": [{"in": int(c["from"]), "out": int(c["to"]), "weight": float(c["weight"]),
+                                   "enabled": bool(c.get("enabled", True)), "innovation": k + 1}
+                                  for k, c in enumerate(doc["connections"])]}
+    except (KeyError, TypeError, ValueError) as e:
+        if isinstance(e, GenomeFileError):
+            raise
+        raise GenomeFileError(f"{path}: malformed network JSON ({type(e).__name__}: {e})") from None
+    return {"format": FORMAT, "genome": genome, "neat_config": text, "task": None, "arena": None}
+
+
 def load_controller(path: str | Path, neat_config_path: str | Path | None = None):
     """Read best.pkl, best.json, or a bare pickled genome plus ``neat_config_path``.
 
@@ -128,8 +268,11 @@ def load_controller(path: str | Path, neat_config_path: str | Path | None = None
             rec = json.loads(path.read_text())
         except (json.JSONDecodeError, UnicodeDecodeError) as e:
             raise GenomeFileError(f"{path}: not valid JSON ({e})") from None
+        if isinstance(rec, dict) and "network_type" in rec:
+            rec = network_json_genome(path, rec)
         if not isinstance(rec, dict) or rec.get("format") != FORMAT:
-            raise GenomeFileError(f"{path}: not a snake-neat controller file (format {FORMAT})")
+            raise GenomeFileError(f"{path}: not a snake-neat controller file (format {FORMAT}) nor neat-python's "
+                                  "network JSON")
     else:
         rec = safe_load_pickle(path)
         if isinstance(rec, neat.DefaultGenome):
