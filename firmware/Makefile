@@ -11,7 +11,15 @@
 CC ?= gcc
 PYTHON ?= ../.venv/bin/python
 MODEL ?= ../models/nav/best.pkl
-WARN := -std=c99 -Wall -Wextra -Werror -pedantic -Wdouble-promotion -Wconversion -Wshadow -ffp-contract=off
+WARN ?= -std=c99 -Wall -Wextra -Werror -pedantic -Wdouble-promotion -Wconversion -Wshadow -ffp-contract=off
+# The twin's bits need a*b+c rounded after the product and after the sum; float contraction
+# (GCC's gnu modes, -ffp-contract=fast) fuses them, into VFMA on the M4F. Refuse to build so.
+ifneq ($(filter -ffp-contract=fast -ffp-contract=on -ffast-math,$(WARN)),)
+$(error firmware: the flags turn float contraction on ($(filter -ffp-contract=fast -ffp-contract=on -ffast-math,$(WARN))): the controller would not compute the twin's bits)
+endif
+ifeq ($(filter -ffp-contract=off,$(WARN)),)
+$(error firmware: the flags lack -ffp-contract=off: the controller would not compute the twin's bits where the compiler fuses a*b+c)
+endif
 # CTRL: the folder of the exported controller (controller.c, controller.h, controller_twin.py);
 # BUILD: where images go. snake-bench mcu builds a folded export into its own BUILD.
 CTRL ?= generated

@@ -4,6 +4,7 @@ import json
 import math
 import os
 import pickle
+import shutil
 import subprocess
 
 import pytest
@@ -155,6 +156,29 @@ def test_header_comment_describes_the_mode_generated(tmp_path, paper_genome):
         assert says in head and never not in head, mode
 
 
+@pytest.mark.skipif(shutil.which("nm") is None, reason="needs binutils' nm")
+def test_the_header_says_whether_the_controller_keeps_state(tmp_path, paper_genome):
+    """What the header promises about globals is what the object file holds: the folded form
+    has no writable data, the table form one value array, and its header says it is not
+    reentrant."""
+    g, cfg, ini = paper_genome
+    f = save(tmp_path, g, ini)
+    for mode in ((), ("--fold-affine",)):
+        code, c = export(tmp_path, f, *mode, out_dir="fold" if mode else "table")
+        assert code == 0
+        obj = c.with_suffix(".o")
+        subprocess.run(["gcc", "-std=c99", "-O2", "-fno-pic", "-c", "-o", str(obj), str(c)], check=True)  # no PIC: const pointer tables in .rodata
+        writable = [line.split()[-1] for line in subprocess.run(["nm", str(obj)], capture_output=True, text=True,
+                                                                  check=True).stdout.splitlines()
+                    if line.split()[-2] in "bBdD"]
+        header = c.with_suffix(".h").read_text().split("*/", 1)[0]
+        if writable:
+            assert writable == ["snake_v"] and "not reentrant" in header and "no mutable globals" not in header
+        else:
+            assert "no mutable globals" in header and "not reentrant" not in header
+        assert bool(writable) == (not mode)
+
+
 def test_fold_when_affine_folds_only_affine_genomes(tmp_path, paper_genome):
     """The firmware's form (make -C firmware generate, make demo): an affine genome folded,
     one with nonlinear nodes table-driven, where --fold-affine refuses it."""
@@ -232,3 +256,22 @@ def test_the_shipped_controller_is_what_its_provenance_command_writes(tmp_path):
         assert r.returncode == 0, r.stderr
         for name in ("best.json", "best.pkl"):
             assert (tmp_path / out / name).read_bytes() == (ROOT_MODELS / model / name).read_bytes(), (model, name)
+
+def test_an_activation_the_exporter_cannot_write_is_an_export_error(paper_genome):
+    """A plan with an activation the C has no code for is refused at export time, naming it;
+    never a C switch that would return 0 for it."""
+    import dataclasses
+
+    from snakeneat.export.generate import generate
+    from snakeneat.export.plan import ExportError, build_plan
+
+    g, cfg, _ = paper_genome
+    plan = build_plan(g, cfg)
+    odd = dataclasses.replace(plan, nodes=(dataclasses.replace(plan.nodes[0], activation="swish"), *plan.nodes[1:]))
+    with pytest.raises(ExportError, match=f"node {plan.nodes[0].key}: activation 'swish'"):
+        generate(odd, c_name="c.c", header_name="c.h", twin_name="t.py", provenance=[], task=None, net_only=True,
+                 folded=False)
+    c = generate(plan, c_name="c.c", header_name="c.h", twin_name="t.py", provenance=[], task=None, net_only=True,
+                 folded=False)["c.c"]
+    activate = c[c.index("static float snake_activate"):].split("\n}\n", 1)[0]
+    assert "return 0.0f;" not in activate

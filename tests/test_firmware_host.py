@@ -160,3 +160,17 @@ def test_help_and_bad_arguments():
     assert r.returncode == 2 and "usage" in r.stderr
     r = subprocess.run([binary, "--can", "nosuchcan0"], capture_output=True, text=True)
     assert r.returncode == 1 and ("no kernel CAN" in r.stderr or "ip link add" in r.stderr)
+
+
+@pytest.mark.parametrize("flags, says", [
+    ("-std=gnu99 -O2", "lack -ffp-contract=off"),
+    ("-std=c99 -ffp-contract=off -ffp-contract=fast", "turn float contraction on (-ffp-contract=fast)"),
+])
+def test_the_build_refuses_float_contraction(tmp_path, flags, says):
+    """a*b+c fused into one rounding would not be the twin's arithmetic: make refuses in one line."""
+    import subprocess
+    r = subprocess.run(["make", "-s", "-C", str(FIRMWARE), f"WARN={flags}", f"BUILD={tmp_path}", "host"],
+                       capture_output=True, text=True, timeout=60)
+    errors = [line for line in r.stderr.splitlines() if "***" in line]
+    assert r.returncode != 0 and len(errors) == 1 and says in errors[0], r.stderr
+    assert not (tmp_path / "host").exists()

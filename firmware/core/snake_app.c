@@ -79,7 +79,8 @@ static void snake_send_commands(snake_app_t *app, const int16_t cmd[SNAKE_JOINTS
     s.state = app->state;
     s.compute_cost = app->last_cost > 65535u ? (uint16_t)65535u : (uint16_t)app->last_cost;
     s.scan_faults = snake_low8(f->incomplete_tick + f->stale_tick + f->skipped_scans);
-    s.frame_faults = snake_low8(f->unknown_id + f->bad_length + f->bad_value + f->duplicate_segment + f->stale_frame);
+    s.frame_faults = snake_low8(f->unknown_id + f->bad_length + f->bad_value + f->duplicate_segment + f->stale_frame
+                                + f->not_classic + f->bad_record + f->bad_line);
     s.holds = snake_low8(f->holds);
     s.safe_stops = snake_low8(f->safe_stops);
     snake_send(app, SNAKE_BUS_CTRL_STATUS_FRAME_ID, buf, snake_bus_ctrl_status_pack(buf, &s, sizeof(buf)));
@@ -304,10 +305,54 @@ snake_result_t snake_app_on_frame(snake_app_t *app, const snake_frame_t *frame)
         return snake_on_goal(app, frame->data);
     case SNAKE_BUS_SIM_TICK_FRAME_ID:
         return snake_on_tick(app, frame->data);
-    default:
+    case SNAKE_BUS_ESTOP_FRAME_ID:
         app->faults.estops++;
         app->state = (uint8_t)SNAKE_STATE_ESTOP;
         snake_send_commands(app, snake_straight, app->seq);
         return SNAKE_ERR_ESTOP;
+    default: /* not reached: the first switch returned for every other identifier */
+        app->faults.unknown_id++;
+        return SNAKE_ERR_UNKNOWN_ID;
     }
+}
+
+void snake_app_count_port_fault(snake_app_t *app, snake_port_fault_t fault, uint32_t n)
+{
+    switch (fault) {
+    case SNAKE_PORT_NOT_CLASSIC:
+        app->faults.not_classic += n;
+        break;
+    case SNAKE_PORT_BAD_RECORD:
+        app->faults.bad_record += n;
+        break;
+    case SNAKE_PORT_BAD_LINE:
+        app->faults.bad_line += n;
+        break;
+    case SNAKE_PORT_TX_FAILURE:
+        app->faults.tx_failures += n;
+        break;
+    default:
+        app->faults.unknown_id += n; /* a port fault this core does not know: still a frame fault */
+        break;
+    }
+}
+
+const snake_faults_t *snake_app_faults(const snake_app_t *app)
+{
+    return &app->faults;
+}
+
+uint8_t snake_app_last_seq(const snake_app_t *app)
+{
+    return app->last_seq;
+}
+
+uint32_t snake_app_last_cost(const snake_app_t *app)
+{
+    return app->last_cost;
+}
+
+void snake_app_inputs(const snake_app_t *app, float in[SNAKE_NET_INPUTS])
+{
+    snake_ctrl_inputs(app->ranges, &app->goal, in);
 }

@@ -27,7 +27,15 @@
  *   ESTOP                                                     straight body, latched
  *   a frame the port fails to send, or one that cannot be     counted (tx_failures)
  *     packed
+ *   what the port finds wrong before a frame reaches the      counted by the port's call
+ *     core: an extended, remote or error frame, a transport     snake_app_count_port_fault
+ *     record that is not whole frames, a malformed line of      (not_classic, bad_record,
+ *     a serial transport such as SLCAN                          bad_line), frame faults
  * Every command sent is inside +-SNAKE_SERVO_LIMIT_COUNTS.
+ *
+ * A port feeds the core with snake_app_on_frame, reports its own faults with
+ * snake_app_count_port_fault and reads the core through snake_app_faults and the other
+ * snake_app_* accessors; it never writes the core's fields.
  */
 #ifndef SNAKE_APP_H
 #define SNAKE_APP_H
@@ -102,7 +110,18 @@ typedef struct {
     uint32_t ticks;
     uint32_t computed;
     uint32_t tx_failures;      /* frames the port could not send, or that could not be packed */
+    uint32_t not_classic;      /* extended, remote or error frames: not frames of this bus */
+    uint32_t bad_record;       /* transport records that were not whole frames */
+    uint32_t bad_line;         /* malformed lines of a serial transport (SLCAN) */
 } snake_faults_t;
+
+/* The faults a port finds before a frame reaches the core (snake_app_count_port_fault). */
+typedef enum {
+    SNAKE_PORT_NOT_CLASSIC = 0,
+    SNAKE_PORT_BAD_RECORD,
+    SNAKE_PORT_BAD_LINE,
+    SNAKE_PORT_TX_FAILURE
+} snake_port_fault_t;
 
 typedef struct {
     const snake_port_t *port;
@@ -131,6 +150,19 @@ void snake_app_init(snake_app_t *app, const snake_port_t *port);
 
 /* Handle one received frame. Returns SNAKE_OK or what was wrong with it (also counted). */
 snake_result_t snake_app_on_frame(snake_app_t *app, const snake_frame_t *frame);
+
+/* Count n faults the port found (frame faults in CTRL_STATUS; SNAKE_PORT_TX_FAILURE: tx_failures). */
+void snake_app_count_port_fault(snake_app_t *app, snake_port_fault_t fault, uint32_t n);
+
+/* The core's counters, read-only. */
+const snake_faults_t *snake_app_faults(const snake_app_t *app);
+
+/* scan_seq and cost (the port's unit) of the last control step computed. */
+uint8_t snake_app_last_seq(const snake_app_t *app);
+uint32_t snake_app_last_cost(const snake_app_t *app);
+
+/* The network inputs of the scan the last control step computed on. */
+void snake_app_inputs(const snake_app_t *app, float in[SNAKE_NET_INPUTS]);
 
 /* A fixed name for each result, for logs and tests. */
 const char *snake_result_name(snake_result_t result);

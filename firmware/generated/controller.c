@@ -177,10 +177,9 @@ static float snake_activate(uint8_t act, float z)
     switch (act) {
     case SNAKE_ACT_IDENTITY:
         return z;
+    default: /* not reached: the node table holds only the codes above */
     case SNAKE_ACT_RELU:
         return z > 0.0f ? z : 0.0f;
-    default:
-        return 0.0f;
     }
 }
 
@@ -265,10 +264,9 @@ static float snake_weighted_sum(const snake_node_t *node)
 static float snake_aggregate(const snake_node_t *node)
 {
     switch (node->agg) {
+    default: /* not reached: the node table holds only the codes above */
     case SNAKE_AGG_SUM:
         return snake_weighted_sum(node);
-    default:
-        return 0.0f;
     }
 }
 

@@ -6,8 +6,10 @@
  * tool snake-export 0.1.0
  * command snake-export ../models/nav/best.pkl --fold-when-affine -o generated/controller.c
  *
- * C99, freestanding: no heap, no stdio, no libm, no mutable globals. The caller owns all
- * state. snake_net_eval is the raw network (27 inputs, 2 outputs).
+ * C99, freestanding: no heap, no stdio, no libm. The caller owns the controller's state;
+ * the network keeps its node values in one static array (snake_v, whose addresses the
+ * connection table holds), so snake_net_eval and snake_ctrl_step are not reentrant:
+ * call them from one context at a time. snake_net_eval is the raw network (27 inputs, 2 outputs).
  * snake_ctrl_step is the whole controller of the deployment contract: the 120 used
  * LiDAR ranges in millimetres (every 3rd ray of 360, ray 0 forward, anticlockwise,
  * 0xFFFF = no return) and the body heading (int16, 1e-4 rad) in; 8 servo commands

@@ -324,7 +324,68 @@ static void test_failed_sends_are_counted(void)
     port_state.fail_sends = 2;
     port_state.count = 0u;
     (void)tick(0u, 1);
-    CHECK(app.faults.tx_failures == 2u);
+    CHECK(snake_app_faults(&app)->tx_failures == 2u);
+}
+
+/* ESTOP: a straight body at once and latched; ticks after it keep it straight. */
+static void test_estop_is_latched(void)
+{
+    uint16_t r[SNAKE_RANGES];
+    struct snake_bus_ctrl_status_t st;
+    int16_t got[SNAKE_JOINTS];
+    static const int16_t straight[SNAKE_JOINTS] = { 0 };
+    snake_frame_t f = { SNAKE_BUS_ESTOP_FRAME_ID, SNAKE_BUS_ESTOP_LENGTH, { 0 } };
+    reset();
+    scan_of(r, 4u);
+    full_scan(r, 0u);
+    CHECK(tick(0u, 1) == SNAKE_OK);
+    port_state.count = 0u;
+    CHECK(snake_app_on_frame(&app, &f) == SNAKE_ERR_ESTOP);
+    sent_commands(got, &st);
+    CHECK(same(got, straight) && st.state == SNAKE_STATE_ESTOP && snake_app_faults(&app)->estops == 1u);
+    full_scan(r, 1u);
+    CHECK(tick(1u, 0) == SNAKE_ERR_ESTOP);
+    sent_commands(got, &st);
+    CHECK(same(got, straight) && st.state == SNAKE_STATE_ESTOP);
+    CHECK(snake_app_faults(&app)->unknown_id == 0u);
+}
+
+/* What the port finds wrong before a frame reaches the core has counters of its own, which
+ * the core counts as frame faults; none of them is a bad length. */
+static void test_port_faults_have_their_own_counters(void)
+{
+    uint16_t r[SNAKE_RANGES];
+    struct snake_bus_ctrl_status_t st;
+    int16_t got[SNAKE_JOINTS];
+    const snake_faults_t *faults;
+    reset();
+    snake_app_count_port_fault(&app, SNAKE_PORT_NOT_CLASSIC, 2u);
+    snake_app_count_port_fault(&app, SNAKE_PORT_BAD_RECORD, 1u);
+    snake_app_count_port_fault(&app, SNAKE_PORT_BAD_LINE, 3u);
+    snake_app_count_port_fault(&app, SNAKE_PORT_TX_FAILURE, 4u);
+    faults = snake_app_faults(&app);
+    CHECK(faults->not_classic == 2u && faults->bad_record == 1u && faults->bad_line == 3u);
+    CHECK(faults->tx_failures == 4u && faults->bad_length == 0u);
+    scan_of(r, 5u);
+    full_scan(r, 0u);
+    CHECK(tick(0u, 1) == SNAKE_OK);
+    sent_commands(got, &st);
+    CHECK(st.frame_faults == 6u);
+    CHECK(snake_app_last_seq(&app) == 0u && snake_app_last_cost(&app) == 1u);
+}
+
+/* The inputs of the step just computed, for a port that measures the step's parts. */
+static void test_inputs_of_the_last_step(void)
+{
+    uint16_t r[SNAKE_RANGES];
+    float got[SNAKE_NET_INPUTS], want[SNAKE_NET_INPUTS];
+    reset();
+    scan_of(r, 6u);
+    full_scan(r, 0u);
+    CHECK(tick(0u, 1) == SNAKE_OK);
+    snake_app_inputs(&app, got);
+    snake_ctrl_inputs(r, &goal, want);
+    CHECK(memcmp(got, want, sizeof(got)) == 0);
 }
 
 int main(void)
@@ -335,6 +396,9 @@ int main(void)
     test_lost_frames();
     test_late_tick();
     test_failed_sends_are_counted();
+    test_estop_is_latched();
+    test_port_faults_have_their_own_counters();
+    test_inputs_of_the_last_step();
     printf("snake_app core: %s (%d failed checks)\n", failures ? "FAILED" : "all passed", failures);
     return failures ? 1 : 0;
 }

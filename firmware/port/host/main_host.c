@@ -151,12 +151,12 @@ int main(int argc, char **argv)
             return 1;
         }
         if ((size_t)n % sizeof(in[0]) != 0u) {
-            app.faults.bad_length++; /* not whole struct can_frame: the record is dropped */
+            snake_app_count_port_fault(&app, SNAKE_PORT_BAD_RECORD, 1u); /* not whole struct can_frame: dropped */
             continue;
         }
         for (k = 0u; k < (size_t)n / sizeof(in[0]); k++) {
             if ((in[k].can_id & (CAN_EFF_FLAG | CAN_RTR_FLAG | CAN_ERR_FLAG)) != 0u) {
-                app.faults.bad_length++; /* not a classic data frame of this bus */
+                snake_app_count_port_fault(&app, SNAKE_PORT_NOT_CLASSIC, 1u); /* not a classic data frame */
                 continue;
             }
             f.id = in[k].can_id & CAN_SFF_MASK;
@@ -164,6 +164,6 @@ int main(int argc, char **argv)
             memcpy(f.data, in[k].data, 8u);
             (void)snake_app_on_frame(&app, &f);
         }
-        app.faults.tx_failures += host_flush(); /* the record's replies that did not go out */
+        snake_app_count_port_fault(&app, SNAKE_PORT_TX_FAILURE, host_flush()); /* replies that did not go out */
     }
 }

@@ -129,7 +129,7 @@ int main(void)
         (void)snake_app_on_frame(&app, &frames[j]);
     }
     snake_mark(3u);
-    snake_semihost_write_uint(app.faults.computed);
+    snake_semihost_write_uint(snake_app_faults(&app)->computed);
     snake_semihost_write(" scan computed through the core\n");
     return (int)bad;
 }

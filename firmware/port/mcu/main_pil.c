@@ -99,11 +99,11 @@ static void snake_pil_on_frame(void *ctx, const snake_slcan_frame_t *frame)
 {
     snake_pil_t *pil = (snake_pil_t *)ctx;
     snake_frame_t f;
-    uint32_t computed = pil->app.faults.computed;
+    uint32_t computed = snake_app_faults(&pil->app)->computed;
     uint32_t begin;
     uint8_t k;
     if (frame->extended) {
-        pil->app.faults.bad_length++; /* not a frame of this bus, as on the host port */
+        snake_app_count_port_fault(&pil->app, SNAKE_PORT_NOT_CLASSIC, 1u); /* not a frame of this bus */
         return;
     }
     f.id = frame->id;
@@ -113,17 +113,17 @@ static void snake_pil_on_frame(void *ctx, const snake_slcan_frame_t *frame)
     }
     if (f.id == SNAKE_BUS_SIM_TICK_FRAME_ID) {
         (void)snake_app_on_frame(&pil->app, &f); /* sends the replies: not counted */
-        if (pil->app.faults.computed != computed) {
+        if (snake_app_faults(&pil->app)->computed != computed) {
             float in[SNAKE_NET_INPUTS];
             float out[SNAKE_NET_OUTPUTS];
             uint32_t inputs, network;
             begin = snake_pil_now(0); /* the step's pure parts again, on the scan it computed */
-            snake_ctrl_inputs(pil->app.ranges, &pil->app.goal, in);
+            snake_app_inputs(&pil->app, in);
             inputs = snake_pil_cost(0, begin);
             begin = snake_pil_now(0);
             snake_net_eval(in, out);
             network = snake_pil_cost(0, begin);
-            snake_pil_report(pil->app.last_seq, pil->assembly, pil->app.last_cost, inputs, network);
+            snake_pil_report(snake_app_last_seq(&pil->app), pil->assembly, snake_app_last_cost(&pil->app), inputs, network);
         }
         pil->assembly = 0u;
         return;
@@ -136,7 +136,7 @@ static void snake_pil_on_frame(void *ctx, const snake_slcan_frame_t *frame)
 static void snake_pil_on_malformed(void *ctx)
 {
     snake_pil_t *pil = (snake_pil_t *)ctx;
-    pil->app.faults.bad_length++; /* a malformed SLCAN line is a frame fault */
+    snake_app_count_port_fault(&pil->app, SNAKE_PORT_BAD_LINE, 1u); /* a malformed SLCAN line */
 }
 
 /* 1,000 instructions measured the way a control step is: the image's self-check of its unit. */
