@@ -41,7 +41,7 @@ def main(argv: list[str] | None = None) -> int:
     breed.add_argument("--generations", type=int, default=3, help="generations bred by each (default: 3)")
     breed.add_argument("--seed", type=int, default=1, help="seed of both populations (default: 1)")
     args = ap.parse_args(argv)
-    log = (lambda s: print(s, file=sys.stderr, flush=True))
+    log = (lambda s: print(s, file=sys.stderr, flush=True))  # noqa: E731
     if args.what == "sim":
         if args.steps < 1 or args.repeats < 1:
             return fail("snake-bench", "--steps and --repeats must be at least 1")

@@ -34,7 +34,8 @@ def qemu_args() -> list[str]:
 
 # what the controller's own flash and RAM are made of, by symbol name
 GROUPS = {
-    "network": re.compile(r"^snake_(net_eval|nodes|source|weight|output_index|activate|aggregate|weighted_sum|dot|copy_quads|v|zero|a|c|expf|tanhf|sinf|logf|pow2)$"),
+    "network": re.compile(r"^snake_(net_eval|nodes|source|weight|output_index|activate|aggregate|weighted_sum|dot"
+                          r"|copy_quads|v|zero|a|c|expf|tanhf|sinf|logf|pow2)$"),
     "gait": re.compile(r"^snake_(ctrl_\w+|joint_phase)$"),
     "core": re.compile(r"^snake_(app_\w+|on_\w+|send\w*|fault_tick|result_\w+|straight|sat8)$"),
     "codec": re.compile(r"^snake_bus_\w+$"),
@@ -114,8 +115,8 @@ def count_instructions(elf: Path, workdir: Path) -> dict:
 def measure(model: Path, fold: bool, log=print) -> dict:
     genome, cfg, *_ = genome_io.load_controller(model)
     plan = build_plan(genome, cfg)
-    with tempfile.TemporaryDirectory(prefix="snake-bench-mcu-") as tmp:
-        tmp = Path(tmp)
+    with tempfile.TemporaryDirectory(prefix="snake-bench-mcu-") as tmp_name:
+        tmp = Path(tmp_name)
         ctrl = tmp / "ctrl"
         from snakeneat.export.cli import main as export_main
         args = [str(model), "-o", str(ctrl / "controller.c")] + (["--fold-affine"] if fold else [])

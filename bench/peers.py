@@ -65,8 +65,8 @@ def _header_warnings(tmp: Path, include: str) -> int:
 
 def measure_emlearn(model: Path, log=print) -> dict:
     code, include, version = emlearn_source(model)
-    with tempfile.TemporaryDirectory(prefix="snake-bench-peer-") as tmp:
-        tmp = Path(tmp)
+    with tempfile.TemporaryDirectory(prefix="snake-bench-peer-") as tmp_name:
+        tmp = Path(tmp_name)
         from snakeneat.export.cli import main as export_main
         if export_main([str(model), "--fold-affine", "-o", str(tmp / "ctrl" / "controller.c")]) != 0:
             raise RuntimeError("snake-export failed")

@@ -83,5 +83,6 @@ def run(steps: int = 300, clock_mhz: float = 168.0, log=print) -> dict:
         f"{out['steps_per_s']['host_sil']:.0f} on the host (ratio {out['ratio_pil_over_host']:.3f}); "
         f"SLCAN {figures['slcan_bytes_per_step']['to_target']:.0f} B/step to the target, "
         f"{figures['slcan_bytes_per_step']['from_target']:.0f} back "
-        f"({100 * out['serial_share_of_period_at_baud']['115200']:.0f}% of the period on a 115200 baud line); same episode: {out['same_episode']}")
+        f"({100 * out['serial_share_of_period_at_baud']['115200']:.0f}% of the period on a 115200 baud line); "
+        f"same episode: {out['same_episode']}")
     return out

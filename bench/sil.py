@@ -22,7 +22,6 @@ from snakeneat.train.sim.env import SnakeEnv
 from snakeneat.train.sim.episode import run_episode
 
 
-
 def _twin_run(env, twin) -> tuple[dict, float]:
     t0 = time.perf_counter()
     m, _ = run_episode(env, twin)

@@ -130,13 +130,13 @@ def episode_split(model: str = SHIPPED_MODEL, repeats: int = 3) -> dict:
     _timed(env.world, "apply_servo_counts", totals, "physics")
     _timed(env, "scan_used_mm", totals, "lidar")
     _timed(controller, "step_counts", totals, "controller")
-    best = None
+    best: dict = {}
     for _ in range(repeats):
         totals.update(dict.fromkeys(totals, 0.0))
         t0 = time.perf_counter()
         m, _ = run_episode(env, controller, seed=0)
         wall = time.perf_counter() - t0
-        if best is None or wall < best["seconds"]:
+        if not best or wall < best["seconds"]:
             best = {"seconds": wall, "steps": m["steps"], **{f"{k}_share": v / wall for k, v in totals.items()}}
     env.close()
     best["environment_share"] = 1.0 - sum(best[f"{k}_share"] for k in totals)
@@ -188,10 +188,13 @@ def run(steps: int = 200, seed: int = 1, repeats: int = 3, log=print) -> dict:
     b = dict(min(runs_b, key=lambda r: r["seconds"]), repeats=repeats)
     out = {
         "benchmark": "sim",
-        "paper_style": dict(a, physics_hz=240, solver_iterations=50, lidar="pybullet rayTestBatch, 360 rays", network="neat-python activate (float64)",
+        "paper_style": dict(a, physics_hz=240, solver_iterations=50, lidar="pybullet rayTestBatch, 360 rays",
+                            network="neat-python activate (float64)",
                             walls="0.5 m cubes"),
-        "training": dict(b, physics_hz=training.physics.physics_hz, solver_iterations=training.physics.solver_iterations, lidar="analytic 2-D caster, 120 rays",
-                         network="the exported controller.c compiled for the host" if native.compiler() else "folded float32 + the export's controller layer",
+        "training": dict(b, physics_hz=training.physics.physics_hz, solver_iterations=training.physics.solver_iterations,
+                         lidar="analytic 2-D caster, 120 rays",
+                         network="the exported controller.c compiled for the host" if native.compiler()
+                         else "folded float32 + the export's controller layer",
                          walls="one box per side"),
         "ratio": b["steps_per_s"] / a["steps_per_s"],
         "gait": {},

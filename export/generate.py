@@ -101,7 +101,9 @@ def generate(plan: NetPlan, *, c_name: str, header_name: str, twin_name: str, pr
     math_needed = _math_needed(plan, net_only) if not folded else ({"exp", "tanh", "sin"} if not net_only else set())
     # the C's connection slots: each node's connections, padded to a multiple of four with
     # zero weights on a zero source (controller.c.j2, snake_dot)
-    nodes, sources, weights = [], [], []
+    nodes: list[dict] = []
+    sources: list[str] = []
+    weights: list[str] = []
     conn_first = 0
     for n in plan.nodes:
         quads = -(-len(n.sources) // 4)

@@ -20,6 +20,8 @@ def load_twin_module(path: str | Path):
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such twin (snake-export writes controller_twin.py beside controller.c)")
     spec = importlib.util.spec_from_file_location(f"snake_twin_{next(_counter)}", path)
+    if spec is None or spec.loader is None:
+        raise ValueError(f"{path}: not a Python file")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     if not hasattr(module, "Controller") or not hasattr(module, "net_eval"):

@@ -8,6 +8,7 @@
 # make -C firmware check    unit tests of the application core through a fake port, and of the SLCAN
 #                           codec with a seeded random driver (ASan, UBSan)
 # make -C firmware generate re-export generated/ from the shipped model and the DBC
+# make -C firmware lint     cppcheck over the core, the ports, the tests and the generated C
 CC ?= gcc
 PYTHON ?= ../.venv/bin/python
 MODEL ?= ../models/nav/best.pkl
@@ -45,7 +46,7 @@ ICOUNT_SHIFT := 7
 QEMU_PIL := $(QEMU_MACHINE) -icount shift=$(ICOUNT_SHIFT) -semihosting-config enable=on,target=native,chardev=sh0
 PIL_SRC := $(CORE) port/mcu/startup.c port/mcu/main_pil.c port/mcu/libc_min.c port/mcu/uart_cmsdk.c port/mcu/slcan.c
 
-.PHONY: all host asan check mcu mcu-test mcu-pil mcu-peer generate check-arm qemu-args qemu-pil-args mcu-cflags clean
+.PHONY: all host asan check lint mcu mcu-test mcu-pil mcu-peer generate check-arm qemu-args qemu-pil-args mcu-cflags clean
 
 all: host
 
@@ -61,6 +62,12 @@ $(BUILD)/asan/snake_ctrl: $(CORE) port/host/main_host.c core/snake_app.h
 	@mkdir -p $(@D)
 	$(CC) $(WARN) -O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer $(INC) \
 		-o $@ $(CORE) port/host/main_host.c
+
+CPPCHECK ?= cppcheck
+lint:
+	$(CPPCHECK) --quiet --std=c99 --enable=warning,style,performance,portability --error-exitcode=1 --inline-suppr \
+		--suppressions-list=cppcheck.suppress -Icore -I$(CTRL) -Igenerated -Iport/mcu -DSNAKE_PIL_ICOUNT_SHIFT=$(ICOUNT_SHIFT) \
+		core $(CTRL) port tests
 
 check: $(BUILD)/check/test_snake_app $(BUILD)/check/test_slcan
 	$(BUILD)/check/test_snake_app

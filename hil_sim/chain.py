@@ -130,7 +130,8 @@ def render(sil: dict, size: dict, target: dict | None, pil: dict | None = None, 
     lines = [
         "| method | routing time (s) | collisions | goal | size (KB) | parameters | M4F flash (KB) | M4F instructions / step |",
         "| --- | --- | --- | --- | --- | --- | --- | --- |",
-        f"| NEAT, this project: firmware over CAN, {sil['arena']}, {start} (measured) | {sil['routing_time_10ms_s']:.2f} | {sil['collisions']} | "
+        f"| NEAT, this project: firmware over CAN, {sil['arena']}, {start} (measured) | "
+        f"{sil['routing_time_10ms_s']:.2f} | {sil['collisions']} | "
         f"{'reached' if sil['reached_goal'] else 'not reached'} | {size['size_kb']:.2f} | {size['parameters']} | {flash} | {instr} |",
     ]
     for name, rt, col, kb, params in PAPER_ROWS:
@@ -145,8 +146,10 @@ def render(sil: dict, size: dict, target: dict | None, pil: dict | None = None, 
               "control step under QEMU, not cycles."]
     if pil:
         lines += ["", f"Processor-in-the-loop: the Cortex-M4F image itself under QEMU steered the first {pil['steps']} steps over "
-                  f"SLCAN on its UART {'exactly as the host build (the same pose, to the bit)' if pil['same_as_host'] else 'DIFFERENTLY from the host build'}; "
-                  f"it counted {pil['instructions_step']['median']:.0f} instructions a control step (median; at most "
+                  "SLCAN on its UART "
+                  + ("exactly as the host build (the same pose, to the bit); " if pil["same_as_host"]
+                     else "DIFFERENTLY from the host build; ")
+                  + f"it counted {pil['instructions_step']['median']:.0f} instructions a control step (median; at most "
                   f"{pil['instructions_step']['max']}) and {pil['instructions_total']['median']:.0f} a scan through the core."]
     return "\n".join(lines) + "\n"
 

@@ -17,8 +17,8 @@ import can
 from snakeneat import task as task_mod
 from snakeneat.cli_options import fail, parents
 from snakeneat.export.twin_loader import load_twin_module, twin_task
-from snakeneat.hil_sim.harness import Faults, FirmwareLost, Harness
 from snakeneat.hil_sim import pil
+from snakeneat.hil_sim.harness import Faults, FirmwareLost, Harness
 from snakeneat.hil_sim.transport import TransportError, open_link, pin_to_cpu
 from snakeneat.train.sim import arena as arena_mod
 from snakeneat.train.sim import plots
@@ -51,7 +51,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--image", type=Path, default=pil.DEFAULT_IMAGE,
                     help="with --target mcu: the PIL image (default: %(default)s)")
     ap.add_argument("--can", default="auto", help="auto (vcan0 if it exists, else socketpair), socketpair, or a SocketCAN interface")
-    ap.add_argument("--firmware", default=str(DEFAULT_FIRMWARE), help=f"host firmware binary (default: {DEFAULT_FIRMWARE}; make -C firmware)")
+    ap.add_argument("--firmware", default=str(DEFAULT_FIRMWARE),
+                    help=f"host firmware binary (default: {DEFAULT_FIRMWARE}; make -C firmware)")
     ap.add_argument("--controller", type=Path, default=DEFAULT_CONTROLLER,
                     help=f"the exported controller the firmware was built from (default: {DEFAULT_CONTROLLER}): "
                          "the simulator runs its task and sends GOAL_VECTOR if its input set needs it")

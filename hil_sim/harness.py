@@ -20,6 +20,7 @@ import dataclasses
 import math
 import random
 import time
+from collections.abc import Sequence
 
 import can
 import numpy as np
@@ -66,7 +67,7 @@ class Counters:
     out_of_limit_commands: int = 0
 
 
-def _percentile(values: list[float], q: float) -> float | None:
+def _percentile(values: Sequence[float], q: float) -> float | None:
     if not values:
         return None
     s = sorted(values)
@@ -290,8 +291,8 @@ class Harness:
                     "load_1mbit_worst_case": c.bits_worst_case / (1e6 * sim_s)},
             f"compute_cost_{self.cost_unit}": {"p50": _percentile(self.cost, 0.5), "p99": _percentile(self.cost, 0.99),
                                                "max": max(self.cost, default=None)},
-            "round_trip_ms": {"p50": None if not self.round_trip_s else 1e3 * _percentile(self.round_trip_s, 0.5),
-                              "p99": None if not self.round_trip_s else 1e3 * _percentile(self.round_trip_s, 0.99),
+            "round_trip_ms": {"p50": None if not self.round_trip_s else 1e3 * (_percentile(self.round_trip_s, 0.5) or 0.0),
+                              "p99": None if not self.round_trip_s else 1e3 * (_percentile(self.round_trip_s, 0.99) or 0.0),
                               "mean": None if not self.round_trip_s else 1e3 * sum(self.round_trip_s) / len(self.round_trip_s)},
             "faults_harness": dataclasses.asdict(c) | {"injected": dataclasses.asdict(self.faults)},
             "faults_firmware": firmware,

@@ -38,7 +38,8 @@ def main(argv: list[str]) -> int:
                     help=f"the exported controller the firmware was built from (default: {sil_cli.DEFAULT_CONTROLLER})")
     ap.add_argument("--firmware", default=str(sil_cli.DEFAULT_FIRMWARE))
     ap.add_argument("--can", default="auto")
-    ap.add_argument("--out", type=Path, default=Path("out/loss-sweep"), help="folder: every episode's log and trajectory, and loss-sweep.md")
+    ap.add_argument("--out", type=Path, default=Path("out/loss-sweep"),
+                    help="folder: every episode's log and trajectory, and loss-sweep.md")
     ap.add_argument("--json", action="store_true", help="one JSON object on stdout")
     args = ap.parse_args(argv)
     err = lambda s: print(s, file=sys.stderr, flush=True)  # noqa: E731

@@ -132,9 +132,9 @@ class PilTarget:
                 if time.monotonic() > end:
                     raise TransportError(f"QEMU did not open its serial socket on port {port}") from None
                 time.sleep(0.02)
-        self.port = CountingPort(bus.serialPortOrig)
-        bus.serialPortOrig = self.port
-        version = bus.get_version(max(0.5, end - time.monotonic()))
+        self.port = CountingPort(bus.serialPortOrig)  # type: ignore[attr-defined]  # python-can's slcan bus
+        bus.serialPortOrig = self.port  # type: ignore[attr-defined]
+        version = bus.get_version(max(0.5, end - time.monotonic()))  # type: ignore[attr-defined]
         if version != SLCAN_VERSION:
             bus.shutdown()
             raise TransportError(f"{self.image} does not answer on SLCAN (V gave {version}): is it the mcu-pil image?")
@@ -147,7 +147,8 @@ class PilTarget:
     def profile(self) -> tuple[int | None, list[tuple[int, ...]]]:
         """(the image's self-check: what 1,000 nops measure, [(scan_seq, assembly, step, inputs,
         network) per computed scan])."""
-        calib, rows = None, []
+        calib: int | None = None
+        rows: list[tuple[int, ...]] = []
         if not self.profile_path.exists():
             return calib, rows
         for line in self.profile_path.read_text().splitlines():
@@ -169,8 +170,8 @@ class PilTarget:
                 # the step's parts, measured apart on the same scans (the gait is the rest of the step)
                 "instructions_step_inputs": spread(inputs), "instructions_step_network": spread(network),
                 "instructions_step_gait": spread([s - i - n for s, i, n in zip(step, inputs, network)]),
-                "slcan_bytes_per_step": {"to_target": self.port.bytes_written / max(steps, 1),
-                                         "from_target": self.port.bytes_read / max(steps, 1)}}
+                "slcan_bytes_per_step": {"to_target": self.port.bytes_written / max(steps, 1) if self.port else None,
+                                         "from_target": self.port.bytes_read / max(steps, 1) if self.port else None}}
 
     def cleanup(self) -> None:
         self._dir.cleanup()

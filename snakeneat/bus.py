@@ -12,6 +12,7 @@ import dataclasses
 import struct
 from functools import cache
 from pathlib import Path
+from typing import Any
 
 import cantools
 import numpy as np
@@ -21,7 +22,9 @@ DBC_PATH = Path(__file__).with_name("snake_bus.dbc")
 
 @cache
 def database() -> cantools.database.can.Database:
-    return cantools.database.load_file(str(DBC_PATH))
+    db = cantools.database.load_file(str(DBC_PATH))
+    assert isinstance(db, cantools.database.can.Database)  # a DBC file is a CAN database
+    return db
 
 
 @dataclasses.dataclass(frozen=True)
@@ -81,7 +84,7 @@ def _id(name: str) -> int:
 
 
 def _choice(message: str, signal: str, label: str) -> int:
-    choices = database().get_message_by_name(message).get_signal_by_name(signal).choices
+    choices: dict[int, Any] = database().get_message_by_name(message).get_signal_by_name(signal).choices or {}
     return next(int(v) for v, name in choices.items() if str(name) == label)
 
 
@@ -95,7 +98,7 @@ CTRL_STATUS = _id("CTRL_STATUS")
 LIDAR_SEG = _id("LIDAR_SEG")
 
 _seg = database().get_message_by_name("LIDAR_SEG")
-SEGMENTS = int(_seg.get_signal_by_name("seg_idx").maximum) + 1  # LIDAR_SEG frames a scan
+SEGMENTS = int(_seg.get_signal_by_name("seg_idx").maximum or 0) + 1  # LIDAR_SEG frames a scan
 RANGES_PER_SEGMENT = sum(1 for s in _seg.signals if s.name.startswith("range"))
 
 TICK_FLAG_EPISODE_START = _choice("SIM_TICK", "flags", "episode_start")

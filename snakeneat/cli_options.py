@@ -23,7 +23,7 @@ def parents(*, json: bool = False, seed: int | None = None, workers: bool = Fals
     """Parent parsers for the options asked for (``task=None``: a --task without default)."""
     out = []
 
-    def parent():
+    def parent() -> argparse.ArgumentParser:
         p = argparse.ArgumentParser(add_help=False)
         out.append(p)
         return p

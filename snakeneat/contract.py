@@ -22,6 +22,7 @@ Actuators: ``NUM_JOINTS`` yaw servos, int16 counts of ``SERVO_LSB_RAD``, clipped
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 
 import numpy as np
 
@@ -72,7 +73,7 @@ def angle_to_counts(angle_rad: float, lsb_rad: float, limit_counts: int) -> int:
     return max(-limit_counts, min(limit_counts, counts))
 
 
-def servo_counts(angles_rad) -> list[int]:
+def servo_counts(angles_rad: Iterable[float]) -> list[int]:
     """Joint targets in radians to int16 servo counts, clipped to the joint limit."""
     return [angle_to_counts(a, SERVO_LSB_RAD, SERVO_LIMIT_COUNTS) for a in angles_rad]
 

@@ -19,6 +19,7 @@ import os
 import pickle
 import tempfile
 from pathlib import Path
+from typing import Any
 
 import neat
 
@@ -46,7 +47,7 @@ _NUMPY_DTYPE = {("numpy", "dtype")}
 NUMERIC_KINDS = "biuf"  # bool, int, unsigned, float: numpy scalars that are plain data
 
 
-def _numpy_dtype(*args):
+def _numpy_dtype(*args: Any) -> Any:
     import numpy as np
     dtype = np.dtype(*args)
     if dtype.kind not in NUMERIC_KINDS:
@@ -54,7 +55,7 @@ def _numpy_dtype(*args):
     return dtype
 
 
-def _numpy_scalar(dtype, data: bytes = b""):
+def _numpy_scalar(dtype: Any, data: bytes = b"") -> Any:
     """numpy's scalar constructor for a numeric dtype only, read as the Python number it is."""
     import numpy as np
     if not isinstance(dtype, np.dtype) or dtype.kind not in NUMERIC_KINDS or not isinstance(data, bytes):
@@ -63,7 +64,7 @@ def _numpy_scalar(dtype, data: bytes = b""):
 
 
 class _SafeUnpickler(pickle.Unpickler):
-    def find_class(self, module: str, name: str):
+    def find_class(self, module: str, name: str) -> Any:
         if (module, name) in _ALLOWED:
             return super().find_class(module, name)
         if (module, name) in _NUMPY_SCALAR:
@@ -74,7 +75,7 @@ class _SafeUnpickler(pickle.Unpickler):
                               "numeric numpy scalars are allowed")
 
 
-def safe_load_pickle(path: str | Path):
+def safe_load_pickle(path: str | Path) -> Any:
     path = Path(path)
     try:
         data = path.read_bytes()
@@ -103,7 +104,7 @@ def write_atomic(path: str | Path, data: bytes | str) -> None:
         raise
 
 
-def genome_to_dict(genome) -> dict:
+def genome_to_dict(genome: Any) -> dict[str, Any]:
     nodes = {str(k): {"bias": n.bias, "response": n.response, "activation": n.activation, "aggregation": n.aggregation,
                       "time_constant": getattr(n, "time_constant", 1.0)}
              for k, n in sorted(genome.nodes.items())}
@@ -112,7 +113,7 @@ def genome_to_dict(genome) -> dict:
     return {"key": genome.key, "fitness": genome.fitness, "nodes": nodes, "connections": conns}
 
 
-def genome_from_dict(d: dict, genome_config) -> neat.DefaultGenome:
+def genome_from_dict(d: dict[str, Any], genome_config: Any) -> neat.DefaultGenome:
     """Rebuild a genome; connection order is kept (neat-python evaluates links in it)."""
     g = neat.DefaultGenome(d["key"])
     g.fitness = d.get("fitness")
@@ -130,17 +131,18 @@ def genome_from_dict(d: dict, genome_config) -> neat.DefaultGenome:
     return g
 
 
-def controller_record(genome, neat_config_text: str, task: dict, arena: str) -> dict:
+def controller_record(genome: Any, neat_config_text: str, task: dict[str, Any] | None, arena: str) -> dict[str, Any]:
     return {"format": FORMAT, "genome": genome, "neat_config": neat_config_text, "task": task, "arena": arena}
 
 
-def save_controller(out_dir: Path, genome, neat_config_text: str, task: dict, arena: str) -> None:
+def save_controller(out_dir: Path, genome: Any, neat_config_text: str, task: dict[str, Any] | None, arena: str) -> None:
     rec = controller_record(genome, neat_config_text, task, arena)
     write_atomic(out_dir / "best.pkl", pickle.dumps(rec, protocol=4))
     save_controller_json(out_dir / "best.json", genome, neat_config_text, task, arena)
 
 
-def save_controller_json(path: Path, genome, neat_config_text: str, task: dict, arena: str) -> None:
+def save_controller_json(path: Path, genome: Any, neat_config_text: str, task: dict[str, Any] | None,
+                         arena: str) -> None:
     """The controller as best.json (loadable wherever best.pkl is)."""
     plain = dict(controller_record(genome, neat_config_text, task, arena), genome=genome_to_dict(genome))
     write_atomic(path, json.dumps(plain, indent=1) + "\n")
@@ -211,7 +213,7 @@ survival_threshold = 0.2
 """
 
 
-def network_json_genome(path: Path, doc: dict) -> dict:
+def network_json_genome(path: Path, doc: dict[str, Any]) -> dict[str, Any]:
     """A controller record from neat-python's network JSON: the genome of its nodes and
     connections (each node's links in the file's order, which is neat-python's evaluation
     order) and a NEAT config of its shape. GenomeFileError for anything but format 1.0 of a
@@ -255,7 +257,7 @@ def network_json_genome(path: Path, doc: dict) -> dict:
     return {"format": FORMAT, "genome": genome, "neat_config": text, "task": None, "arena": None}
 
 
-def load_controller(path: str | Path, neat_config_path: str | Path | None = None):
+def load_controller(path: str | Path, neat_config_path: str | Path | None = None) -> tuple[Any, neat.Config, str, Any, Any]:
     """Read best.pkl, best.json, or a bare pickled genome plus ``neat_config_path``.
 
     Returns (genome, neat.Config, neat config text, task dict or None, arena or None).
@@ -305,7 +307,7 @@ def load_controller(path: str | Path, neat_config_path: str | Path | None = None
     return genome, config, text, rec.get("task"), rec.get("arena")
 
 
-def controller_size(genome, config) -> dict:
+def controller_size(genome: Any, config: Any) -> dict[str, Any]:
     """Parameters as the paper counts them: enabled weights, biases and responses in use."""
     net = neat.nn.FeedForwardNetwork.create(genome, config)
     weights = sum(len(links) for *_, links in net.node_evals)
@@ -337,7 +339,7 @@ def main(argv: list[str] | None = None) -> int:
 
     from snakeneat.cli_options import fail
     prog = "python -m snakeneat.genome_io"
-    parser = argparse.ArgumentParser(prog=prog, description=main.__doc__.split("\n\n")[0].replace("``", ""))
+    parser = argparse.ArgumentParser(prog=prog, description=(main.__doc__ or "").split("\n\n")[0].replace("``", ""))
     parser.add_argument("controller", help="best.pkl, best.json or a run's generations/NNNN.json")
     parser.add_argument("out_dir", type=Path, help="folder to write best.pkl and best.json into")
     parser.add_argument("--task", help="task preset or TOML to store with the genome instead of its own")

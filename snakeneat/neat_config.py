@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import configparser
 import functools
+from collections.abc import Iterable
 from pathlib import Path
 
 import neat
@@ -58,7 +59,7 @@ def load_neat_config(path: str | Path, controller_shape: bool = True, num_inputs
 PROJECT_SECTION = "SnakeNEAT"
 
 
-def _hidden_activation(parser: configparser.ConfigParser, path: Path, options) -> str | None:
+def _hidden_activation(parser: configparser.ConfigParser, path: Path, options: Iterable[str]) -> str | None:
     if not parser.has_section(PROJECT_SECTION):
         return None
     section = parser[PROJECT_SECTION]

@@ -160,7 +160,7 @@ _CLASSES = {"physics": Physics, "lidar": Lidar, "gait": Gait, "mapping": Mapping
             "fitness": Fitness, "episode": Episode, "collision": Collision, "inputs": Inputs}
 
 
-def _build(base: dict, overrides: dict, source: str) -> TaskConfig:
+def _build(base: dict[str, Any], overrides: dict[str, Any], source: str) -> TaskConfig:
     merged = {name: dict(base.get(name, {})) for name in _CLASSES}
     for section, values in overrides.items():
         if section not in _CLASSES:
@@ -203,7 +203,8 @@ def _validate(cfg: TaskConfig, source: str) -> None:
         (0 < cfg.lidar.max_range_m <= 65.534, "lidar max_range_m must be in (0, 65.534]"),
         (0 < cfg.gait.alpha_rad <= contract.JOINT_LIMIT_RAD,
          f"gait alpha_rad must be in (0, {contract.JOINT_LIMIT_RAD:.4f}] (the joints' limit)"),
-        (cfg.gait.offset_joints in ("head", "all", "travel"), f"gait offset_joints must be 'head', 'all' or 'travel', not {cfg.gait.offset_joints!r}"),
+        (cfg.gait.offset_joints in ("head", "all", "travel"),
+         f"gait offset_joints must be 'head', 'all' or 'travel', not {cfg.gait.offset_joints!r}"),
         (cfg.mapping.tau > 0, "mapping tau must be positive"),
         (cfg.mapping.a >= 0 and cfg.mapping.b >= 0, "mapping a and b must be 0 or more (omega = a + b sigmoid runs the wave forward)"),
         ((cfg.mapping.a + cfg.mapping.b) * cfg.physics.control_period_s < 2 * math.pi,
@@ -269,12 +270,12 @@ def load_task(spec: str) -> TaskConfig:
     raise ConfigError(f"unknown task '{spec}' (presets: {', '.join(preset_names())}; or a .toml file)")
 
 
-def from_dict(data: dict, source: str) -> TaskConfig:
+def from_dict(data: dict[str, Any], source: str) -> TaskConfig:
     """A complete task config from its ``to_dict()`` form (as stored in best.pkl)."""
     return _build({}, data, source)
 
 
-def resolve_task(spec: str | None, stored: dict | None, source: str) -> TaskConfig:
+def resolve_task(spec: str | None, stored: dict[str, Any] | None, source: str) -> TaskConfig:
     """The task a controller runs with: ``spec`` if given, else the one stored with the
     genome (best.pkl / best.json), else the ``paper`` preset."""
     if spec:

@@ -5,9 +5,8 @@ from functools import cache
 
 import can
 
-from snakeneat import bus
-
 from conftest import ROOT
+from snakeneat import bus
 
 FIRMWARE = ROOT / "firmware"
 

@@ -3,10 +3,9 @@ Python side and the firmware comes from snakeneat/snake_bus.dbc, and nothing ret
 
 import re
 
+from conftest import ROOT
 from snakeneat import bus
 from snakeneat.export.bus_codec import generate_codec
-
-from conftest import ROOT
 
 GENERATED = ROOT / "firmware" / "generated"
 

@@ -9,12 +9,11 @@ import subprocess
 
 import pytest
 
+from conftest import ROOT, run_cli
+from exporting import CFLAGS, config_file, export, genomes, save
 from snakeneat import genome_io
 from snakeneat.neat_config import load_neat_config
 from snakeneat.task import load_preset
-
-from conftest import ROOT, run_cli
-from exporting import CFLAGS, config_file, export, genomes, save
 
 ROOT_MODELS = ROOT / "models"
 
@@ -167,7 +166,8 @@ def test_the_header_says_whether_the_controller_keeps_state(tmp_path, paper_geno
         code, c = export(tmp_path, f, *mode, out_dir="fold" if mode else "table")
         assert code == 0
         obj = c.with_suffix(".o")
-        subprocess.run(["gcc", "-std=c99", "-O2", "-fno-pic", "-c", "-o", str(obj), str(c)], check=True)  # no PIC: const pointer tables in .rodata
+        # no PIC: the const pointer table goes to .rodata, not .data.rel.ro
+        subprocess.run(["gcc", "-std=c99", "-O2", "-fno-pic", "-c", "-o", str(obj), str(c)], check=True)
         writable = [line.split()[-1] for line in subprocess.run(["nm", str(obj)], capture_output=True, text=True,
                                                                   check=True).stdout.splitlines()
                     if line.split()[-2] in "bBdD"]

@@ -15,10 +15,6 @@ import neat
 import numpy as np
 import pytest
 
-from snakeneat import contract
-from snakeneat.export.plan import build_plan, fold_affine
-from snakeneat.neat_config import load_neat_config
-
 from exporting import (
     CtrlState,
     bits,
@@ -30,6 +26,9 @@ from exporting import (
     load_twin,
     save,
 )
+from snakeneat import contract
+from snakeneat.export.plan import build_plan, fold_affine
+from snakeneat.neat_config import load_neat_config
 
 
 @pytest.fixture(scope="module")

@@ -13,9 +13,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from snakeneat.neat_config import load_neat_config
-
 from exporting import config_file, export, genomes, load_twin, save
+from snakeneat.neat_config import load_neat_config
 
 
 def f32(x):

@@ -12,10 +12,9 @@ import can
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from firmware_harness import build, scan_frames, tick
 from snakeneat import bus, contract
 from snakeneat.hil_sim.socketpair_bus import spawn_firmware
-
-from firmware_harness import build, scan_frames, tick
 
 IDS = [bus.ESTOP, bus.SIM_TICK, bus.BODY_HEADING, bus.LIDAR_SEG, bus.SERVO_CMD_A, bus.CTRL_STATUS, 0x7FF, 0x001]
 random_frame = st.builds(

@@ -5,11 +5,10 @@ import random
 import can
 import pytest
 
-from snakeneat import bus, contract
-from snakeneat.hil_sim.socketpair_bus import spawn_firmware
-
 from exporting import load_twin
 from firmware_harness import FIRMWARE, GOAL, build, frame, replies, scan_frames, tick
+from snakeneat import bus, contract
+from snakeneat.hil_sim.socketpair_bus import spawn_firmware
 
 
 @pytest.fixture()

@@ -10,9 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from snakeneat import SHIPPED_MODEL
-
 from conftest import ROOT, needs_arm
+from snakeneat import SHIPPED_MODEL
 
 FIRMWARE = ROOT / "firmware"
 

@@ -6,14 +6,13 @@ import json
 import numpy as np
 import pytest
 
+from conftest import ROOT, run_cli
+from firmware_harness import build
 from snakeneat import task as config
 from snakeneat.export.twin_loader import TwinController, twin_task
 from snakeneat.train.sim.env import SnakeEnv
 from snakeneat.train.sim.episode import run_episode
 from snakeneat.train.sim.frame_loss import FrameLoss, SegmentFill
-
-from conftest import ROOT, run_cli
-from firmware_harness import build
 
 TWIN = ROOT / "firmware" / "generated" / "controller_twin.py"
 

@@ -10,13 +10,12 @@ import time
 
 import pytest
 
+from conftest import BIN, ROOT, needs_arm, run_cli
+from firmware_harness import build
 from snakeneat import task as task_mod
 from snakeneat.export.twin_loader import TwinController, load_twin_module, twin_task
 from snakeneat.train.sim.env import SnakeEnv
 from snakeneat.train.sim.episode import run_episode
-
-from conftest import BIN, ROOT, needs_arm, run_cli
-from firmware_harness import build
 
 STEPS = 150  # a short episode: PIL runs at about 15 control steps a second here
 STARTS = ["0.05,-0.03,4", "-0.08,0.06,-7"]  # jittered starts (m, m, deg)

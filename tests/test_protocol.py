@@ -6,11 +6,10 @@ from pathlib import Path
 
 import pytest
 
+from conftest import run_cli
 from snakeneat.train import protocol, seeds
 from snakeneat.train.evaluate import start_offsets
 from snakeneat.train.sim.arena import load_layout
-
-from conftest import run_cli
 
 
 def test_seed_ranges_are_disjoint():
@@ -139,7 +138,8 @@ def test_main_job_runs_the_shipped_controllers_median_successful_start():
 
 def test_a_controller_spec_may_name_the_task_it_runs_with():
     """``best.pkl@TASK`` (pick and protocol): the genome with another task, without a copy."""
-    from snakeneat import genome_io, task as task_mod
+    from snakeneat import genome_io
+    from snakeneat import task as task_mod
     from snakeneat.train.controllers import load, split_spec
 
     nav = str(Path(__file__).resolve().parents[1] / "models" / "nav" / "best.pkl")

@@ -9,10 +9,9 @@ import time
 import can
 import pytest
 
-from snakeneat import SHIPPED_MODEL
-
 from conftest import ROOT, run_cli
 from firmware_harness import build
+from snakeneat import SHIPPED_MODEL
 
 TWIN = ROOT / "firmware" / "generated" / "controller_twin.py"
 GOAL_FRAMES = int("#define SNAKE_NEEDS_GOAL 1" in (ROOT / "firmware" / "generated" / "controller.h").read_text())

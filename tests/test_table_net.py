@@ -10,11 +10,10 @@ few nodes of saturating activations (exp, sigmoid) on inputs in [0, 1).
 import neat
 import numpy as np
 
+from exporting import config_file, export, genomes, load_twin, save
 from snakeneat.export.plan import build_plan
 from snakeneat.export.runtime import TableNet
 from snakeneat.neat_config import load_neat_config
-
-from exporting import config_file, export, genomes, load_twin, save
 
 
 def test_table_net_matches_activate_and_equals_the_exported_twin(tmp_path):

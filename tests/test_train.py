@@ -8,11 +8,10 @@ import time
 import neat
 import pytest
 
+from conftest import BIN, ROOT, run_cli
 from snakeneat.neat_config import load_neat_config
 from snakeneat.train import protocol
 from snakeneat.train.neat_setup import PAPER_CONFIG, fast_crossover
-
-from conftest import BIN, ROOT, run_cli
 
 SMALL_TASK = """
 [episode]
@@ -262,7 +261,8 @@ def test_nav_training_is_deterministic_and_keeps_each_generations_best(tmp_path)
 
 def test_cma_learner_resumes_exactly(tmp_path):
     args = ["--pop-size", "4", "--starts", "1", "--resample-starts", "all", "--every-start",
-            "--config", str(ROOT / "train" / "configs" / "nav.ini"), "--workers", "1", "--score", "clean", "--task", str(_nav_small(tmp_path))]
+            "--config", str(ROOT / "train" / "configs" / "nav.ini"), "--workers", "1", "--score", "clean",
+            "--task", str(_nav_small(tmp_path))]
     whole = run_cli("snake-train", "cma", "--out", str(tmp_path / "whole"), "--generations", "2", *args)
     assert whole.returncode == 0, whole.stderr
     part = run_cli("snake-train", "cma", "--out", str(tmp_path / "part"), "--generations", "1", *args)

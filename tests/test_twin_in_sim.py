@@ -6,15 +6,14 @@ import json
 
 import pytest
 
+from conftest import run_cli
+from exporting import config_file, export, genomes, save
 from snakeneat import task as task_mod
 from snakeneat.export.twin_loader import TwinController
 from snakeneat.neat_config import load_neat_config
 from snakeneat.train.neat_controller import NeatController
 from snakeneat.train.sim.env import SnakeEnv
 from snakeneat.train.sim.episode import run_episode
-
-from conftest import run_cli
-from exporting import config_file, export, genomes, save
 
 
 def _export(tmp_path, task):

@@ -23,7 +23,8 @@ def build_parser() -> argparse.ArgumentParser:
                                  parents=parents(workers=True, json=True),
                                  epilog="Conditions: " + "; ".join(f"{c.name}: {c.what}" for c in protocol.CONDITIONS))
     ap.add_argument("controllers", nargs="+",
-                    help="best.pkl / best.json, a baseline (straight, reactive, gap) or twin:PATH, each with @TASK to run it with another task (best.pkl@nav-brisk); each runs every episode")
+                    help="best.pkl / best.json, a baseline (straight, reactive, gap) or twin:PATH, each with @TASK "
+                         "to run it with another task (best.pkl@nav-brisk); each runs every episode")
     ap.add_argument("--seeds", choices=["report", "select"], default="report",
                     help="report: the held-out range every published figure uses (default); select: the range for "
                          "choosing and tuning controllers")

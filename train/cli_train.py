@@ -33,7 +33,8 @@ def add_run_flags(ap: argparse.ArgumentParser) -> None:
     """The flags of where and how a run executes, not what it trains (not recipe keys)."""
     ap.add_argument("--executor", choices=["local", "ray"], default="local", help="local processes or a Ray cluster")
     ap.add_argument("--address", default=None, help="Ray cluster address (with --executor ray; default: start a local Ray)")
-    ap.add_argument("--out", required=True, type=Path, help="output folder: best.pkl, best.json, statistics.csv, fitness.png, run.json, checkpoint")
+    ap.add_argument("--out", required=True, type=Path,
+                    help="output folder: best.pkl, best.json, statistics.csv, fitness.png, run.json, checkpoint")
     ap.add_argument("--resume", action="store_true", help="continue from the checkpoint in --out")
 
 

@@ -37,7 +37,12 @@ from snakeneat.neat_config import load_neat_config
 from snakeneat.train import neat_setup, options
 from snakeneat.train.executors import local_executor
 from snakeneat.train.sim import arena as arena_mod
-from snakeneat.train.trainer import GENERATIONS_DIR, Interrupted, SigtermAsInterrupt, provenance
+from snakeneat.train.trainer import (
+    GENERATIONS_DIR,
+    Interrupted,
+    SigtermAsInterrupt,
+    provenance,
+)
 
 CHECKPOINT = "cma-checkpoint.pkl"
 

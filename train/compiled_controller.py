@@ -10,10 +10,10 @@ faster here (snake-bench sim).
 
 from __future__ import annotations
 
+import _ctypes
 import ctypes
 import weakref
 
-import _ctypes
 import numpy as np
 
 from snakeneat import __version__, contract

@@ -35,7 +35,7 @@ def load(spec: str, task: str | None = None, neat_config: str | None = None):
     task = task or spec_task
     if spec in BASELINES:
         cls = BASELINES[spec]
-        return cls(), task_mod.load_task(task or getattr(cls, "TASK", "paper"))
+        return cls(), task_mod.load_task(task or str(getattr(cls, "TASK", "paper")))
     if spec.startswith("twin:"):
         from snakeneat.export.twin_loader import TwinController, twin_task
         c = TwinController(spec[5:])

@@ -19,7 +19,8 @@ it was scored on and 1 of 10 held-out ones, but always from the layout's own.
 The jittered starts are run only for a genome that reaches the goal from the layout's own
 start (the gate; ``gate=False``, ``--every-start``: always); a genome that does not is
 scored on that one episode. Most of a population never reaches the goal, so this costs
-little more than one start. The ranking stays the one that matters: a genome that reaches the goal from the nominal start carries at least the goal
+little more than one start. The ranking stays the one that matters: a genome that reaches
+the goal from the nominal start carries at least the goal
 bonus over ``starts`` (667 of the paper's 2000 at three starts) on top of its progress,
 more than the path's whole progress credit (about 370), and among those genomes the mean
 over all starts ranks how robust they are.

@@ -67,7 +67,7 @@ class RayExecutor:
             def evaluate(self, genome, generation):
                 return ev.evaluate(genome, generation)
 
-        self.actors = [Worker.remote() for _ in range(workers)]
+        self.actors = [Worker.remote() for _ in range(workers)]  # type: ignore[attr-defined]  # ray.remote's class
 
     def map(self, genomes, generation: int = 0):
         refs = [self.actors[i % len(self.actors)].evaluate.remote(g, generation) for i, g in enumerate(genomes)]

@@ -31,7 +31,7 @@ class Option:
     default: Any
     help: str
     learners: frozenset = BOTH
-    kind: type = str  # int, float, str, bool (a switch), "jitter", "path"
+    kind: type | str = str  # int, float, str, bool (a switch), "jitter", "path"
     choices: tuple | None = None
     minimum: float | None = None
     shown: str | None = None  # the default as --help and the docs show it, where its value is not that

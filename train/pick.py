@@ -28,7 +28,6 @@ from snakeneat.cli_options import fail, parents
 from snakeneat.train import protocol, seeds
 from snakeneat.train.sim.results import wilson
 
-
 RANK_KEYS = {"reached": "episodes that reached the goal, most first", "clean": "collision-free successes, most first",
              "collisions": "mean collisions an episode, fewest first", "steps": "mean steps an episode, fewest first"}
 DEFAULT_RANK = ("reached", "collisions", "steps")
@@ -57,7 +56,9 @@ def rank(candidates: list[str], starts: int, layouts: int, workers: int, skip: i
 def main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(prog="snake-train pick", description=__doc__.splitlines()[0],
                                  parents=parents(workers=True, json=True))
-    ap.add_argument("candidates", nargs="+", help="best.pkl / best.json files (or baselines, twin:PATH), each with @TASK to run it with another task (a preset or a TOML file: best.pkl@nav-brisk)")
+    ap.add_argument("candidates", nargs="+",
+                    help="best.pkl / best.json files (or baselines, twin:PATH), each with @TASK to run it with another "
+                         "task (a preset or a TOML file: best.pkl@nav-brisk)")
     ap.add_argument("--starts", type=int, default=30, help="episodes per paper condition and candidate (default: 30)")
     ap.add_argument("--layouts", type=int, default=20, help="selection layouts, one episode each (default: 20)")
     ap.add_argument("--skip", type=int, default=0, metavar="N",

@@ -32,6 +32,7 @@ import dataclasses
 import multiprocessing as mp
 import statistics
 from collections import Counter
+from collections.abc import Iterable
 
 from snakeneat import contract
 from snakeneat.task import START_JITTER
@@ -125,7 +126,8 @@ def _run(ep: Episode) -> dict:
         ctrl = controller
     m, _ = run_episode(env, ctrl, seed=ep.seed, start_offset=jittered_start(ep.seed, cond.jitter))
     return {"controller": ep.controller, "condition": ep.condition, "index": ep.index, "seed": ep.seed, "arena": ep.arena,
-            "reached_goal": m["reached_goal"], "failure": episode_mod.failure(m, task.episode.max_collisions), "steps": m["steps"], "collisions": m["collisions"],
+            "reached_goal": m["reached_goal"], "failure": episode_mod.failure(m, task.episode.max_collisions),
+            "steps": m["steps"], "collisions": m["collisions"],
             "collision_segments": m["collision_segments"], "collision_obstacles": m["collision_obstacles"],
             "final_distance_m": m["final_distance_m"]}
 
@@ -140,7 +142,7 @@ def run(specs: list[str], starts: int, layouts: int, which: str = "report", work
     out = []
     if workers <= 1:
         _init(specs)
-        results = map(_run, episodes)
+        results: Iterable[dict] = map(_run, episodes)
     else:
         pool = mp.get_context("spawn").Pool(workers, initializer=_init, initargs=(specs,))
         results = pool.imap(_run, episodes, chunksize=4)

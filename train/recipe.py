@@ -49,7 +49,12 @@ from snakeneat import task as task_mod
 from snakeneat.cli_options import fail, parents
 from snakeneat.train import options, pick
 from snakeneat.train.neat_setup import CONFIGS_DIR
-from snakeneat.train.trainer import GENERATIONS_DIR, Interrupted, SigtermAsInterrupt, provenance
+from snakeneat.train.trainer import (
+    GENERATIONS_DIR,
+    Interrupted,
+    SigtermAsInterrupt,
+    provenance,
+)
 
 TOP_KEYS = {"description", "defaults", "stage", "selection", "store"}
 STAGE_KEYS = {"name", "learner"}
@@ -127,7 +132,8 @@ def load(path: str | Path) -> Recipe:
     defaults = doc.get("defaults", {})
     if not isinstance(defaults, dict):
         raise ValueError(f"{path}: defaults must be a table")
-    stages, names = [], set()
+    stages: list[Stage] = []
+    names: set[str] = set()
     for k, raw in enumerate(_tables(doc, "stage", path)):
         where = f"{path}: stage {raw.get('name', k + 1)!r}"
         name = _name(raw, where, names)

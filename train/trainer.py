@@ -29,12 +29,17 @@ import signal
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import neat
 
 from snakeneat import __version__, genome_io
 from snakeneat.train.evaluate import GenomeResult
-from snakeneat.train.neat_setup import fast_crossover, hidden_activation, seed_population
+from snakeneat.train.neat_setup import (
+    fast_crossover,
+    hidden_activation,
+    seed_population,
+)
 from snakeneat.train.sim import native
 from snakeneat.train.sim.env import ENV_ID
 
@@ -54,7 +59,7 @@ class RunState:
     """What a checkpoint holds besides the population."""
 
     population: neat.Population
-    random_state: object
+    random_state: Any
     stats: list[dict]
     first_goal_generation: int | None
     wall_s: float

@@ -14,6 +14,7 @@ import random
 import tomllib
 from collections import deque
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -91,7 +92,7 @@ def layout_from_dict(data: dict, source: str) -> Layout:
     missing = sorted(_FIELDS - set(data) - {"name"})
     if missing:
         raise LayoutError(f"{source}: missing key '{missing[0]}'")
-    values = {"name": str(data.get("name", Path(source).stem))}
+    values: dict[str, Any] = {"name": str(data.get("name", Path(source).stem))}
     try:
         for key in _PAIRS:
             pair = data[key]
@@ -242,7 +243,7 @@ def load_layout(spec: str) -> Layout:
 
 def parse_arena_list(spec: str) -> list[Layout]:
     """``paper,random:101-104`` to a list of layouts (ranges expand over seeds)."""
-    layouts = []
+    layouts: list[Layout] = []
     for part in spec.split(","):
         part = part.strip()
         if part.startswith("random:") and "-" in part[7:]:

@@ -110,9 +110,11 @@ class SnakeEnv(gym.Env):
         self.layout = arena if isinstance(arena, arena_mod.Layout) else arena_mod.load_layout(arena)
         self.task = task if isinstance(task, config_mod.TaskConfig) else config_mod.load_preset(task)
         ep = self.task.episode
-        self.goal_radius_m = {"train": ep.goal_radius_train_m, "eval": ep.goal_radius_eval_m}.get(goal_radius, goal_radius)
-        if not isinstance(self.goal_radius_m, (int, float)):
+        radii = {"train": ep.goal_radius_train_m, "eval": ep.goal_radius_eval_m}
+        radius = radii.get(goal_radius) if isinstance(goal_radius, str) else goal_radius
+        if not isinstance(radius, (int, float)):
             raise ValueError(f"goal_radius must be 'train', 'eval' or metres, not {goal_radius!r}")
+        self.goal_radius_m = float(radius)
         self.max_collisions = ep.max_collisions if max_collisions is None else max_collisions
         self.start_jitter = start_jitter
         if range_noise_mm < 0:
@@ -135,7 +137,7 @@ class SnakeEnv(gym.Env):
         })
         m = self.task.mapping
         self.action_space = gym.spaces.Box(np.array([m.a, -1.0]), np.array([m.a + m.b, 1.0]), dtype=np.float64)
-        self.state: BodyState | None = None
+        self.state: BodyState = None  # type: ignore[assignment]  # set by reset(), before any step
 
     # -- gymnasium API ---------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):

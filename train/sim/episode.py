@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import statistics
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -39,7 +39,7 @@ class Trace:
     frames: list[tuple[float, np.ndarray]] = dataclasses.field(default_factory=list)
 
 
-def run_episode(env: SnakeEnv, controller: Controller, seed: int | None = None, record: bool = False,
+def run_episode(env: SnakeEnv, controller: Any, seed: int | None = None, record: bool = False,
                 start_offset: tuple[float, float, float] | None = None, render_every: int = 0):
     """Returns (metrics dict, Trace or None). ``start_offset``: (dx m, dy m, dyaw deg);
     ``render_every``: with ``record``, an off-screen frame every that many steps."""
@@ -59,7 +59,7 @@ def run_episode(env: SnakeEnv, controller: Controller, seed: int | None = None, 
         c = env.state.centroid_xy
         path_m += math.hypot(c[0] - prev[0], c[1] - prev[1])
         prev = c
-        if record:
+        if trace is not None:
             _record(trace, env, info)
             if render_every and env.steps % render_every == 0:
                 trace.frames.append((env.world.t_s, env.world.render()))

@@ -118,7 +118,9 @@ class World:
         self.segment_of = {-1: 0}
         for j in range(p.getNumJoints(self.snake, physicsClientId=c)):
             link_name = p.getJointInfo(self.snake, j, physicsClientId=c)[12].decode()
-            self.segment_of[j] = int(re.match(r"(?:link|wheel)(\d+)", link_name).group(1))
+            found = re.match(r"(?:link|wheel)(\d+)", link_name)
+            assert found, f"the URDF template names its links link<k> or wheel<k>, not {link_name}"
+            self.segment_of[j] = int(found.group(1))
         if self.robot.wheel_model == "friction":
             r = self.robot.rolling_friction_ratio
             for link in [-1] + self.joints:

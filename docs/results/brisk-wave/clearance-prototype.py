@@ -11,7 +11,11 @@ the 110 of `snake-train pick`) in one process and prints one JSON line. Measured
 `none 1 0.5 20 10` 110/110, 1.03 collisions an episode, 41 clean, 715 steps; `omega 0.5 0.5
 20 10` 110/110, 1.04, 45, 830; `alpha 0.6 0.5 20 10` 9/110; `alpha 0.5 0.8 20 10` 3/110.
 """
-import sys, json, time, statistics
+import json
+import statistics
+import sys
+import time
+
 from snakeneat.train import protocol
 from snakeneat.train.neat_controller import NeatController
 

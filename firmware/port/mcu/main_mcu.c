@@ -82,9 +82,10 @@ int main(void)
     float in[SNAKE_NET_INPUTS];
     float out[SNAKE_NET_OUTPUTS];
     int16_t servo[SNAKE_JOINTS];
-    uint32_t step, j, bad = 0u;
+    uint32_t j, bad = 0u;
     snake_ctrl_init(&ctrl);
 #ifndef SNAKE_MEASURE_ONLY
+    uint32_t step;
     for (step = 0u; step < SNAKE_VECTOR_STEPS; step++) {
         const snake_vector_in_t *vi = &snake_vector_in[step];
         const snake_vector_out_t *vo = &snake_vector_out[step];
@@ -105,9 +106,6 @@ int main(void)
     snake_semihost_write(" of ");
     snake_semihost_write_uint(SNAKE_VECTOR_STEPS);
     snake_semihost_write(" steps bit-exact\n");
-#else
-    (void)step;
-    (void)j;
 #endif
 
     /* Marked regions for instruction counting: 0 empty, 1 the network, 2 one controller step,
