@@ -69,7 +69,7 @@ INPUT_SETS = ("paper", "nav")
 
 @dataclasses.dataclass(frozen=True)
 class Inputs:
-    """What the network reads (DESIGN.md, "Controller input sets").
+    """What the network reads (docs/ARCHITECTURE.md, "Controller input sets").
 
     ``paper``: the 120 used rays as proximities. ``nav``: ``sectors`` sectors of the used
     rays turned into the body frame (the minimum range of each, as a proximity), the sine and

@@ -161,3 +161,13 @@ def test_main_job_quotes_the_condition_table_of_the_committed_protocol():
     rows = _protocol_rows(md).splitlines()
     assert rows[0].startswith("| controller | condition") and len(rows) == 2 + len(protocol.CONDITIONS)
     assert "Where the collisions" in md and not any("obstacles hit most" in r for r in rows)
+
+
+def test_a_subset_of_conditions_keeps_each_episodes_seed():
+    from snakeneat.train import protocol
+    whole = protocol.plan(1, 4, 3, "report")
+    part = protocol.plan(1, 4, 3, "report", conditions=("nominal", "layouts"))
+    assert {protocol.CONDITIONS[e.condition].name for e in part} == {"nominal", "layouts"}
+    assert set(part) <= set(whole) and len(part) == 4 + 3
+    with pytest.raises(ValueError, match="no condition 'windy'"):
+        protocol.plan(1, 4, 3, "report", conditions=("windy",))

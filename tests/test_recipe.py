@@ -5,6 +5,7 @@ import json
 import signal
 import subprocess
 import time
+from pathlib import Path
 
 import pytest
 
@@ -102,6 +103,8 @@ def test_a_recipe_runs_end_to_end_and_records_itself(uninterrupted):
     # the candidates: the distinct bests of generations 0-1, latest first, and the champion unless it is one of them
     cands = steps["pick"]["candidates"]
     assert cands[0].endswith("generations/0001.json") and len(set(cands)) == len(cands)
+    genes = [recipe._genome_text(Path(c)) for c in cands]
+    assert len(set(genes)) == len(genes)  # the same genes count once, whatever fitness a file records
     stored = json.loads((out / "model" / "best.json").read_text())
     assert stored["task"]["gait"]["alpha_rad"] == 0.45  # nav-brisk, the store's task
     assert "snake-train run: done" in r.stderr

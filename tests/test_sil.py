@@ -184,12 +184,12 @@ def test_main_job_builds_and_runs_the_model_it_is_given(tmp_path):
     """The main job's export and build use the one --model (they once exported the Makefile's
     default and measured the model given), in its own folder, leaving firmware/generated alone."""
     from snakeneat.hil_sim.chain import export_and_build
-    other = ROOT / "models" / "paper-trial1" / "best.pkl"
+    other = ROOT / "models" / "paper" / "best.pkl"
     before = {p.name: p.read_bytes() for p in (ROOT / "firmware" / "generated").iterdir()}
     ctrl, binary = export_and_build(other, tmp_path, log=lambda s: None)
     assert binary.is_file()
     header = (ctrl / "controller.c").read_text()
-    assert "(key 826," in header  # models/paper-trial1's genome, not the shipped one
+    assert "(key 1703," in header  # models/paper's genome, not the shipped one
     assert str(other) in header  # the command line in the provenance names the model given
     assert {p.name: p.read_bytes() for p in (ROOT / "firmware" / "generated").iterdir()} == before
 

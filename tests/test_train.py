@@ -293,8 +293,13 @@ def test_cma_starts_from_the_folded_weights_of_a_neat_genome(tmp_path):
     from snakeneat.neat_config import load_neat_config
     from snakeneat.train.cma_learner import initial_mean, linear_genome
 
+    from exporting import genomes, save
+    from snakeneat.task import load_preset
     cfg = load_neat_config(ROOT / "train" / "configs" / "nav.ini", num_inputs=27)
-    model = ROOT / "models" / "nav-v6" / "best.pkl"  # a nav genome with hidden (identity) nodes
+    g = genomes(cfg, seed=3, count=1)[0]
+    for _ in range(2):
+        g.mutate_add_node(cfg.genome_config)  # nav.ini's added nodes are identity/sum: still affine
+    model = save(tmp_path, g, ROOT / "train" / "configs" / "nav.ini", task=load_preset("nav").to_dict())
     x0, info = initial_mean(model, cfg)
     assert x0.shape == (56,) and info["init_from"]["sha256"]
     neat_genome = load_controller(model)[0]

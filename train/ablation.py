@@ -39,7 +39,7 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--init-from", type=Path, default=None,
                     help="fine-tune this controller for each angle instead of evolving from random genomes "
                          "(as snake-train --init-from; use --config train/configs/finetune.ini)")
-    ap.add_argument("--out", type=Path, default=Path("docs/results"), help="folder of ablation.md (default: docs/results)")
+    ap.add_argument("--out", type=Path, default=Path("out/ablation"), help="folder of ablation.md (default: out/ablation)")
     ap.add_argument("--runs-dir", type=Path, default=Path("runs/ablation"), help="folder of the runs (default: runs/ablation)")
     args = ap.parse_args(argv)
     try:

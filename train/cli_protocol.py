@@ -30,6 +30,8 @@ def build_parser() -> argparse.ArgumentParser:
                          "choosing and tuning controllers")
     ap.add_argument("--starts", type=int, default=200, help="episodes per paper condition (default: 200)")
     ap.add_argument("--layouts", type=int, default=50, help="random layouts, one episode each (default: 50)")
+    ap.add_argument("--conditions", default=None, metavar="NAME,...",
+                    help="only these conditions (default: all six; each episode's seed is the same either way)")
     ap.add_argument("--out", type=Path, default=Path("out/protocol"),
                     help="folder: protocol.md, protocol.json, protocol.png, collisions.png, representative runs "
                          "(default: out/protocol)")
@@ -50,7 +52,9 @@ def main(argv: list[str] | None = None) -> int:
 
     err(f"snake-eval protocol: {len(args.controllers)} controller(s) on {args.workers} worker(s), {args.seeds} seeds")
     try:
-        results = protocol.run(args.controllers, args.starts, args.layouts, args.seeds, args.workers, progress)
+        conditions = tuple(c.strip() for c in args.conditions.split(",")) if args.conditions else None
+        results = protocol.run(args.controllers, args.starts, args.layouts, args.seeds, args.workers, progress,
+                               conditions=conditions)
     except (ValueError, OSError) as e:  # a bad controller or layout count, before any episode runs
         return fail("snake-eval protocol", str(e))
     rows = protocol.summarise(results, args.controllers)

@@ -91,7 +91,7 @@ def episode_score(env: SnakeEnv, m: dict, collision_penalty: float = 0.1, score:
     ``--score clean``: the goal is worth 1 + 1 / (1 + collisions) (2 without a collision, 1.5
     with one, 1.25 with three) instead of 2 minus a penalty, so a clean run is what pays and
     no run scores below standing still: a collision penalty large enough to matter in
-    ``goal`` makes a snake that never moves the safest genome (docs/results/navigation.md).
+    ``goal`` makes a snake that never moves the safest genome (docs/experiments.md).
 
     Bounded per episode (unlike the paper's fitness, where one goal bonus outweighs every
     other episode), so a genome's mean over many episodes ranks how often it succeeds.

@@ -76,9 +76,15 @@ class Episode:
     arena: str
 
 
-def plan(n_controllers: int, starts: int, layouts: int, which: str, skip: int = 0) -> list[Episode]:
+def plan(n_controllers: int, starts: int, layouts: int, which: str, skip: int = 0,
+         conditions: tuple[str, ...] | None = None) -> list[Episode]:
     """Every episode of the protocol, in a fixed order. ``skip``: leave out the first ``skip``
-    episodes of each condition (layouts included), so a second look meets only new ones."""
+    episodes of each condition (layouts included), so a second look meets only new ones.
+    ``conditions``: only these (by name); an episode's seed is the same either way."""
+    names = [c.name for c in CONDITIONS]
+    unknown = [c for c in conditions or () if c not in names]
+    if unknown:
+        raise ValueError(f"no condition {unknown[0]!r}: the protocol's are {', '.join(names)}")
     base = {"report": seeds.REPORT_EPISODES, "select": seeds.SELECT_EPISODES}[which].start
     layout_seeds = {"report": seeds.REPORT_LAYOUTS, "select": seeds.SELECT_LAYOUTS}[which]
     if skip < 0:
@@ -88,6 +94,8 @@ def plan(n_controllers: int, starts: int, layouts: int, which: str, skip: int = 
     out = []
     for ci in range(n_controllers):
         for k, cond in enumerate(CONDITIONS):
+            if conditions and cond.name not in conditions:
+                continue
             count = layouts if cond.layouts else starts
             for i in range(skip, skip + count):
                 arena = f"random:{layout_seeds[i]}" if cond.layouts else "paper"
@@ -133,10 +141,10 @@ def _run(ep: Episode) -> dict:
 
 
 def run(specs: list[str], starts: int, layouts: int, which: str = "report", workers: int = 1, progress=None,
-        skip: int = 0) -> list[dict]:
+        skip: int = 0, conditions: tuple[str, ...] | None = None) -> list[dict]:
     """Every episode's outcome, in plan order (the same for any number of workers). A bad
     spec or layout count raises ValueError or OSError here, before any episode runs."""
-    episodes = plan(len(specs), starts, layouts, which, skip)
+    episodes = plan(len(specs), starts, layouts, which, skip, conditions)
     for spec in specs:
         load(spec)
     out = []

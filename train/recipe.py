@@ -255,7 +255,10 @@ def candidates(sel: Selection, stage_out: Path, generations_run: int) -> list[st
 
 
 def _genome_text(path: Path) -> str:
-    return json.dumps(json.loads(path.read_text())["genome"], sort_keys=True)
+    """A genome's genes, without its fitness (a surviving genome's accumulated fitness changes
+    from generation to generation; the controller does not)."""
+    genome = json.loads(path.read_text())["genome"]
+    return json.dumps({k: v for k, v in genome.items() if k != "fitness"}, sort_keys=True)
 
 
 class Runner:

@@ -163,27 +163,33 @@ def collision_map(layout: Layout, hits: dict[str, dict[str, int]], path: Path, t
 
 
 def protocol_rates(rows: list[dict], path: Path) -> None:
-    """Success rate per protocol condition, one bar per controller, with the Wilson 95% interval."""
+    """Per protocol condition, one bar per controller: the goal reached (left) and the runs
+    that reached it without a collision (right), each with its Wilson 95% interval."""
     import numpy as np
+
+    from snakeneat.train.sim.results import wilson
     conditions = list(dict.fromkeys(r["condition"] for r in rows))
     controllers = list(dict.fromkeys(r["controller"] for r in rows))
-    fig, ax = plt.subplots(figsize=(max(6.0, 1.3 * len(conditions) * max(1, len(controllers)) / 2 + 3), 3.8))
+    fig, axes = plt.subplots(1, 2, figsize=(max(9.0, 1.6 * len(conditions) * max(1, len(controllers)) / 2 + 4), 3.8),
+                             sharey=True)
     width = 0.8 / len(controllers)
-    for k, c in enumerate(controllers):
-        xs, ys, lo, hi = [], [], [], []
-        for i, cond in enumerate(conditions):
-            r = next((r for r in rows if r["controller"] == c and r["condition"] == cond), None)
-            if r is None:
-                continue
-            xs.append(i - 0.4 + width * (k + 0.5))
-            ys.append(100 * r["success_rate"])
-            lo.append(max(0.0, 100 * (r["success_rate"] - r["wilson95"][0])))
-            hi.append(max(0.0, 100 * (r["wilson95"][1] - r["success_rate"])))
-        ax.bar(xs, ys, width * 0.9, yerr=[lo, hi], capsize=3, label=c)
-    ax.set_xticks(np.arange(len(conditions)), conditions, fontsize=8)
-    ax.set_ylabel("success, % (95% interval)")
-    ax.set_ylim(0, 105)
-    ax.grid(axis="y", alpha=0.3)
-    ax.legend(fontsize=7, loc="lower left")
-    ax.set_title("evaluation protocol", fontsize=9)
+    for ax, key, label in ((axes[0], "success", "goal reached"), (axes[1], "collision_free", "reached without a collision")):
+        for k, c in enumerate(controllers):
+            xs, ys, lo, hi = [], [], [], []
+            for i, cond in enumerate(conditions):
+                r = next((r for r in rows if r["controller"] == c and r["condition"] == cond), None)
+                if r is None:
+                    continue
+                rate = r[key] / r["episodes"]
+                w_lo, w_hi = wilson(r[key], r["episodes"])
+                xs.append(i - 0.4 + width * (k + 0.5))
+                ys.append(100 * rate)
+                lo.append(max(0.0, 100 * (rate - w_lo)))
+                hi.append(max(0.0, 100 * (w_hi - rate)))
+            ax.bar(xs, ys, width * 0.9, yerr=[lo, hi], capsize=2, label=c)
+        ax.set_xticks(np.arange(len(conditions)), conditions, fontsize=7, rotation=20)
+        ax.set_ylim(0, 105)
+        ax.grid(axis="y", alpha=0.3)
+        ax.set_title(f"{label}, % of episodes (95% interval)", fontsize=9)
+    axes[0].legend(fontsize=7, loc="lower left")
     _save(fig, path)
