@@ -288,13 +288,12 @@ def test_cma_starts_from_the_folded_weights_of_a_neat_genome(tmp_path):
     genome computes exactly what the NEAT genome does (hidden nodes folded away)."""
     import numpy as np
 
+    from exporting import genomes, save
     from snakeneat.export.plan import build_plan, fold_affine
     from snakeneat.genome_io import load_controller
     from snakeneat.neat_config import load_neat_config
-    from snakeneat.train.cma_learner import initial_mean, linear_genome
-
-    from exporting import genomes, save
     from snakeneat.task import load_preset
+    from snakeneat.train.cma_learner import initial_mean, linear_genome
     cfg = load_neat_config(ROOT / "train" / "configs" / "nav.ini", num_inputs=27)
     g = genomes(cfg, seed=3, count=1)[0]
     for _ in range(2):
