@@ -144,10 +144,10 @@ def measure(model: Path, fold: bool, log=print) -> dict:
 TABLE_REFERENCE = ROOT / "models" / "paper" / "best.pkl"
 
 
-# An affine nav genome (models/nav v7): the folded form is the same 2 x 27 + 2 for every
+# An affine nav genome (models/nav v7, where models/nav's stage 3 started): the folded form is the same 2 x 27 + 2 for every
 # one, so where the shipped genome has nonlinear nodes (and ships table-driven) the folded
 # form is measured on this one.
-FOLD_REFERENCE = ROOT / "models" / "nav-v7" / "best.pkl"
+FOLD_REFERENCE = ROOT / "models" / "nav" / "stage2" / "best.pkl"
 
 
 def is_affine(model: Path) -> bool:

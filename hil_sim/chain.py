@@ -110,7 +110,7 @@ def representative_start(model: Path) -> tuple[int, tuple[float, float, float]] 
     """The seed and start offset of the median successful run of the ``nominal`` condition
     in the protocol committed beside the controller (protocol/protocol.json), or None: the
     one episode the main job shows is then a typical one, not whatever the layout's own
-    start happens to draw (a previous controller, models/nav-v2, failed from it while 97.5%
+    start happens to draw (a previous controller, models/nav v2, failed from it while 97.5%
     of nominal starts succeeded)."""
     path = model.parent / "protocol" / "protocol.json"
     if not path.is_file():

@@ -215,7 +215,7 @@ def test_nav_genome_without_its_task_is_refused(tmp_path):
 def test_a_generation_file_becomes_a_shipped_controller(tmp_path):
     """python -m snakeneat.genome_io: a run's generations/NNNN.json as best.pkl + best.json."""
     import sys
-    src = ROOT_MODELS / "nav-v7" / "stage1" / "best.json"
+    src = ROOT_MODELS / "nav" / "stage1" / "best.json"
     r = subprocess.run([sys.executable, "-m", "snakeneat.genome_io", str(src), str(tmp_path / "m")], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     a = genome_io.load_controller(tmp_path / "m" / "best.pkl")
@@ -230,7 +230,7 @@ def test_a_controller_moves_onto_another_task(tmp_path):
     """genome_io --task: the same genome stored with another task (here a narrower gait);
     a task that feeds another number of inputs is a one-line error and writes nothing."""
     import sys
-    src = ROOT_MODELS / "nav-v7" / "stage1" / "best.json"
+    src = ROOT_MODELS / "nav" / "stage1" / "best.json"
     cmd = [sys.executable, "-m", "snakeneat.genome_io", str(src)]
     r = subprocess.run(cmd + [str(tmp_path / "m"), "--task", "nav-narrow"], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
@@ -244,18 +244,18 @@ def test_a_controller_moves_onto_another_task(tmp_path):
 
 def test_the_shipped_controller_is_what_its_provenance_command_writes(tmp_path):
     """models/nav/PROVENANCE.md: stage 3's generation-6 best (best.json, as the run wrote it)
-    stored with its own task gives models/nav's best.pkl byte for byte; models/nav-v7's
-    command (stage 2's generation-17 best with the nav-brisk task) gives models/nav-v7, where
-    stage 3 starts; so does models/nav-v6's (models/nav-v4's genome with nav-gentle)."""
+    stored with its own task gives models/nav's best.pkl byte for byte; stage 2's command (its
+    generation-17 best with the nav-brisk task) gives models/nav/stage2's best files, where
+    stage 3 starts."""
     import sys
     store = [sys.executable, "-m", "snakeneat.genome_io"]
     for source, out, task, model in (("nav/best.json", "v8", [], "nav"),
-                                     ("nav-v7/generation-17.json", "v7", ["--task", "nav-brisk"], "nav-v7"),
-                                     ("nav-v4/best.json", "v6", ["--task", "nav-gentle"], "nav-v6")):
+                                     ("nav/stage2/generation-17.json", "v7", ["--task", "nav-brisk"], "nav/stage2")):
         r = subprocess.run(store + [str(ROOT_MODELS / source), str(tmp_path / out), *task], capture_output=True, text=True)
         assert r.returncode == 0, r.stderr
         for name in ("best.json", "best.pkl"):
             assert (tmp_path / out / name).read_bytes() == (ROOT_MODELS / model / name).read_bytes(), (model, name)
+
 
 def test_an_activation_the_exporter_cannot_write_is_an_export_error(paper_genome):
     """A plan with an activation the C has no code for is refused at export time, naming it;

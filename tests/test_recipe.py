@@ -168,7 +168,7 @@ def test_a_bad_recipe_gets_one_line_naming_file_and_key(tmp_path, text, message)
     assert not (tmp_path / "out").exists()
 
 
-@pytest.mark.parametrize("name", ["nav", "quick", "paper"])
+@pytest.mark.parametrize("name", ["nav", "quick", "paper", "cma-linear"])
 def test_the_shipped_recipes_load(name):
     r = recipe.load(ROOT / "recipes" / f"{name}.toml")
     assert r.steps() and r.store_from
@@ -188,3 +188,30 @@ def test_flags_and_recipe_keys_mean_the_same(tmp_path):
     options.add_flags(ap, options.NEAT)
     args = ap.parse_args(options.flags(opts, options.NEAT))
     assert options.from_args(args, options.NEAT) == opts
+
+
+def test_a_cma_stage_runs_in_a_recipe_on_the_same_options(tmp_path):
+    """learner = "cma": CMA-ES takes the table's options under the same names; the store
+    takes its distribution mean."""
+    short_recipe(tmp_path)  # the short task and config
+    (tmp_path / "c.toml").write_text(f"""
+[[stage]]
+name = "linear"
+learner = "cma"
+task = "{tmp_path / 'task.toml'}"
+config = "{CONFIGS_DIR / 'nav.ini'}"
+generations = 2
+pop_size = 4
+starts = 1
+score = "clean"
+seed = 5
+
+[store]
+from = "linear"
+""")
+    r = run_cli("snake-train", "run", str(tmp_path / "c.toml"), "--out", str(tmp_path / "out"), "--workers", "1")
+    assert r.returncode == 0, r.stderr
+    stage = json.loads((tmp_path / "out" / "linear" / "run.json").read_text())
+    assert stage["learner"] == "cma-es" and stage["options"]["pop_size"] == 4 and stage["generations_run"] == 2
+    assert stage["control_steps"] == 2 * 4 * 40  # no genome reaches the goal in 40 steps
+    assert (tmp_path / "out" / "model" / "best.json").read_bytes() == (tmp_path / "out" / "linear" / "best.json").read_bytes()
