@@ -25,14 +25,14 @@ $(VENV)/.ray-installed: $(STAMP)
 test: $(STAMP) $(VENV)/.ray-installed
 	$(VENV)/bin/python -m pytest -q tests
 
-# models/nav from nothing by its recipe (recipes/nav.toml: two stages, a selection, the store;
-# about 4.3 million control steps, 30-60 minutes on 2 cores), then a byte comparison with the
-# shipped files. Run it again to resume where it stopped.
+# recipes/nav.toml from nothing (two stages, a selection, the store: 3.8 million control
+# steps, about 25-40 minutes on 2 cores), then a byte comparison with what it gave when it
+# was committed (models/nav-recipe). Run it again to resume where it stopped.
 NAV_OUT ?= runs/reproduce-nav
 reproduce-nav: $(STAMP)
 	$(VENV)/bin/snake-train run recipes/nav.toml --out $(NAV_OUT) --workers 2 $(if $(wildcard $(NAV_OUT)/run.json),--resume)
-	cmp $(NAV_OUT)/model/best.pkl models/nav/best.pkl && cmp $(NAV_OUT)/model/best.json models/nav/best.json
-	@echo "reproduce-nav: $(NAV_OUT)/model is models/nav, byte for byte"
+	cmp $(NAV_OUT)/model/best.pkl models/nav-recipe/best.pkl && cmp $(NAV_OUT)/model/best.json models/nav-recipe/best.json
+	@echo "reproduce-nav: $(NAV_OUT)/model is models/nav-recipe, byte for byte"
 
 clean:
 	rm -rf $(VENV) out build

@@ -75,7 +75,8 @@ def run(model: Path, out: Path, log=print) -> dict:
     report = model.parent / "protocol" / "protocol.md"
     if report.is_file():  # the controller's evaluation protocol, committed beside it
         table += f"\nThe evaluation protocol of this controller ({report.relative_to(ROOT) if report.is_relative_to(ROOT) else report}, " \
-                 "held-out seeds; one episode above is one draw):\n\n" + _protocol_rows(report.read_text())
+                 "held-out seeds; one episode above is one draw):\n\n" + _protocol_rows(
+                     report.read_text(), str(model.relative_to(ROOT)) if model.is_relative_to(ROOT) else str(model))
     write_atomic(out / "results.md", table)
     print(table)
     return {"sil": sil, "size": size, "target": target, "pil": pil}
@@ -98,12 +99,16 @@ def run_pil(ctrl: Path, build: Path, out: Path, log=print) -> dict:
     return {"steps": runs["mcu"]["steps"], "same_as_host": key(runs["mcu"]) == key(runs["host"]), **runs["mcu"]["pil"]}
 
 
-def _protocol_rows(md: str) -> str:
-    """The first table of a protocol.md (the conditions), without its preamble or the tables after it."""
+def _protocol_rows(md: str, controller: str | None = None) -> str:
+    """The first table of a protocol.md (the conditions), without its preamble or the tables
+    after it; with ``controller``, only that controller's rows under the header."""
     lines = md.splitlines()
     first = next(i for i, line in enumerate(lines) if line.startswith("|"))
     end = next((i for i in range(first, len(lines)) if not lines[i].startswith("|")), len(lines))
-    return "\n".join(lines[first:end]) + "\n"
+    rows = lines[first:end]
+    if controller is not None:
+        rows = rows[:2] + [r for r in rows[2:] if r.split("|")[1].strip() == controller]
+    return "\n".join(rows) + "\n"
 
 
 def representative_start(model: Path) -> tuple[int, tuple[float, float, float]] | None:

@@ -6,6 +6,8 @@ import pytest
 
 from conftest import run_cli
 
+pytestmark = pytest.mark.slow  # over a few seconds: not in the fast tier (-m 'not slow')
+
 KEYS = {"controller", "arena", "reached_goal", "steps", "sim_time_s", "routing_time_10ms_s", "collisions",
         "fitness", "final_distance_m", "path_length_m", "final_head_pose"}
 

@@ -1,8 +1,12 @@
 """Same seed, same trajectory, bit for bit: across env instances, resets and evaluation orders."""
 
+import pytest
+
 from snakeneat.train.sim.baselines import Reactive, Straight
 from snakeneat.train.sim.env import SnakeEnv
 from snakeneat.train.sim.episode import run_episode
+
+pytestmark = pytest.mark.slow  # over a few seconds: not in the fast tier (-m 'not slow')
 
 
 def test_two_envs_roll_out_identically(task):

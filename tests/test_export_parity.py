@@ -155,6 +155,7 @@ def test_controller_c_equals_twin_and_neat(paper_genomes):
                 assert np.all(np.abs(np.array(out_t) - ref) <= 2e-5 * scale), (path, scan[:4])
 
 
+@pytest.mark.slow
 def test_gait_10000_steps_identical(tmp_path):
     """omega and phi0 change every step (a thin genome reading random scans, a swinging heading)."""
     ini = config_file(tmp_path)

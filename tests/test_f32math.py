@@ -58,6 +58,7 @@ def test_log(twin, x):
     assert abs(twin.logf(x) - math.log(x)) <= 2 * ulp(math.log(x)) + 1e-12
 
 
+@pytest.mark.slow
 def test_tanh_and_sin_are_exported_for_controllers(tmp_path):
     ini = config_file(tmp_path)
     cfg = load_neat_config(ini)

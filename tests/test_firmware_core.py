@@ -14,4 +14,8 @@ def test_core_unit_tests_pass():
     assert r.returncode == 0, r.stdout + r.stderr
     assert "snake_app core: all passed (0 failed checks)" in r.stdout
     assert "slcan: all passed (0 failed checks)" in r.stdout
-    assert "0 crashes" in r.stdout and "1000013 bytes" in r.stdout  # the fuzz driver ran to its end
+    import re
+    fuzz = re.search(r"fuzz: (\d+) lines \((\d+) valid frames\), (\d+) bytes, (\d+) malformed, 0 crashes", r.stdout)
+    assert fuzz, r.stdout  # the fuzz driver ran to its end
+    lines, valid, nbytes, malformed = (int(v) for v in fuzz.groups())
+    assert nbytes >= 1_000_000 and 0 < valid < lines and 0 < malformed < lines  # a million bytes of both kinds

@@ -13,6 +13,8 @@ import pytest
 from conftest import ROOT, needs_arm
 from snakeneat import SHIPPED_MODEL
 
+pytestmark = pytest.mark.slow  # over a few seconds: not in the fast tier (-m 'not slow')
+
 FIRMWARE = ROOT / "firmware"
 
 

@@ -14,6 +14,8 @@ from snakeneat.train.sim.env import SnakeEnv
 from snakeneat.train.sim.episode import run_episode
 from snakeneat.train.sim.frame_loss import FrameLoss, SegmentFill
 
+pytestmark = pytest.mark.slow  # over a few seconds: not in the fast tier (-m 'not slow')
+
 TWIN = ROOT / "firmware" / "generated" / "controller_twin.py"
 
 

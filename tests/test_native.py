@@ -87,6 +87,7 @@ def test_compiled_controller_equals_python(ini, preset):
             assert compiled.telemetry == python.telemetry
 
 
+@pytest.mark.slow
 def test_episodes_and_switch_to_c():
     """A genome's episodes give the same metrics whether its C takes over after the first
     episode, from the start, or never; the switch happens at an episode's start."""

@@ -17,6 +17,8 @@ from snakeneat.export.twin_loader import TwinController, load_twin_module, twin_
 from snakeneat.train.sim.env import SnakeEnv
 from snakeneat.train.sim.episode import run_episode
 
+pytestmark = pytest.mark.slow  # over a few seconds: not in the fast tier (-m 'not slow')
+
 STEPS = 150  # a short episode: PIL runs at about 15 control steps a second here
 STARTS = ["0.05,-0.03,4", "-0.08,0.06,-7"]  # jittered starts (m, m, deg)
 TWIN = ROOT / "firmware" / "generated" / "controller_twin.py"

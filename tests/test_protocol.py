@@ -52,6 +52,7 @@ def test_wilson_interval_on_known_counts(k, n, lo, hi):
     assert got == pytest.approx((lo, hi), abs=5e-4)
 
 
+@pytest.mark.slow
 def test_parallel_equals_serial():
     specs = ["straight", "gap"]
     serial = protocol.run(specs, starts=2, layouts=1, workers=1)
@@ -96,6 +97,7 @@ def test_representative_runs_are_the_median_success_and_a_typical_failure():
     assert picks["typical failure (collisions)"]["steps"] == 400
 
 
+@pytest.mark.slow
 def test_protocol_command(tmp_path):
     r = run_cli("snake-eval", "protocol", "straight", "--starts", "1", "--layouts", "1", "--workers", "1",
                 "--seeds", "select", "--out", str(tmp_path), "--json")
@@ -158,8 +160,9 @@ def test_main_job_quotes_the_condition_table_of_the_committed_protocol():
     from snakeneat.hil_sim.chain import _protocol_rows
 
     md = (Path(__file__).resolve().parents[1] / SHIPPED_MODEL).parent.joinpath("protocol", "protocol.md").read_text()
-    rows = _protocol_rows(md).splitlines()
+    rows = _protocol_rows(md, SHIPPED_MODEL).splitlines()
     assert rows[0].startswith("| controller | condition") and len(rows) == 2 + len(protocol.CONDITIONS)
+    assert all(r.split("|")[1].strip() == SHIPPED_MODEL for r in rows[2:])
     assert "Where the collisions" in md and not any("obstacles hit most" in r for r in rows)
 
 

@@ -86,6 +86,7 @@ def uninterrupted(tmp_path_factory):
     return d, d / "out", r
 
 
+@pytest.mark.slow
 def test_a_recipe_runs_end_to_end_and_records_itself(uninterrupted):
     d, out, r = uninterrupted
     record = json.loads((out / "run.json").read_text())
@@ -110,6 +111,7 @@ def test_a_recipe_runs_end_to_end_and_records_itself(uninterrupted):
     assert "snake-train run: done" in r.stderr
 
 
+@pytest.mark.slow
 def test_a_finished_run_is_not_overwritten_and_resume_is_a_no_op(uninterrupted):
     d, out, _ = uninterrupted
     before = outcome(out)
@@ -120,6 +122,7 @@ def test_a_finished_run_is_not_overwritten_and_resume_is_a_no_op(uninterrupted):
     assert "done already" in resumed.stderr and outcome(out) == before
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("cut_when", ["inside a stage", "between stages"])
 def test_killed_and_resumed_equals_uninterrupted(uninterrupted, tmp_path, cut_when):
     d, full, _ = uninterrupted

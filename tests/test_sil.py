@@ -13,6 +13,8 @@ from conftest import ROOT, run_cli
 from firmware_harness import build
 from snakeneat import SHIPPED_MODEL
 
+pytestmark = pytest.mark.slow  # over a few seconds: not in the fast tier (-m 'not slow')
+
 TWIN = ROOT / "firmware" / "generated" / "controller_twin.py"
 GOAL_FRAMES = int("#define SNAKE_NEEDS_GOAL 1" in (ROOT / "firmware" / "generated" / "controller.h").read_text())
 
@@ -189,7 +191,13 @@ def test_main_job_builds_and_runs_the_model_it_is_given(tmp_path):
     ctrl, binary = export_and_build(other, tmp_path, log=lambda s: None)
     assert binary.is_file()
     header = (ctrl / "controller.c").read_text()
-    assert "(key 1703," in header  # models/paper's genome, not the shipped one
+    import hashlib
+    import json as json_mod
+
+    from snakeneat import genome_io
+    genome = genome_io.load_controller(other)[0]
+    sha = hashlib.sha256(json_mod.dumps(genome_io.genome_to_dict(genome), sort_keys=True).encode()).hexdigest()
+    assert f"genome sha256 {sha}" in header  # the model given, not the shipped one
     assert str(other) in header  # the command line in the provenance names the model given
     assert {p.name: p.read_bytes() for p in (ROOT / "firmware" / "generated").iterdir()} == before
 

@@ -23,6 +23,7 @@ def test_ruff_finds_nothing():
     assert r.returncode == 0, r.stdout + r.stderr
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(_tool("mypy") is None, reason="needs mypy (pip install -e '.[test]')")
 def test_mypy_finds_nothing():
     r = subprocess.run([sys.executable, "-m", "mypy"], cwd=ROOT, capture_output=True, text=True, timeout=600)

@@ -13,6 +13,8 @@ from snakeneat.neat_config import load_neat_config
 from snakeneat.train import protocol
 from snakeneat.train.neat_setup import PAPER_CONFIG, fast_crossover
 
+pytestmark = pytest.mark.slow  # over a few seconds: not in the fast tier (-m 'not slow')
+
 SMALL_TASK = """
 [episode]
 max_steps = 36

@@ -15,6 +15,8 @@ from snakeneat.train.neat_controller import NeatController
 from snakeneat.train.sim.env import SnakeEnv
 from snakeneat.train.sim.episode import run_episode
 
+pytestmark = pytest.mark.slow  # over a few seconds: not in the fast tier (-m 'not slow')
+
 
 def _export(tmp_path, task):
     ini = config_file(tmp_path)
