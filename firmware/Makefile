@@ -125,7 +125,8 @@ $(BUILD)/mcu/snake_pil.elf: $(PIL_SRC) port/mcu/mps2_an386.ld port/mcu/slcan.h p
 		-o $@ $(PIL_SRC) -lgcc
 	$(ARM_SIZE) -A $@ | head -6
 
-# the shipped firmware carries the folded network: it is what snake-train evaluated, bit for bit
+# the shipped model in the form the firmware carries (folded where every node is identity/sum,
+# else table-driven): either computes what snake-train evaluated, bit for bit
 generate:
 	$(PYTHON) -m snakeneat.export.cli $(MODEL) --fold-when-affine -o generated/controller.c
 	$(PYTHON) -m snakeneat.export.bus_codec generated

@@ -43,7 +43,7 @@ def test_sil_equals_twin_in_the_simulator(tmp_path, firmware, arena):
     assert a["compute_cost_us"]["p50"] is not None
     frames = list(can.LogReader(str(tmp_path / "bus.log")))
     assert len(frames) == a["bus"]["frames_to_controller"] + a["bus"]["frames_from_controller"]
-    if arena == "paper":  # the shipped controller, as trained (firmware/generated is it, folded)
+    if arena == "paper":  # the shipped controller, as trained (firmware/generated is it, in its firmware form)
         trained = run_cli("snake-eval", str(ROOT / SHIPPED_MODEL), "--arena", arena, "--json",
                           "--plot", str(tmp_path / "neat.png"))
         assert trained.returncode == 0, trained.stderr
