@@ -170,8 +170,7 @@ def protocol_rates(rows: list[dict], path: Path) -> None:
     from snakeneat.train.sim.results import wilson
     conditions = list(dict.fromkeys(r["condition"] for r in rows))
     controllers = list(dict.fromkeys(r["controller"] for r in rows))
-    fig, axes = plt.subplots(1, 2, figsize=(max(9.0, 1.6 * len(conditions) * max(1, len(controllers)) / 2 + 4), 3.8),
-                             sharey=True)
+    fig, axes = plt.subplots(2, 1, figsize=(max(7.0, 0.45 * len(conditions) * len(controllers) + 2), 6.4), sharex=True)
     width = 0.8 / len(controllers)
     for ax, key, label in ((axes[0], "success", "goal reached"), (axes[1], "collision_free", "reached without a collision")):
         for k, c in enumerate(controllers):
@@ -187,9 +186,9 @@ def protocol_rates(rows: list[dict], path: Path) -> None:
                 lo.append(max(0.0, 100 * (rate - w_lo)))
                 hi.append(max(0.0, 100 * (w_hi - rate)))
             ax.bar(xs, ys, width * 0.9, yerr=[lo, hi], capsize=2, label=c)
-        ax.set_xticks(np.arange(len(conditions)), conditions, fontsize=7, rotation=20)
+        ax.set_xticks(np.arange(len(conditions)), conditions, fontsize=8)
         ax.set_ylim(0, 105)
         ax.grid(axis="y", alpha=0.3)
         ax.set_title(f"{label}, % of episodes (95% interval)", fontsize=9)
-    axes[0].legend(fontsize=7, loc="lower left")
+    axes[0].legend(fontsize=7, loc="lower center", bbox_to_anchor=(0.5, 1.12), ncol=min(4, len(controllers)), frameon=False)
     _save(fig, path)
