@@ -40,3 +40,17 @@ def run_cli(name: str, *args: str, timeout: float = 600, cwd: Path | None = None
     assert exe.exists() or shutil.which(name), f"{name} is not installed in {BIN}"
     return subprocess.run([str(exe if exe.exists() else name), *args], capture_output=True, text=True,
                           timeout=timeout, cwd=cwd or ROOT)
+
+
+def terminate_when(cmd: list[str], ready, timeout: float = 300) -> tuple[int, str]:
+    """Start ``cmd``, send it SIGTERM once ``ready()`` is true (or it has ended, or ``timeout``
+    seconds have passed), and return its exit code and stderr: a run killed mid-way."""
+    import signal
+    import time
+    proc = subprocess.Popen(cmd, cwd=ROOT, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + timeout
+    while time.time() < deadline and proc.poll() is None and not ready():
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGTERM)
+    err = proc.communicate(timeout=120)[1]
+    return proc.returncode, err

@@ -2,14 +2,12 @@
 and a bad recipe gets one line naming the file and the key."""
 
 import json
-import signal
 import subprocess
-import time
 from pathlib import Path
 
 import pytest
 
-from conftest import BIN, ROOT, run_cli
+from conftest import BIN, ROOT, run_cli, terminate_when
 from snakeneat.train import options, recipe
 from snakeneat.train.neat_setup import CONFIGS_DIR
 
@@ -128,17 +126,9 @@ def test_killed_and_resumed_equals_uninterrupted(uninterrupted, tmp_path, cut_wh
     d, full, _ = uninterrupted
     out = tmp_path / "cut"
     cmd = [str(BIN / "snake-train"), "run", str(d / "r.toml"), "--out", str(out), "--workers", "1"]
-    proc = subprocess.Popen(cmd, cwd=ROOT, stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 300
-    while time.time() < deadline and proc.poll() is None:
-        if cut_when == "inside a stage" and (out / "one" / "generations" / "0000.json").exists():
-            break
-        if cut_when == "between stages" and (out / "pick" / "pick.json").exists():
-            break
-        time.sleep(0.02)
-    proc.send_signal(signal.SIGTERM)
-    err = proc.communicate(timeout=120)[1]
-    assert proc.returncode == 130, err
+    marker = out / "one" / "generations" / "0000.json" if cut_when == "inside a stage" else out / "pick" / "pick.json"
+    code, err = terminate_when(cmd, marker.exists)
+    assert code == 130, err
     assert "--resume" in err
     r = subprocess.run(cmd + ["--resume"], cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr

@@ -1,14 +1,12 @@
 """snake-train: deterministic serial or parallel, resumable, and the crossover fix changes nothing."""
 
 import json
-import signal
 import subprocess
-import time
 
 import neat
 import pytest
 
-from conftest import BIN, ROOT, run_cli
+from conftest import BIN, ROOT, run_cli, terminate_when
 from snakeneat.neat_config import load_neat_config
 from snakeneat.train import protocol
 from snakeneat.train.neat_setup import PAPER_CONFIG, fast_crossover
@@ -65,15 +63,9 @@ def test_killed_and_resumed_equals_uninterrupted(small, tmp_path):
     cmd = [str(BIN / "snake-train"), "--config", str(small / "neat.ini"), "--task", str(small / "task.toml"),
            "--generations", "5", "--seed", "7", "--out", str(cut), "--checkpoint-every", "1", "--keep-going",
            "--workers", "1"]
-    proc = subprocess.Popen(cmd, cwd=ROOT, stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 300
-    while time.time() < deadline:  # wait until two generations are done, then stop it
-        if (cut / "statistics.csv").exists() and len((cut / "statistics.csv").read_text().splitlines()) >= 3:
-            break
-        time.sleep(0.05)
-    proc.send_signal(signal.SIGTERM)
-    err = proc.communicate(timeout=120)[1]
-    assert proc.returncode == 130, err
+    stats = cut / "statistics.csv"  # stopped once two generations are done
+    code, err = terminate_when(cmd, lambda: stats.exists() and len(stats.read_text().splitlines()) >= 3)
+    assert code == 130, err
     assert "interrupted" in err
     r = subprocess.run(cmd + ["--resume"], cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr
