@@ -34,11 +34,10 @@ def test_mypy_finds_nothing():
 @pytest.mark.parametrize("form", ["shipped", "table", "folded"])
 def test_cppcheck_finds_nothing(tmp_path, form):
     ctrl = "generated"
-    if form != "shipped":
-        code, c = export(tmp_path, ROOT / "models" / "nav" / "best.pkl",
-                         *(["--fold-affine"] if form == "folded" else []), out_dir=form)
-        if code != 0:
-            pytest.skip(f"the shipped genome has no {form} form")
+    if form != "shipped":  # the folded form of an affine nav genome (models/nav's stage 2)
+        model = ROOT / "models" / "nav" / ("stage2/best.pkl" if form == "folded" else "best.pkl")
+        code, c = export(tmp_path, model, *(["--fold-affine"] if form == "folded" else []), out_dir=form)
+        assert code == 0
         ctrl = str(c.parent)
     r = subprocess.run(["make", "-s", "-C", str(ROOT / "firmware"), "lint", f"CTRL={ctrl}"], capture_output=True,
                        text=True, timeout=300)
