@@ -81,12 +81,11 @@ def initial_mean(path: Path, neat_config: neat.Config) -> tuple[np.ndarray, dict
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from snakeneat.train.cli_train import add_run_flags
     ap = argparse.ArgumentParser(prog="snake-train cma", description=__doc__.splitlines()[0],
                                  parents=parents(workers=True),
                                  epilog="docs/training-options.md: every option, with its recipe key")
     options.add_flags(ap, options.CMA)
-    add_run_flags(ap)
+    options.add_run_flags(ap, ray=False)
     return ap
 
 
@@ -95,11 +94,8 @@ def main(argv: list[str]) -> int:
     try:
         if args.workers < 1:
             raise ValueError("--workers must be at least 1")
-        if args.executor != "local":
-            raise ValueError("snake-train cma runs on local workers only (--executor local)")
         opts = options.from_args(args, options.CMA)
-        train_cma(opts, out=args.out, workers=args.workers, resume=args.resume, command=["snake-train", "cma", *argv],
-                  init_from=Path(opts["init_from"]) if opts["init_from"] else None)
+        train_cma(opts, out=args.out, workers=args.workers, resume=args.resume, command=["snake-train", "cma", *argv])
     except (ValueError, OSError) as e:  # GenomeFileError and ExportError are ValueErrors
         return fail("snake-train cma", str(e))
     except Interrupted:
@@ -108,15 +104,17 @@ def main(argv: list[str]) -> int:
     return 0
 
 
-def train_cma(opts: dict, *, out: Path, workers: int, resume: bool, command: list[str], init_from: Path | None = None,
-              run_info: dict | None = None, log=lambda s: print(s, file=sys.stderr, flush=True)) -> None:
-    """One CMA-ES run of resolved options (train/options.py). ValueError or OSError on bad
-    input, before anything runs; Interrupted (with the checkpoint saved) on Ctrl-C or SIGTERM."""
+def train_cma(opts: dict, *, out: Path, workers: int, resume: bool, command: list[str], run_info: dict | None = None,
+              log=lambda s: print(s, file=sys.stderr, flush=True)) -> None:
+    """One CMA-ES run of resolved options (train/options.py; ``init_from`` an affine genome
+    file or None). ValueError or OSError on bad input, before anything runs; Interrupted
+    (with the checkpoint saved) on Ctrl-C or SIGTERM."""
     task = task_mod.load_task(opts["task"])
     neat_config = load_neat_config(opts["config"], num_inputs=task.num_inputs)
     neat_text = Path(opts["config"]).read_text()
     arenas = arena_mod.parse_arena_list(opts["arena"])
-    rule = options.rule(opts, options.CMA)
+    rule = options.rule(opts)
+    init_from = Path(opts["init_from"]) if opts["init_from"] else None
     x0, seed_info = (initial_mean(init_from, neat_config) if init_from
                      else (np.eye(1, 2 * (task.num_inputs + 1), task.num_inputs)[0] * opts["omega_bias"], {}))
     provenance()  # the code this process runs, before a commit made while it trains
@@ -155,7 +153,7 @@ def train_cma(opts: dict, *, out: Path, workers: int, resume: bool, command: lis
                 genome_io.write_atomic(out / CHECKPOINT, pickle.dumps((es, stats)))
                 run = {"command": command, "learner": "cma-es", "seed": opts["seed"], "generations_run": len(stats),
                        "wall_s": round(wall, 1), "control_steps": sum(r.get("generation_steps", 0) for r in stats),
-                       "stats": stats, "options": {k: (list(v) if isinstance(v, tuple) else v) for k, v in opts.items()},
+                       "stats": stats, "options": options.to_json(opts),
                        **seed_info, **(run_info or {}),
                        "versions": {"snake-neat": __version__, "python": platform.python_version(), "cma": cma.__version__},
                        **provenance()}

@@ -34,6 +34,7 @@ class Option:
     kind: type | str = str  # int, float, str, bool (a switch), "jitter", "path"
     choices: tuple | None = None
     minimum: float | None = None
+    strict: bool = False  # the minimum itself is not allowed
     shown: str | None = None  # the default as --help and the docs show it, where its value is not that
 
     @property
@@ -84,7 +85,7 @@ OPTIONS: tuple[Option, ...] = (
            learners=frozenset({NEAT}), kind=bool),
     Option("checkpoint_every", 1, "generations between checkpoints (CMA-ES: every generation)",
            learners=frozenset({NEAT}), kind=int, minimum=1),
-    Option("sigma", 0.5, "CMA-ES's initial step size", learners=frozenset({CMA}), kind=float, minimum=0),
+    Option("sigma", 0.5, "CMA-ES's initial step size", learners=frozenset({CMA}), kind=float, minimum=0, strict=True),
     Option("omega_bias", 1.0, "CMA-ES without init_from: the initial bias of the omega output",
            learners=frozenset({CMA}), kind=float),
 )
@@ -108,12 +109,8 @@ def add_flags(ap: argparse.ArgumentParser, learner: str) -> None:
 
 def from_args(args: argparse.Namespace, learner: str) -> dict:
     """The options given on the command line (flags left out take the table's defaults in ``resolve``)."""
-    given = {}
-    for o in for_learner(learner):
-        v = getattr(args, o.name)
-        if v is not None and v is not False:
-            given[o.name] = parse_jitter(v) if o.kind == "jitter" else v
-    return resolve(given, learner, where="the command line")
+    given = {o.name: getattr(args, o.name) for o in for_learner(learner)}
+    return resolve({k: v for k, v in given.items() if v is not None and v is not False}, learner, where="the command line")
 
 
 def resolve(given: dict, learner: str, where: str) -> dict:
@@ -130,9 +127,8 @@ def resolve(given: dict, learner: str, where: str) -> dict:
     for o in for_learner(learner):
         v = given.get(o.name, o.default)
         out[o.name] = _check(o, v, where)
-    if out["accumulate"] if learner == NEAT else False:
-        if out["resample_starts"] == "none":
-            raise ValueError(f"{where}: accumulate needs resample_starts (on fixed starts every evaluation is the same)")
+    if out.get("accumulate") and out["resample_starts"] == "none":
+        raise ValueError(f"{where}: accumulate needs resample_starts (on fixed starts every evaluation is the same)")
     return out
 
 
@@ -162,14 +158,12 @@ def _check(o: Option, v: Any, where: str) -> Any:
         raise ValueError(f"{bad} is not a string")
     if o.choices and v not in o.choices:
         raise ValueError(f"{bad} is not one of {', '.join(o.choices)}")
-    if o.minimum is not None and v < o.minimum:
-        raise ValueError(f"{bad} must be at least {o.minimum:g}")
-    if o.name == "sigma" and v <= 0:
-        raise ValueError(f"{bad} must be positive")
+    if o.minimum is not None and (v < o.minimum or (o.strict and v == o.minimum)):
+        raise ValueError(f"{bad} must be {'above' if o.strict else 'at least'} {o.minimum:g}")
     return v
 
 
-def rule(opts: dict, learner: str = NEAT) -> TrainRule:
+def rule(opts: dict) -> TrainRule:
     """The evaluation's TrainRule of resolved options."""
     return TrainRule(opts["starts"], resample=opts["resample_starts"] != "none", nominal=opts["resample_starts"] != "all",
                      gate=not opts["every_start"], jitter=opts["jitter"], score=opts["score"],
@@ -189,8 +183,24 @@ def flags(opts: dict, learner: str) -> list[str]:
         elif o.kind == "jitter":
             out += [o.flag, "%g,%g" % tuple(v)]
         else:
-            out += [o.flag, str(v) if not isinstance(v, Path) else str(v)]
+            out += [o.flag, str(v)]
     return out
+
+
+def to_json(opts: dict) -> dict:
+    """Resolved options as run.json records them (the jitter pair as a list)."""
+    return {k: (list(v) if isinstance(v, tuple) else v) for k, v in opts.items()}
+
+
+def add_run_flags(ap: argparse.ArgumentParser, ray: bool = True) -> None:
+    """The flags of where and how a run executes, not what it trains (not recipe keys)."""
+    if ray:
+        ap.add_argument("--executor", choices=["local", "ray"], default="local", help="local processes or a Ray cluster")
+        ap.add_argument("--address", default=None,
+                        help="Ray cluster address (with --executor ray; default: start a local Ray)")
+    ap.add_argument("--out", required=True, type=Path,
+                    help="output folder: best.pkl, best.json, statistics.csv, fitness.png, run.json, checkpoint")
+    ap.add_argument("--resume", action="store_true", help="continue from the checkpoint in --out")
 
 
 def table_markdown() -> str:

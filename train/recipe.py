@@ -48,13 +48,9 @@ from snakeneat import genome_io
 from snakeneat import task as task_mod
 from snakeneat.cli_options import fail, parents
 from snakeneat.train import options, pick
+from snakeneat.train.controllers import split_spec
 from snakeneat.train.neat_setup import CONFIGS_DIR
-from snakeneat.train.trainer import (
-    GENERATIONS_DIR,
-    Interrupted,
-    SigtermAsInterrupt,
-    provenance,
-)
+from snakeneat.train.trainer import GENERATIONS_DIR, Interrupted, SigtermAsInterrupt, provenance, train_neat
 
 TOP_KEYS = {"description", "defaults", "stage", "selection", "store"}
 STAGE_KEYS = {"name", "learner"}
@@ -141,7 +137,7 @@ def load(path: str | Path) -> Recipe:
         shared = {k: v for k, v in defaults.items() if k not in options.BY_NAME or learner in options.BY_NAME[k].learners}
         opts = options.resolve({**shared, **{k: v for k, v in raw.items() if k not in STAGE_KEYS}}, learner, where)
         opts["config"] = _find_config(opts["config"], where, path)
-        _check_task(opts["task"], where, path)
+        _check_task(opts["task"], where)
         stages.append(Stage(name, learner, opts))
         names.add(name)
     if not stages:
@@ -173,7 +169,7 @@ def load(path: str | Path) -> Recipe:
             raise ValueError(f"{where}: starts and layouts must be integers of 1 or more")
         task = raw.get("task")
         if task is not None:
-            _check_task(task, where, path)
+            _check_task(task, where)
         selections.append(Selection(name, source, tuple(gens) if gens else None, champion, task, starts, layouts, rank))
         names.add(name)
     for stage in stages:
@@ -187,7 +183,7 @@ def load(path: str | Path) -> Recipe:
     if store["from"] not in names:
         raise ValueError(f"{path}: store: from {store['from']!r} names no stage or selection")
     if store.get("task") is not None:
-        _check_task(store["task"], f"{path}: store", path)
+        _check_task(store["task"], f"{path}: store")
     out = Recipe(path, text, doc.get("description", ""), stages, selections, store["from"], store.get("task"))
     out.steps()
     return out
@@ -215,7 +211,7 @@ def _name(raw: dict, where: str, names: set[str]) -> str:
     return name
 
 
-def _check_task(task: str, where: str, path: Path) -> None:
+def _check_task(task: str, where: str) -> None:
     try:
         task_mod.load_task(task)
     except (ValueError, OSError) as e:
@@ -316,11 +312,10 @@ class Runner:
         step = self.record["steps"][name]
         if "winner" not in step:
             return Path(step["out"]) / "best.json", None
-        path, _, task = step["winner"].partition("@")
-        return Path(path), task or None
+        path, task = split_spec(step["winner"])
+        return Path(path), task
 
     def _stage(self, stage: Stage) -> dict:
-        from snakeneat.train.cli_train import train_neat
         from snakeneat.train.cma_learner import train_cma
         out = self.out / stage.name
         init_from = self._winner(stage.opts["init_from"])[0] if stage.opts["init_from"] else None
@@ -329,7 +324,7 @@ class Runner:
         self.record["steps"][stage.name] = {"status": "running", "out": str(out)}
         self._save()
         learn = train_neat if stage.learner == options.NEAT else train_cma
-        learn(opts, out=out, workers=self.workers, resume=True, command=command, init_from=init_from,
+        learn(opts, out=out, workers=self.workers, resume=True, command=command,
               run_info={"recipe": {"path": str(self.recipe.path), "sha256": self.recipe.sha256, "stage": stage.name}})
         run = json.loads((out / "run.json").read_text())
         return {"kind": "stage", "learner": stage.learner, "out": str(out), "options": run["options"],

@@ -226,6 +226,41 @@ def train(*, neat_config: neat.Config, neat_config_text: str, task, arena_spec: 
     return state
 
 
+def train_neat(opts: dict, *, out: Path, workers: int, resume: bool, command: list[str], executor_kind: str = "local",
+               address: str | None = None, run_info: dict | None = None) -> RunState:
+    """One NEAT run of resolved options (train/options.py; ``init_from`` a genome file or
+    None). ValueError or OSError on bad input, before anything runs; RuntimeError if Ray is
+    missing; Interrupted (with the checkpoint saved) on Ctrl-C or SIGTERM."""
+    from snakeneat import task as task_mod
+    from snakeneat.neat_config import load_neat_config
+    from snakeneat.train import neat_setup, options
+    from snakeneat.train.executors import RayExecutor, local_executor
+    from snakeneat.train.sim import arena as arena_mod
+    task = task_mod.load_task(opts["task"])
+    neat_config = load_neat_config(opts["config"], num_inputs=task.num_inputs)
+    neat_text = Path(opts["config"]).read_text()
+    if opts["pop_size"] is not None:
+        neat_config.pop_size = opts["pop_size"]
+    if opts["keep_going"]:
+        neat_config.no_fitness_termination = True
+    arenas = arena_mod.parse_arena_list(opts["arena"])
+    init_from = Path(opts["init_from"]) if opts["init_from"] else None
+    init_genome, seed_info = neat_setup.load_seed_genome(init_from, neat_config) if init_from else (None, {})
+    rule = options.rule(opts)
+    if executor_kind == "ray":
+        executor = RayExecutor(arenas, task, neat_config, workers, address, rule)
+    else:
+        executor = local_executor(arenas, task, neat_config, workers, rule)
+    try:
+        return train(neat_config=neat_config, neat_config_text=neat_text, task=task, arena_spec=opts["arena"],
+                     executor=executor, generations=opts["generations"], seed=opts["seed"], out_dir=out, resume=resume,
+                     checkpoint_every=opts["checkpoint_every"], command=command, init_from=init_genome,
+                     run_info={**seed_info, "options": options.to_json(opts), **(run_info or {})},
+                     accumulate=opts["accumulate"])
+    finally:
+        executor.close()
+
+
 def _write_outputs(state: RunState, neat_config_text, task, arena_spec, seed, command, out_dir: Path, generations,
                    run_info: dict | None):
     best = state.best_genome

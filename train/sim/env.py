@@ -77,7 +77,8 @@ class SnakeEnv(gym.Env):
 
     ## Episode End
     Terminated: the head within the goal radius (``goal_radius="train"`` or ``"eval"``: the
-    task's, 1.5 m / 0.5 m in ``paper``), or more than ``max_collisions`` collision events.
+    task's, 1.5 m / 0.5 m in ``paper``), or more than the task's ``episode.max_collisions``
+    collision events.
     Truncated: the task's ``max_steps`` control steps (also given to ``gymnasium.make`` as
     ``max_episode_steps``), or the optional no-progress cutoff.
 
@@ -87,8 +88,8 @@ class SnakeEnv(gym.Env):
 
     ## Arguments
     ``arena`` (a layout name, ``random:SEED``, a file path, or a ``Layout``), ``task`` (a
-    ``TaskConfig`` or a preset name), ``goal_radius``, ``start_jitter``, ``max_collisions``
-    (None: the task's), ``range_noise_mm``, ``render_mode``.
+    ``TaskConfig`` or a preset name), ``goal_radius``, ``start_jitter``, ``range_noise_mm``,
+    ``render_mode``.
 
     ## Version History
     * v1: a LiDAR range that the range noise pushes below zero reads 0 mm (an obstacle at the
@@ -101,7 +102,7 @@ class SnakeEnv(gym.Env):
 
     def __init__(self, arena: str | arena_mod.Layout = "paper", task: str | config_mod.TaskConfig = "paper",
                  goal_radius: str | float = "train", start_jitter: tuple[float, float] = (0.0, 0.0),
-                 visuals: bool = False, max_collisions: int | None = None, range_noise_mm: float = 0.0,
+                 visuals: bool = False, range_noise_mm: float = 0.0,
                  render_mode: str | None = None):
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, not {render_mode!r}")
@@ -115,7 +116,7 @@ class SnakeEnv(gym.Env):
         if not isinstance(radius, (int, float)):
             raise ValueError(f"goal_radius must be 'train', 'eval' or metres, not {goal_radius!r}")
         self.goal_radius_m = float(radius)
-        self.max_collisions = ep.max_collisions if max_collisions is None else max_collisions
+        self.max_collisions = ep.max_collisions
         self.start_jitter = start_jitter
         if range_noise_mm < 0:
             raise ValueError(f"range_noise_mm must be 0 or more, not {range_noise_mm}")

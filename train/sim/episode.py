@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import statistics
-from typing import Any, Protocol
+from typing import Protocol, cast
 
 import numpy as np
 
@@ -13,6 +13,8 @@ from snakeneat.train.sim.env import SnakeEnv, draw_start
 
 
 class Controller(Protocol):
+    """A controller whose (omega, phi0) the simulator's own gait turns into servo commands."""
+
     name: str
 
     def reset(self) -> None: ...
@@ -20,8 +22,18 @@ class Controller(Protocol):
     def act(self, scan_mm: np.ndarray, heading_counts: int, goal: tuple[int, int, int]) -> tuple[float, float]: ...
 
 
-# An exported controller has instead ``step_counts(scan_mm, heading_counts, goal) -> servo counts``
-# and ``telemetry -> (omega, phi0)``: run_episode then bypasses the simulator's own gait.
+class CountsController(Protocol):
+    """An exported controller: servo counts out, the gait its own (run_episode bypasses the
+    simulator's); ``telemetry`` is its (omega, phi0)."""
+
+    name: str
+
+    def reset(self) -> None: ...
+
+    def step_counts(self, scan_mm: np.ndarray, heading_counts: int, goal: tuple[int, int, int]) -> list[int]: ...
+
+    @property
+    def telemetry(self) -> tuple[float, float]: ...
 
 @dataclasses.dataclass
 class Trace:
@@ -39,7 +51,7 @@ class Trace:
     frames: list[tuple[float, np.ndarray]] = dataclasses.field(default_factory=list)
 
 
-def run_episode(env: SnakeEnv, controller: Any, seed: int | None = None, record: bool = False,
+def run_episode(env: SnakeEnv, controller: Controller | CountsController, seed: int | None = None, record: bool = False,
                 start_offset: tuple[float, float, float] | None = None, render_every: int = 0):
     """Returns (metrics dict, Trace or None). ``start_offset``: (dx m, dy m, dyaw deg);
     ``render_every``: with ``record``, an off-screen frame every that many steps."""
@@ -48,13 +60,15 @@ def run_episode(env: SnakeEnv, controller: Any, seed: int | None = None, record:
     trace = Trace() if record else None
     path_m = 0.0
     prev = env.state.centroid_xy
-    counts_out = hasattr(controller, "step_counts")  # an exported controller: servo counts out
+    # an exported controller: servo counts out
+    counts_ctrl = cast(CountsController, controller) if hasattr(controller, "step_counts") else None
+    act_ctrl = cast(Controller, controller)
     while True:
-        if counts_out:
-            counts = controller.step_counts(obs["scan_mm"], int(obs["heading"][0]), _goal(obs))
-            obs, _reward, terminated, truncated, info = env.step_servo_counts(counts, *controller.telemetry)
+        if counts_ctrl is not None:
+            counts = counts_ctrl.step_counts(obs["scan_mm"], int(obs["heading"][0]), _goal(obs))
+            obs, _reward, terminated, truncated, info = env.step_servo_counts(counts, *counts_ctrl.telemetry)
         else:
-            omega, phi0 = controller.act(obs["scan_mm"], int(obs["heading"][0]), _goal(obs))
+            omega, phi0 = act_ctrl.act(obs["scan_mm"], int(obs["heading"][0]), _goal(obs))
             obs, _reward, terminated, truncated, info = env.step((omega, phi0))
         c = env.state.centroid_xy
         path_m += math.hypot(c[0] - prev[0], c[1] - prev[1])
