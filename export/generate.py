@@ -19,8 +19,8 @@ from snakeneat.export.plan import (
     ACTIVATIONS,
     AGGREGATIONS,
     AffinePlan,
-    ExportError,
     NetPlan,
+    check_functions,
     fold_affine,
 )
 
@@ -89,13 +89,8 @@ def _math_needed(plan: NetPlan, net_only: bool) -> set[str]:
 def generate(plan: NetPlan, *, c_name: str, header_name: str, twin_name: str, provenance: list[str],
              task: dict | None, net_only: bool, folded: bool) -> dict[str, str]:
     """The three files for ``plan``. ``task`` (the training config) is required unless net_only."""
-    for n in plan.nodes:
-        if n.activation not in ops.ACT_C:
-            raise ExportError(f"node {n.key}: activation {n.activation!r} has no C form; the exporter writes "
-                              f"{', '.join(ACTIVATIONS)}")
-        if n.aggregation not in ops.AGG_C:
-            raise ExportError(f"node {n.key}: aggregation {n.aggregation!r} has no C form; the exporter writes "
-                              f"{', '.join(AGGREGATIONS)}")
+    for n in plan.nodes:  # a plan made by hand meets the same check as build_plan's
+        check_functions(n.key, n.activation, n.aggregation)
     acts = [a for a in ACTIVATIONS if any(n.activation == a for n in plan.nodes)] or ["identity"]
     aggs = [a for a in AGGREGATIONS if any(n.aggregation == a for n in plan.nodes)] or ["sum"]
     math_needed = _math_needed(plan, net_only) if not folded else ({"exp", "tanh", "sin"} if not net_only else set())

@@ -68,6 +68,16 @@ class AffinePlan:
         return self.num_inputs * self.num_outputs + self.num_outputs
 
 
+def check_functions(node: int, activation: str, aggregation: str) -> None:
+    """ExportError unless the exporter writes the node's activation and aggregation (never a
+    C switch that would fall through to 0 for it)."""
+    if activation not in ACTIVATIONS:
+        raise ExportError(f"node {node}: activation {activation!r} is not one the exporter knows ({', '.join(ACTIVATIONS)})")
+    if aggregation not in AGGREGATIONS:
+        raise ExportError(f"node {node}: aggregation {aggregation!r} is not one the exporter knows "
+                          f"({', '.join(AGGREGATIONS)})")
+
+
 def _finite(value: float, what: str) -> float:
     if not math.isfinite(value):
         raise ExportError(f"{what} is {value}: only finite values can be exported")
@@ -114,10 +124,7 @@ def build_plan(genome, config: neat.Config) -> NetPlan:
     if cyclic is not None:
         raise ExportError(f"connection {cyclic} closes a cycle: the genome is recurrent")
     for node, gene in sorted(genome.nodes.items()):
-        if gene.activation not in ACTIVATIONS:
-            raise ExportError(f"node {node}: activation '{gene.activation}' is not one the exporter knows")
-        if gene.aggregation not in AGGREGATIONS:
-            raise ExportError(f"node {node}: aggregation '{gene.aggregation}' is not one the exporter knows")
+        check_functions(node, gene.activation, gene.aggregation)
     net = neat.nn.FeedForwardNetwork.create(genome, config)
     index = {k: i for i, k in enumerate(inputs)}
     nodes = []

@@ -67,11 +67,12 @@ class Counters:
     out_of_limit_commands: int = 0
 
 
-def _percentile(values: Sequence[float], q: float) -> float | None:
+def _percentile(values: Sequence[float], q: float, scale: float = 1.0) -> float | None:
+    """The q-quantile of ``values`` times ``scale``, or None for no values."""
     if not values:
         return None
     s = sorted(values)
-    return s[min(len(s) - 1, int(math.ceil(q * len(s))) - 1)]
+    return scale * s[min(len(s) - 1, int(math.ceil(q * len(s))) - 1)]
 
 
 class Harness:
@@ -291,8 +292,8 @@ class Harness:
                     "load_1mbit_worst_case": c.bits_worst_case / (1e6 * sim_s)},
             f"compute_cost_{self.cost_unit}": {"p50": _percentile(self.cost, 0.5), "p99": _percentile(self.cost, 0.99),
                                                "max": max(self.cost, default=None)},
-            "round_trip_ms": {"p50": None if not self.round_trip_s else 1e3 * (_percentile(self.round_trip_s, 0.5) or 0.0),
-                              "p99": None if not self.round_trip_s else 1e3 * (_percentile(self.round_trip_s, 0.99) or 0.0),
+            "round_trip_ms": {"p50": _percentile(self.round_trip_s, 0.5, scale=1e3),
+                              "p99": _percentile(self.round_trip_s, 0.99, scale=1e3),
                               "mean": None if not self.round_trip_s else 1e3 * sum(self.round_trip_s) / len(self.round_trip_s)},
             "faults_harness": dataclasses.asdict(c) | {"injected": dataclasses.asdict(self.faults)},
             "faults_firmware": firmware,

@@ -161,6 +161,7 @@ class PilTarget:
 
     def figures(self, steps: int) -> dict:
         """What the image counted during the run, and the SLCAN bytes on its UART per step."""
+        assert self.port is not None, "figures() of a PIL target that never opened its serial port"
         calibration, rows = self.profile()
         _, assembly, step, inputs, network = (list(col) for col in zip(*rows)) if rows else ([],) * 5
         spread = lambda v: {"min": min(v), "median": statistics.median(v), "max": max(v)} if v else None  # noqa: E731
@@ -170,8 +171,8 @@ class PilTarget:
                 # the step's parts, measured apart on the same scans (the gait is the rest of the step)
                 "instructions_step_inputs": spread(inputs), "instructions_step_network": spread(network),
                 "instructions_step_gait": spread([s - i - n for s, i, n in zip(step, inputs, network)]),
-                "slcan_bytes_per_step": {"to_target": self.port.bytes_written / max(steps, 1) if self.port else None,
-                                         "from_target": self.port.bytes_read / max(steps, 1) if self.port else None}}
+                "slcan_bytes_per_step": {"to_target": self.port.bytes_written / max(steps, 1),
+                                         "from_target": self.port.bytes_read / max(steps, 1)}}
 
     def cleanup(self) -> None:
         self._dir.cleanup()
