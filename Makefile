@@ -17,12 +17,13 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(VENV)/bin/python -m snakeneat.hil_sim.chain
 
-# the tests also cover the optional Ray executor, against a local Ray instance
-$(VENV)/.ray-installed: $(STAMP)
-	$(VENV)/bin/pip install --quiet -e '.[test,ray]'
+# the tests also cover the optional Ray executor, against a local Ray instance, and the PPO
+# learner (stable-baselines3 on torch==2.13.0, the CPU build)
+$(VENV)/.extras-installed: $(STAMP)
+	$(VENV)/bin/pip install --quiet -e '.[test,ray,rl]'
 	touch $@
 
-test: $(STAMP) $(VENV)/.ray-installed
+test: $(STAMP) $(VENV)/.extras-installed
 	$(VENV)/bin/python -m pytest -q tests
 
 # recipes/nav.toml from nothing (two stages, a selection, the store: 3.8 million control

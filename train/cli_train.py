@@ -17,6 +17,7 @@ def build_parser() -> argparse.ArgumentParser:
                                  epilog="snake-train run --help: a whole pipeline from a recipe file (recipes/); "
                                         "snake-train pick --help: rank trained controllers on held-out starts; "
                                         "snake-train cma --help: CMA-ES on a fixed linear topology; "
+                                        "snake-train ppo --help: PPO (stable-baselines3) on the same inputs; "
                                         "snake-train ablate --help: the head-angle ablation. "
                                         "docs/training-options.md: every option, with its recipe key")
     options.add_flags(ap, options.NEAT)
@@ -27,7 +28,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     sub = {"run": "snakeneat.train.recipe", "ablate": "snakeneat.train.ablation", "cma": "snakeneat.train.cma_learner",
-           "pick": "snakeneat.train.pick"}
+           "pick": "snakeneat.train.pick", "ppo": "snakeneat.train.ppo_learner"}
     if argv[:1] and argv[0] in sub:
         return importlib.import_module(sub[argv[0]]).main(argv[1:])
     args = build_parser().parse_args(argv)

@@ -20,9 +20,10 @@ from snakeneat.task import START_JITTER
 from snakeneat.train.evaluate import SCORES, TrainRule
 from snakeneat.train.neat_setup import PAPER_CONFIG
 
-NEAT, CMA = "neat", "cma"
-LEARNERS = (NEAT, CMA)
-BOTH = frozenset(LEARNERS)
+NEAT, CMA, PPO = "neat", "cma", "ppo"
+LEARNERS = (NEAT, CMA, PPO)
+ALL = frozenset(LEARNERS)
+EVOLUTION = frozenset({NEAT, CMA})  # options of a population of genomes, not of PPO's one policy
 
 
 @dataclasses.dataclass(frozen=True)
@@ -30,7 +31,7 @@ class Option:
     name: str
     default: Any
     help: str
-    learners: frozenset = BOTH
+    learners: frozenset = ALL
     kind: type | str = str  # int, float, str, bool (a switch), "jitter", "path"
     choices: tuple | None = None
     minimum: float | None = None
@@ -52,17 +53,20 @@ class Option:
 OPTIONS: tuple[Option, ...] = (
     Option("task", "paper", "task preset or task TOML (snakeneat/presets/)"),
     Option("config", str(PAPER_CONFIG), "NEAT config: the genome's shape and, for NEAT, its evolution", kind="path",
-           shown="train/configs/paper.ini"),
+           shown="train/configs/paper.ini", learners=EVOLUTION),
     Option("arena", "paper", "training arena(s): paper, random:SEED, a layout file, or a comma list"),
     Option("seed", 1, "random seed of the run", kind=int),
-    Option("generations", 100, "generations to run at most", kind=int, minimum=1),
+    Option("generations", 100, "generations to run at most", kind=int, minimum=1, learners=EVOLUTION),
     Option("pop_size", None, "genomes (NEAT) or candidates (CMA-ES) per generation; default: the NEAT config's "
-           "pop_size, CMA-ES's own 4 + 3 ln(n)", kind=int, minimum=2),
-    Option("starts", 1, "episodes per layout and genome: the first start, then jittered ones", kind=int, minimum=1),
+           "pop_size, CMA-ES's own 4 + 3 ln(n)", kind=int, minimum=2,
+           learners=EVOLUTION),
+    Option("starts", 1, "episodes per layout and genome (PPO: and generation of its episode stream, train/policy_env.py): "
+           "the first start, then jittered ones", kind=int, minimum=1),
     Option("resample_starts", "none", "draw the jittered starts anew each generation ('jittered'), the first one "
-           "too ('all'), or fix them for the run ('none')", choices=("none", "jittered", "all")),
+           "too ('all'), or fix them for the run ('none')", choices=("none", "jittered", "all"),
+           learners=EVOLUTION),
     Option("every_start", False, "run every start for every genome, not only for those that reach the goal from "
-           "the first", kind=bool),
+           "the first", kind=bool, learners=EVOLUTION),
     Option("score", "fitness", "per-episode score: the paper's 'fitness'; 'goal': 2 for the goal + the fraction of "
            "the distance covered - collision_penalty a collision - 0.1 per 1,000 steps of a success; 'clean': as "
            "goal, but the goal is worth 1 + 1 / (1 + collisions) and no collision penalty", choices=SCORES),
@@ -77,7 +81,7 @@ OPTIONS: tuple[Option, ...] = (
            "meets episodes the run it starts from never saw", kind=int, minimum=0),
     Option("init_from", None, "start from this controller: NEAT seeds generation 0 with it and mutated copies; "
            "CMA-ES starts its mean at its folded weights (an affine genome). In a recipe: a stage or selection "
-           "name", kind="path"),
+           "name", kind="path", learners=EVOLUTION),
     Option("accumulate", False, "with resample_starts: a surviving genome's fitness is its mean over every "
            "generation it was evaluated in, and the champion (best.pkl) the fittest by that mean among genomes "
            "evaluated 3 or more times", learners=frozenset({NEAT}), kind=bool),
@@ -88,6 +92,30 @@ OPTIONS: tuple[Option, ...] = (
     Option("sigma", 0.5, "CMA-ES's initial step size", learners=frozenset({CMA}), kind=float, minimum=0, strict=True),
     Option("omega_bias", 1.0, "CMA-ES without init_from: the initial bias of the omega output",
            learners=frozenset({CMA}), kind=float),
+    # PPO (stable-baselines3, train/ppo_learner.py): the budget, checkpoints and SB3's hyperparameters
+    Option("control_steps", 1_000_000, "PPO's training budget in control steps (every environment's steps)",
+           learners=frozenset({PPO}), kind=int, minimum=1),
+    Option("checkpoint_steps", 250_000, "PPO: control steps between checkpoints, rounded down to whole rollouts; "
+           "at each one every environment starts a new episode, the policy is exported (generations/NNNN.json) "
+           "and scored on curve_starts selection starts", learners=frozenset({PPO}), kind=int, minimum=1),
+    Option("curve_starts", 20, "PPO: nominal selection starts (seeds.SELECT_EPISODES) that score each checkpoint "
+           "for the learning curve and the choice of best.pkl (0: none, best.pkl is the last)",
+           learners=frozenset({PPO}), kind=int, minimum=0),
+    Option("n_envs", 4, "PPO: environments in each rollout, stepped in one process (run seeds side by side for "
+           "more cores)",
+           learners=frozenset({PPO}), kind=int, minimum=1),
+    Option("n_steps", 512, "PPO: steps per environment in each rollout", learners=frozenset({PPO}), kind=int, minimum=2),
+    Option("batch_size", 256, "PPO: minibatch size", learners=frozenset({PPO}), kind=int, minimum=2),
+    Option("n_epochs", 10, "PPO: passes over each rollout", learners=frozenset({PPO}), kind=int, minimum=1),
+    Option("learning_rate", 3e-4, "PPO: Adam's step size (constant)", learners=frozenset({PPO}), kind=float,
+           minimum=0, strict=True),
+    Option("gamma", 0.99, "PPO: discount factor", learners=frozenset({PPO}), kind=float, minimum=0),
+    Option("gae_lambda", 0.95, "PPO: GAE's lambda", learners=frozenset({PPO}), kind=float, minimum=0),
+    Option("ent_coef", 0.0, "PPO: entropy bonus weight", learners=frozenset({PPO}), kind=float, minimum=0),
+    Option("log_std_init", 0.0, "PPO: initial log standard deviation of the Gaussian policy",
+           learners=frozenset({PPO}), kind=float),
+    Option("net_arch", "64,64", "PPO: hidden layer widths of the policy and of the value network (tanh)",
+           learners=frozenset({PPO})),
 )
 BY_NAME = {o.name: o for o in OPTIONS}
 

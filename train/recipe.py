@@ -136,7 +136,8 @@ def load(path: str | Path) -> Recipe:
         learner = raw.get("learner", options.NEAT)
         shared = {k: v for k, v in defaults.items() if k not in options.BY_NAME or learner in options.BY_NAME[k].learners}
         opts = options.resolve({**shared, **{k: v for k, v in raw.items() if k not in STAGE_KEYS}}, learner, where)
-        opts["config"] = _find_config(opts["config"], where, path)
+        if "config" in opts:  # PPO's policy has no NEAT config
+            opts["config"] = _find_config(opts["config"], where, path)
         _check_task(opts["task"], where)
         stages.append(Stage(name, learner, opts))
         names.add(name)
@@ -155,7 +156,7 @@ def load(path: str | Path) -> Recipe:
         if gens is not None and not (isinstance(gens, list) and len(gens) == 2 and all(isinstance(g, int) for g in gens)):
             raise ValueError(f"{where}: generations must be [first, last] (negative counts from the end)")
         champion = raw.get("champion", False)
-        n = stage_by[source].opts["generations"]
+        n = generations_of(stage_by[source])
         if not isinstance(champion, bool):
             raise ValueError(f"{where}: champion must be true or false")
         if not champion and (gens is None or not _range(gens, n)):
@@ -230,6 +231,14 @@ def _find_config(name: str, where: str, path: Path) -> str:
 def _range(gens: list[int] | tuple[int, int], n: int) -> range:
     lo, hi = (g + n if g < 0 else g for g in gens)
     return range(max(lo, 0), min(hi, n - 1) + 1)
+
+
+def generations_of(stage: Stage) -> int:
+    """The generations (PPO: checkpoints) a stage's generations/ folder will hold."""
+    if stage.learner == options.PPO:
+        from snakeneat.train.ppo_learner import checkpoints
+        return checkpoints(stage.opts)
+    return stage.opts["generations"]
 
 
 def candidates(sel: Selection, stage_out: Path, generations_run: int) -> list[str]:
@@ -317,15 +326,19 @@ class Runner:
 
     def _stage(self, stage: Stage) -> dict:
         from snakeneat.train.cma_learner import train_cma
+        from snakeneat.train.ppo_learner import train_ppo
         out = self.out / stage.name
         init_from = self._winner(stage.opts["init_from"])[0] if stage.opts["init_from"] else None
         opts = {**stage.opts, "init_from": str(init_from) if init_from else None}
         command = ["snake-train", "run", str(self.recipe.path), "--out", str(self.out)]
         self.record["steps"][stage.name] = {"status": "running", "out": str(out)}
         self._save()
-        learn = train_neat if stage.learner == options.NEAT else train_cma
-        learn(opts, out=out, workers=self.workers, resume=True, command=command,
-              run_info={"recipe": {"path": str(self.recipe.path), "sha256": self.recipe.sha256, "stage": stage.name}})
+        run_info = {"recipe": {"path": str(self.recipe.path), "sha256": self.recipe.sha256, "stage": stage.name}}
+        if stage.learner == options.PPO:  # its parallelism is its n_envs option
+            train_ppo(opts, out=out, resume=True, command=command, run_info=run_info)
+        else:
+            learn = train_neat if stage.learner == options.NEAT else train_cma
+            learn(opts, out=out, workers=self.workers, resume=True, command=command, run_info=run_info)
         run = json.loads((out / "run.json").read_text())
         return {"kind": "stage", "learner": stage.learner, "out": str(out), "options": run["options"],
                 "generations_run": run["generations_run"], "control_steps": run["control_steps"], "wall_s": run["wall_s"]}

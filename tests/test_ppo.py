@@ -1,0 +1,167 @@
+"""The PPO learner: its environment computes what the deployed controller computes, its policy
+takes the export path to the bit, and a short run is deterministic and resumable."""
+
+import json
+import subprocess
+
+import numpy as np
+import pytest
+
+from conftest import BIN, ROOT, run_cli, terminate_when
+from exporting import bits, build_shared, c_net, export, load_twin
+from snakeneat import genome_io
+from snakeneat import task as task_mod
+from snakeneat.export.plan import build_plan
+from snakeneat.export.runtime import TableNet
+from snakeneat.train.evaluate import TrainRule, episode_score
+from snakeneat.train.mlp_genome import MLP_CONFIG, mlp_config, mlp_forward, mlp_genome
+from snakeneat.train.neat_controller import NeatController
+from snakeneat.train.policy_env import DeployedInputsEnv
+from snakeneat.train.sim.episode import run_episode
+
+SHORT_TASK = 'extends = "nav-brisk"\n\n[episode]\nmax_steps = 60\n'
+RULE = TrainRule(starts=2, resample=True, nominal=False, gate=False, jitter=(0.1, 10.0), score="goal", layouts=1,
+                 range_noise_mm=10.0)
+
+
+def random_layers(seed, widths=(27, 16, 16, 2)):
+    rng = np.random.default_rng(seed)
+    return [(rng.normal(0, 1.5 / np.sqrt(a), (b, a)), rng.normal(0, 0.3, b)) for a, b in zip(widths, widths[1:])]
+
+
+def policy_genome(seed, widths=(27, 16, 16, 2)):
+    return mlp_genome(random_layers(seed, widths), mlp_config(27))
+
+
+def test_mlp_genome_is_the_mlp_within_float32_rounding():
+    layers = random_layers(3, (27, 64, 64, 2))
+    genome = mlp_genome(layers, mlp_config(27))
+    plan = build_plan(genome, mlp_config(27))
+    assert len(plan.nodes) == 130 and plan.connections == 27 * 64 + 64 * 64 + 64 * 2
+    net = TableNet(plan)
+    rng = np.random.default_rng(4)
+    worst = 0.0
+    for _ in range(50):
+        x = rng.uniform(-1, 1, 27).astype(np.float32)
+        worst = max(worst, float(np.max(np.abs(np.array(net(list(x))) - mlp_forward(layers, x)))))
+    assert worst < 1e-5  # float32 rounding over 64 terms; a wrong weight, bias or scale is off by far more
+
+
+def test_exported_policy_c_equals_its_twin_to_the_bit(tmp_path):
+    genome = policy_genome(5, (27, 32, 32, 2))
+    path = tmp_path / "ppo.pkl"
+    genome_io.save_controller(tmp_path, genome, MLP_CONFIG.read_text(), task_mod.load_preset("nav-brisk").to_dict(),
+                              "paper")
+    (tmp_path / "best.pkl").rename(path)
+    code, c = export(tmp_path, path)
+    assert code == 0
+    twin = load_twin(c.with_name("controller_twin.py"))
+    run = c_net(build_shared(c), 27, 2)
+    rng = np.random.default_rng(6)
+    for _ in range(200):
+        x = [float(v) for v in rng.uniform(-1.2, 1.2, 27).astype(np.float32)]
+        assert bits(run(x)) == bits(twin.net_eval(x))
+
+
+def test_training_env_steps_the_deployed_controller():
+    """The servo counts the learner's environment sends for the policy's outputs are the
+    deployed controller's for the same genome, step for step, in the same episode."""
+    task = task_mod.load_preset("nav-brisk")
+    genome = policy_genome(7)
+    plan = build_plan(genome, mlp_config(27))
+    net = TableNet(plan)
+    env = DeployedInputsEnv(["paper"], task, RULE)
+    obs, info = env.reset()
+    counts, total = [], 0.0
+    for _ in range(150):
+        obs, reward, terminated, truncated, step_info = env.step(np.array(net(list(obs)), dtype=np.float32))
+        counts.append(step_info["servo_counts"])
+        total += reward
+        if terminated or truncated:
+            break
+    # the same episode (episode 0: the paper arena's first jittered start) with the deployed controller
+    inner, seed, offset = env.episode(0)
+    deployed = NeatController(genome, mlp_config(27), task, compile_after=None)
+    recording = _Recording(deployed)
+    m, _ = run_episode(inner, recording, seed=seed, start_offset=offset)
+    assert recording.recorded[:len(counts)] == counts
+    d0 = np.hypot(*np.subtract(inner.layout.goal, inner.layout.start))
+    start_distance = np.hypot(*np.subtract(inner.layout.goal, (inner.layout.start[0] + offset[0],
+                                                               inner.layout.start[1] + offset[1])))
+    if len(counts) == m["steps"]:  # the whole episode: its rewards sum to the episode score (less the jitter's offset)
+        expect = episode_score(inner, m, RULE.collision_penalty, "goal") - (d0 - start_distance) / d0
+        assert total == pytest.approx(expect, abs=0.02)  # the head starts a few cm off the layout's start
+
+
+class _Recording:
+    name = "recording"
+
+    def __init__(self, inner):
+        self.inner, self.recorded = inner, []
+
+    def reset(self):
+        self.inner.reset()
+
+    def step_counts(self, *a):
+        out = self.inner.step_counts(*a)
+        self.recorded.append(out)
+        return out
+
+    @property
+    def telemetry(self):
+        return self.inner.telemetry
+
+
+def test_episode_stream_is_neats_generation_by_generation():
+    task = task_mod.load_preset("nav-brisk")
+    a = DeployedInputsEnv(["paper"], task, RULE, worker=0, workers=2)
+    b = DeployedInputsEnv(["paper"], task, RULE, worker=1, workers=2)
+    assert a.per_generation == 4  # (1 arena + 1 random layout) x 2 starts
+    env0, seed0, off0 = a.episode(0)
+    env5, seed5, off5 = b.episode(7)  # generation 1, the random layout's second start
+    assert env0.layout.name == "paper" and env5.layout.name.startswith("random:100")
+    assert seed0 != seed5 and off0 != off5
+    a.reset()
+    b.reset()
+    assert (a.episodes_started, b.episodes_started) == (1, 1)
+
+
+def ppo_cmd(tmp_path, out, steps=1536, seed=3):
+    task = tmp_path / "short.toml"
+    task.write_text(SHORT_TASK)
+    return [str(BIN / "snake-train"), "ppo", "--task", str(task), "--score", "goal", "--starts", "2",
+            "--train-layouts", "1", "--jitter", "0.1,10", "--control-steps", str(steps), "--checkpoint-steps", "512",
+            "--n-envs", "2", "--n-steps", "128", "--batch-size", "64", "--n-epochs", "2", "--curve-starts", "1",
+            "--net-arch", "16,16", "--seed", str(seed), "--out", str(out)]
+
+
+def outcome(out):
+    """Every checkpoint's exported policy and the learning curve, less its wall times."""
+    curve = [{k: v for k, v in row.items() if k != "train_s"} for row in json.loads((out / "run.json").read_text())["curve"]]
+    return [(out / "generations" / f"{k:04d}.json").read_bytes() for k in range(3)] + [curve]
+
+
+@pytest.mark.slow
+def test_short_training_is_deterministic_resumable_and_refuses_bad_options(tmp_path):
+    pytest.importorskip("stable_baselines3", reason="needs the rl extra: pip install -e '.[rl]'")
+    a, b, cut = tmp_path / "a", tmp_path / "b", tmp_path / "cut"
+    for out in (a, b):
+        r = subprocess.run(ppo_cmd(tmp_path, out), cwd=ROOT, capture_output=True, text=True, timeout=600)
+        assert r.returncode == 0, r.stderr
+    assert outcome(a) == outcome(b)
+    run = json.loads((a / "run.json").read_text())
+    assert run["control_steps"] == 1536 and run["generations_run"] == 3 and run["learner"] == "ppo"
+    assert run["versions"]["torch"].startswith("2.13.0")
+    code, err = terminate_when(ppo_cmd(tmp_path, cut), (cut / "ppo-checkpoint.pkl").exists)
+    assert code == 130, err
+    r = subprocess.run(ppo_cmd(tmp_path, cut) + ["--resume"], cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    assert "resumed from" in r.stderr
+    assert outcome(cut) == outcome(a)
+    # the stored policy is a controller like any other: snake-eval runs it
+    ev = run_cli("snake-eval", str(a / "best.pkl"), "--json", "--plot", str(tmp_path / "t.png"))
+    assert ev.returncode == 0, ev.stderr
+    bad = run_cli("snake-train", "ppo", "--task", "nav-brisk", "--out", str(tmp_path / "x"))
+    assert bad.returncode == 2 and "score 'goal' or 'clean', not 'fitness'" in bad.stderr.strip().splitlines()[-1]
+    bad = run_cli("snake-train", "ppo", "--task", "paper", "--score", "goal", "--out", str(tmp_path / "x"))
+    assert bad.returncode == 2 and "nav input set" in bad.stderr.strip().splitlines()[-1]
