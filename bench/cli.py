@@ -22,8 +22,12 @@ def main(argv: list[str] | None = None) -> int:
     sim.add_argument("--steps", type=int, default=200, help="control steps per path (default: 200)")
     sim.add_argument("--seed", type=int, default=1, help="seed of the paper-config genome that drives both paths")
     sim.add_argument("--repeats", type=int, default=3, help="interleaved repeats of each path; the best counts (default: 3)")
-    mcu = sub.add_parser("mcu", parents=common, help="flash, RAM and instructions of the controller on the Cortex-M4F under QEMU")
+    mcu = sub.add_parser("mcu", parents=common, help="flash, RAM and instructions of the controller on a target under QEMU")
     mcu.add_argument("--model", default=DEFAULT_MODEL, help=f"trained controller (default: {DEFAULT_MODEL})")
+    mcu.add_argument("--target", default="m4f", choices=["m4f", "m3", "m0", "rv32", "all"],
+                     help="m4f (default): the Cortex-M4F, its table and folded forms and the paper-size network; "
+                          "m3, m0, rv32 or all: the form the firmware carries on each, with the worst scan at "
+                          "its typical clocks")
     mcu.add_argument("--peers", action="store_true",
                      help="also the same folded network exported by emlearn (and onnx2c where it builds), on the same QEMU")
     fold = sub.add_parser("fold", parents=common, help="the folded network against the unfolded one: output deviation and episode outcome")
@@ -82,11 +86,17 @@ def main(argv: list[str] | None = None) -> int:
 
         from snakeneat.bench import mcu as bench_mcu
         try:
-            result = bench_mcu.run(Path(args.model), log=log)
+            if args.target != "m4f":
+                if args.peers:
+                    return fail("snake-bench", "--peers measures on the m4f only")
+                targets = bench_mcu.TARGETS if args.target == "all" else (args.target,)
+                result = bench_mcu.run_targets(Path(args.model), targets, log=log)
+            else:
+                result = bench_mcu.run(Path(args.model), log=log)
             if args.peers:
                 from snakeneat.bench import peers as bench_peers
                 result["peers"] = bench_peers.run(bench_mcu.folded_form_model(Path(args.model)), log=log)
-        except (bench_mcu.ToolMissing, RuntimeError, ValueError, OSError) as e:
+        except (bench_mcu.ToolMissing, RuntimeError, ValueError, OSError) as e:  # TransportError is a RuntimeError
             return fail("snake-bench", f"{e}")
     result["machine"] = {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version()}
     if args.json:

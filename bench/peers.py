@@ -76,7 +76,7 @@ def measure_emlearn(model: Path, log=print) -> dict:
                             f"PEER={tmp / 'peer'}", f"PEER_INC={include}"], capture_output=True, text=True)
         if r.returncode:
             raise RuntimeError(f"make -C firmware mcu-peer failed: {(r.stdout + r.stderr).strip().splitlines()[-1]}")
-        elf = tmp / "build" / "mcu" / "snake_peer.elf"
+        elf = tmp / "build" / "m4f" / "snake_peer.elf"
         (peer_instr, ours_instr), stdout = marked_regions(elf, tmp, 3)
         sizes = symbol_sizes(elf, PEER_GROUPS)["by_part"]
         warnings = _header_warnings(tmp, include)

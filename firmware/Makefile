@@ -1,10 +1,11 @@
 # make -C firmware          host binary for software-in-the-loop (build/host/snake_ctrl)
 #                           CTRL=DIR BUILD=DIR: another exported controller, built into another folder
 # make -C firmware asan     the same with AddressSanitizer and UBSan (build/asan/snake_ctrl)
-# make -C firmware mcu      Cortex-M4F image for QEMU mps2-an386 (build/mcu/snake_mcu.elf)
-# make -C firmware mcu-test the parity vectors on the target, under qemu-system-arm
-# make -C firmware mcu-pil  the processor-in-the-loop image: SLCAN on UART0 (build/mcu/snake_pil.elf;
-#                           snake-sil --target mcu runs it)
+# make -C firmware mcu      the target's image for QEMU (build/TARGET/snake_mcu.elf; TARGET=m4f, the
+#                           default: Cortex-M4F on mps2-an386; m3, m0, rv32: the table below)
+# make -C firmware mcu-test the parity vectors on the target, under QEMU
+# make -C firmware mcu-pil  the processor-in-the-loop image: SLCAN on UART0 (build/TARGET/snake_pil.elf,
+#                           TARGET m4f or m3; snake-sil --target mcu --board TARGET runs it)
 # make -C firmware check    unit tests of the application core through a fake port, and of the SLCAN
 #                           codec with a seeded random driver (ASan, UBSan)
 # make -C firmware generate re-export generated/ from the shipped model and the DBC
@@ -29,24 +30,63 @@ INC := -Icore -I$(CTRL) -Igenerated
 CORE := core/snake_app.c $(CTRL)/controller.c generated/snake_bus.c
 HOST_CFLAGS := $(WARN) -O2 $(INC)
 
-ARM_CC ?= arm-none-eabi-gcc
-ARM_SIZE ?= arm-none-eabi-size
-QEMU ?= qemu-system-arm
-MCU_FLAGS := -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard
-MCU_CFLAGS := $(WARN) $(MCU_FLAGS) -O2 -ffunction-sections -fdata-sections -fno-tree-loop-distribute-patterns \
-	-ffreestanding $(INC) -Iport/mcu -I$(BUILD)/mcu
-MCU_LDFLAGS := $(MCU_FLAGS) -nostdlib -nostartfiles -Wl,--gc-sections -T port/mcu/mps2_an386.ld
-MCU_SRC := $(CORE) port/mcu/startup.c port/mcu/main_mcu.c port/mcu/libc_min.c
-QEMU_MACHINE := -M mps2-an386 -cpu cortex-m4 -display none -monitor none
+# The targets, one row each: make -C firmware mcu TARGET=NAME (default m4f) builds NAME's parity
+# image (snake_mcu.elf) and its measurement image (snake_measure.elf) into $(BUILD)/NAME; every
+# target builds with WARN's -ffp-contract=off (checked above) and the same generated controller.
+#   m4f   Cortex-M4F, hard float        QEMU mps2-an386
+#   m3    Cortex-M3, soft float (libgcc) QEMU mps2-an385 (the AN386's memory map and CMSDK UART)
+#   m0    Cortex-M0, soft float          QEMU microbit (nRF51822: 256 KB flash, 16 KB RAM)
+#   rv32  RV32IMAC, soft float           QEMU sifive_e (SiFive E31)
+TARGETS := m4f m3 m0 rv32
+TARGET ?= m4f
+m4f_PREFIX := arm-none-eabi-
+m4f_ARCH := -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard
+m4f_LD := port/mcu/mps2.ld
+m4f_START := port/mcu/startup_cortex_m.c
+m4f_QEMU := qemu-system-arm -M mps2-an386 -cpu cortex-m4
+m3_PREFIX := arm-none-eabi-
+m3_ARCH := -mcpu=cortex-m3 -mthumb -mfloat-abi=soft
+m3_LD := port/mcu/mps2.ld
+m3_START := port/mcu/startup_cortex_m.c
+m3_QEMU := qemu-system-arm -M mps2-an385 -cpu cortex-m3
+m0_PREFIX := arm-none-eabi-
+m0_ARCH := -mcpu=cortex-m0 -mthumb -mfloat-abi=soft
+m0_LD := port/mcu/microbit.ld
+m0_START := port/mcu/startup_cortex_m.c
+m0_QEMU := qemu-system-arm -M microbit
+rv32_PREFIX := riscv64-unknown-elf-
+rv32_ARCH := -march=rv32imac -mabi=ilp32 -mcmodel=medlow
+rv32_HEADERS := --specs=picolibc.specs  # picolibc's headers (the codec includes math.h); nothing of it is linked
+rv32_LD := port/mcu/sifive_e.ld
+rv32_START := port/mcu/startup_rv32.c
+rv32_QEMU := qemu-system-riscv32 -M sifive_e
+ifeq ($(filter $(TARGET),$(TARGETS)),)
+$(error firmware: TARGET=$(TARGET) is not one of $(TARGETS))
+endif
+
+T_CC := $($(TARGET)_PREFIX)gcc
+T_SIZE := $($(TARGET)_PREFIX)size
+T_ARCH := $($(TARGET)_ARCH)
+T_QEMU := $($(TARGET)_QEMU)
+T_BUILD := $(BUILD)/$(TARGET)
+T_PACKAGES := $(if $(filter rv32,$(TARGET)),gcc-riscv64-unknown-elf picolibc-riscv64-unknown-elf qemu-system-misc,gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm)
+MCU_CFLAGS := $(WARN) $(T_ARCH) $($(TARGET)_HEADERS) -O2 -ffunction-sections -fdata-sections -fno-tree-loop-distribute-patterns \
+	-ffreestanding $(INC) -Iport/mcu -I$(T_BUILD)
+MCU_LDFLAGS := -nostdlib -nostartfiles -Wl,--gc-sections -T $($(TARGET)_LD)
+MCU_SRC := $(CORE) $($(TARGET)_START) port/mcu/main_mcu.c port/mcu/libc_min.c
+QEMU_MACHINE := $(wordlist 2,99,$(T_QEMU)) -display none -monitor none
 QEMU_RUN := $(QEMU_MACHINE) -serial none -chardev stdio,id=sh0 -semihosting-config enable=on,target=native,chardev=sh0
-# PIL: QEMU's virtual clock advances 2^ICOUNT_SHIFT ns an instruction; the image turns SysTick
-# counts (25 MHz) back into instructions with the same shift. snake-sil adds the serial
-# socket (-serial tcp:...) and the chardev sh0 the semihosting profile lines go to.
+QEMU := $(firstword $(T_QEMU))
+# PIL (m4f, m3: the CMSDK UART): QEMU's virtual clock advances 2^ICOUNT_SHIFT ns an instruction;
+# the image turns SysTick counts (25 MHz) back into instructions with the same shift.
+# snake-sil adds the serial socket (-serial tcp:...) and the chardev sh0 the semihosting
+# profile lines go to.
+PIL_TARGETS := m4f m3
 ICOUNT_SHIFT := 7
 QEMU_PIL := $(QEMU_MACHINE) -icount shift=$(ICOUNT_SHIFT) -semihosting-config enable=on,target=native,chardev=sh0
-PIL_SRC := $(CORE) port/mcu/startup.c port/mcu/main_pil.c port/mcu/libc_min.c port/mcu/uart_cmsdk.c port/mcu/slcan.c
+PIL_SRC := $(CORE) port/mcu/startup_cortex_m.c port/mcu/main_pil.c port/mcu/libc_min.c port/mcu/uart_cmsdk.c port/mcu/slcan.c
 
-.PHONY: all host asan check lint mcu mcu-test mcu-pil mcu-peer generate check-arm qemu-args qemu-pil-args mcu-cflags clean
+.PHONY: all host asan check lint mcu mcu-test mcu-pil mcu-peer generate check-toolchain qemu-args qemu-pil-args mcu-cflags mcu-tool clean
 
 all: host
 
@@ -82,48 +122,49 @@ $(BUILD)/check/test_slcan: port/mcu/slcan.c port/mcu/slcan.h tests/test_slcan.c 
 	@mkdir -p $(@D)
 	$(CC) $(WARN) -O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all -Iport/mcu -o $@ port/mcu/slcan.c tests/test_slcan.c
 
-check-arm:
-	@command -v $(ARM_CC) >/dev/null || { echo "arm-none-eabi-gcc not found: apt-get install gcc-arm-none-eabi libnewlib-arm-none-eabi"; exit 1; }
+check-toolchain:
+	@command -v $(T_CC) >/dev/null || { echo "$(T_CC) not found: apt-get install $(T_PACKAGES)"; exit 1; }
 
-mcu: check-arm $(BUILD)/mcu/snake_mcu.elf $(BUILD)/mcu/snake_measure.elf
+mcu: check-toolchain $(T_BUILD)/snake_mcu.elf $(T_BUILD)/snake_measure.elf
 
-$(BUILD)/mcu/vectors.h: $(CTRL)/controller_twin.py
+$(T_BUILD)/vectors.h: $(CTRL)/controller_twin.py
 	@mkdir -p $(@D)
 	$(PYTHON) -m snakeneat.export.vectors $(CTRL)/controller_twin.py $@
 
-$(BUILD)/mcu/snake_mcu.elf: $(MCU_SRC) port/mcu/mps2_an386.ld $(BUILD)/mcu/vectors.h
+$(T_BUILD)/snake_mcu.elf: $(MCU_SRC) $($(TARGET)_LD) $(T_BUILD)/vectors.h
 	@mkdir -p $(@D)
-	$(ARM_CC) $(MCU_CFLAGS) $(MCU_LDFLAGS) -Wl,-Map,$(BUILD)/mcu/snake_mcu.map -o $@ $(MCU_SRC) -lgcc
-	$(ARM_SIZE) -A $@ | head -6
+	$(T_CC) $(MCU_CFLAGS) $(MCU_LDFLAGS) -Wl,-Map,$(T_BUILD)/snake_mcu.map -o $@ $(MCU_SRC) -lgcc
+	$(T_SIZE) -A $@ | head -6
 
 # the same program without the parity loop: what snake-bench mcu counts instructions in
-$(BUILD)/mcu/snake_measure.elf: $(MCU_SRC) port/mcu/mps2_an386.ld $(BUILD)/mcu/vectors.h
-	$(ARM_CC) $(MCU_CFLAGS) -DSNAKE_MEASURE_ONLY $(MCU_LDFLAGS) -o $@ $(MCU_SRC) -lgcc
+$(T_BUILD)/snake_measure.elf: $(MCU_SRC) $($(TARGET)_LD) $(T_BUILD)/vectors.h
+	$(T_CC) $(MCU_CFLAGS) -DSNAKE_MEASURE_ONLY $(MCU_LDFLAGS) -o $@ $(MCU_SRC) -lgcc
 
 mcu-test: mcu
-	@command -v $(QEMU) >/dev/null || { echo "qemu-system-arm not found: apt-get install qemu-system-arm"; exit 1; }
-	timeout 120 $(QEMU) $(QEMU_RUN) -kernel $(BUILD)/mcu/snake_mcu.elf
+	@command -v $(QEMU) >/dev/null || { echo "$(QEMU) not found: apt-get install $(T_PACKAGES)"; exit 1; }
+	timeout 120 $(QEMU) $(QEMU_RUN) -kernel $(T_BUILD)/snake_mcu.elf
 
 # snake-bench mcu --peers: PEER=DIR holds peer_net.h (another tool's export of the same
 # network), PEER_INC its headers; built with the same flags, linked with newlib's libm (a
-# peer may call expf). Not a deliverable: a measurement.
+# peer may call expf). Not a deliverable: a measurement. The M4F only.
 PEER ?= $(BUILD)/peer
 PEER_INC ?= $(PEER)
 PEER_FLAGS ?= $(MCU_CFLAGS)
-$(BUILD)/mcu/snake_peer.elf: port/mcu/main_peer.c $(PEER)/peer_net.h $(BUILD)/mcu/vectors.h $(CTRL)/controller.c
+$(T_BUILD)/snake_peer.elf: port/mcu/main_peer.c $(PEER)/peer_net.h $(T_BUILD)/vectors.h $(CTRL)/controller.c
 	@mkdir -p $(@D)
-	$(ARM_CC) $(PEER_FLAGS) -I$(PEER) -isystem $(PEER_INC) $(MCU_LDFLAGS) -o $@ \
-		port/mcu/main_peer.c $(CTRL)/controller.c port/mcu/startup.c port/mcu/libc_min.c -lm -lc -lgcc
+	$(T_CC) $(PEER_FLAGS) -I$(PEER) -isystem $(PEER_INC) $(MCU_LDFLAGS) -o $@ \
+		port/mcu/main_peer.c $(CTRL)/controller.c port/mcu/startup_cortex_m.c port/mcu/libc_min.c -lm -lc -lgcc
 
-mcu-peer: check-arm $(BUILD)/mcu/snake_peer.elf
+mcu-peer: check-toolchain $(T_BUILD)/snake_peer.elf
 
-mcu-pil: check-arm $(BUILD)/mcu/snake_pil.elf
+mcu-pil: check-toolchain $(T_BUILD)/snake_pil.elf
 
-$(BUILD)/mcu/snake_pil.elf: $(PIL_SRC) port/mcu/mps2_an386.ld port/mcu/slcan.h port/mcu/uart_cmsdk.h core/snake_app.h
+$(T_BUILD)/snake_pil.elf: $(PIL_SRC) $($(TARGET)_LD) port/mcu/slcan.h port/mcu/uart_cmsdk.h core/snake_app.h
+	@test -n "$(filter $(TARGET),$(PIL_TARGETS))" || { echo "mcu-pil: TARGET=$(TARGET) has no PIL port (the CMSDK UART of $(PIL_TARGETS))"; exit 1; }
 	@mkdir -p $(@D)
-	$(ARM_CC) $(MCU_CFLAGS) -DSNAKE_PIL_ICOUNT_SHIFT=$(ICOUNT_SHIFT) $(MCU_LDFLAGS) -Wl,-Map,$(BUILD)/mcu/snake_pil.map \
+	$(T_CC) $(MCU_CFLAGS) -DSNAKE_PIL_ICOUNT_SHIFT=$(ICOUNT_SHIFT) $(MCU_LDFLAGS) -Wl,-Map,$(T_BUILD)/snake_pil.map \
 		-o $@ $(PIL_SRC) -lgcc
-	$(ARM_SIZE) -A $@ | head -6
+	$(T_SIZE) -A $@ | head -6
 
 # the shipped model in the form the firmware carries (folded where every node is identity/sum,
 # else table-driven): either computes what snake-train evaluated, bit for bit
@@ -131,12 +172,17 @@ generate:
 	$(PYTHON) -m snakeneat.export.cli $(MODEL) --fold-when-affine -o generated/controller.c
 	$(PYTHON) -m snakeneat.export.bus_codec generated
 
-# the one definition of how the image runs under QEMU; snake-bench mcu reads it from here
+# the one definition of how TARGET's image runs under QEMU; snake-bench mcu and snake-sil read it
+# from here: the emulator, then its arguments
 qemu-args:
-	@echo $(QEMU_RUN)
+	@echo $(QEMU) $(QEMU_RUN)
 
 qemu-pil-args:
-	@echo $(QEMU_PIL)
+	@echo $(QEMU) $(QEMU_PIL)
+
+# the target's binutils prefix (nm, size), for snake-bench mcu
+mcu-tool:
+	@echo $($(TARGET)_PREFIX)
 
 # the target's compiler flags, for tools that compile against them (snake-bench mcu --peers)
 mcu-cflags:

@@ -1,7 +1,8 @@
 """snake-sil: the compiled controller drives the simulated snake over a CAN bus.
 
 --target host (default) runs the host build of the firmware on a socketpair or SocketCAN;
---target mcu runs the Cortex-M4F image itself under QEMU, on SLCAN over its UART.
+--target mcu runs a target's image itself under QEMU, on SLCAN over its UART: the Cortex-M4F
+(--board m4f, the default) or the Cortex-M3 without an FPU (--board m3).
 """
 
 from __future__ import annotations
@@ -46,10 +47,13 @@ def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="snake-sil", description=__doc__, parents=parents(arena="paper", seed=0, json=True),
                                  epilog="snake-sil loss-sweep --help: success rate under LiDAR frame loss over seeds")
     ap.add_argument("--target", choices=["host", "mcu"], default="host",
-                    help="host: the host build (make -C firmware); mcu: the Cortex-M4F image under QEMU, on SLCAN "
-                         "(make -C firmware mcu-pil)")
-    ap.add_argument("--image", type=Path, default=pil.DEFAULT_IMAGE,
-                    help="with --target mcu: the PIL image (default: %(default)s)")
+                    help="host: the host build (make -C firmware); mcu: the --board's image under QEMU, on SLCAN "
+                         "(make -C firmware mcu-pil TARGET=BOARD)")
+    ap.add_argument("--board", choices=pil.BOARDS, default="m4f",
+                    help="with --target mcu: m4f, the Cortex-M4F on mps2-an386, or m3, the Cortex-M3 (soft float) "
+                         "on mps2-an385 (default: %(default)s)")
+    ap.add_argument("--image", type=Path, default=None,
+                    help="with --target mcu: the PIL image (default: firmware/build/BOARD/snake_pil.elf)")
     ap.add_argument("--can", default="auto", help="auto (vcan0 if it exists, else socketpair), socketpair, or a SocketCAN interface")
     ap.add_argument("--firmware", default=str(DEFAULT_FIRMWARE),
                     help=f"host firmware binary (default: {DEFAULT_FIRMWARE}; make -C firmware)")
@@ -123,7 +127,7 @@ def _open(args, err):
         raise TransportError("--pin-cpu applies to the host build (QEMU runs the target)")
     if args.can != "auto":
         raise TransportError("--can does not apply to --target mcu: the image speaks SLCAN on its UART")
-    target = pil.PilTarget(args.image)
+    target = pil.PilTarget(args.image, args.board)
     try:
         return target.open(), target
     except BaseException:
@@ -141,7 +145,7 @@ def _episode(args, err, layout, task, link, target, start) -> tuple[dict, int]:
                       progress=lambda steps, d, coll: err(f"  step {steps}: {d:.2f} m to the goal, {coll} collisions"),
                       channel="slcan0" if target else link.name.split()[-1], goal_vector=task.inputs.set == "nav",
                       cost_unit="instructions" if target else "us")
-    err(f"snake-sil: {args.image if target else args.firmware} on {link.name}, arena {layout.name}")
+    err(f"snake-sil: {target.image if target else args.firmware} on {link.name}, arena {layout.name}")
     try:
         metrics, code = harness.run(start_offset=start, seed=args.seed), 0
     except FirmwareLost as e:

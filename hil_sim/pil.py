@@ -1,4 +1,5 @@
-"""Processor-in-the-loop: the Cortex-M4F image (make -C firmware mcu-pil) under QEMU, its
+"""Processor-in-the-loop: a target's image (make -C firmware mcu-pil TARGET=BOARD; the
+Cortex-M4F ``m4f``, or the Cortex-M3 without an FPU ``m3``) under QEMU, its
 UART0 on a local TCP socket speaking SLCAN, and python-can's own ``slcan`` interface on
 the other end (pyserial's ``socket://`` URL handler). QEMU runs with ``-icount``, so the
 instructions the image counts per control step are the same on every run.
@@ -10,7 +11,6 @@ dies, PR_SET_PDEATHSIG) and is stopped by ``Link.close`` on every other exit pat
 from __future__ import annotations
 
 import ctypes
-import functools
 import shutil
 import signal
 import socket
@@ -22,22 +22,26 @@ from pathlib import Path
 
 import can
 
-from snakeneat.hil_sim.transport import FIRMWARE, Link, TransportError, make_firmware
+from snakeneat.hil_sim.transport import Link, TransportError, firmware_value, make_firmware
 
-DEFAULT_IMAGE = Path("firmware/build/mcu/snake_pil.elf")  # as snake-sil's host default, from the project root
+BOARDS = ("m4f", "m3")  # firmware/Makefile's PIL_TARGETS: the targets with the CMSDK UART the image drives
 PACKAGES = "apt-get install gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm"
 SLCAN_VERSION = (10, 13)  # what the image answers to V (slcan.c)
 
 
-@functools.cache
-def qemu_pil_args() -> list[str]:
-    """How the PIL image runs: the firmware Makefile's QEMU_PIL, its one definition."""
-    r = subprocess.run(["make", "-s", "-C", str(FIRMWARE), "qemu-pil-args"], capture_output=True, text=True, check=True)
-    return r.stdout.split()
+def default_image(board: str = "m4f") -> Path:
+    """Where make -C firmware mcu-pil TARGET=BOARD puts the image, from the project root (as
+    snake-sil's host default)."""
+    return Path("firmware/build") / board / "snake_pil.elf"
 
 
-def icount_shift() -> int:
-    args = qemu_pil_args()
+def qemu_pil_command(board: str = "m4f") -> list[str]:
+    """How the PIL image of ``board`` runs: the emulator and the firmware Makefile's QEMU_PIL."""
+    return firmware_value("qemu-pil-args", board).split()
+
+
+def icount_shift(board: str = "m4f") -> int:
+    args = qemu_pil_command(board)
     return int(args[args.index("-icount") + 1].split("=")[1])
 
 
@@ -46,11 +50,11 @@ def require_qemu() -> None:
         raise TransportError(f"qemu-system-arm not found: {PACKAGES}")
 
 
-def build_image(ctrl_dir: Path | None = None, build_dir: Path | None = None) -> Path:
-    """make -C firmware mcu-pil (for another exported controller with ``ctrl_dir``); the ELF."""
+def build_image(ctrl_dir: Path | None = None, build_dir: Path | None = None, board: str = "m4f") -> Path:
+    """make -C firmware mcu-pil TARGET=BOARD (for another exported controller with ``ctrl_dir``); the ELF."""
     if shutil.which("arm-none-eabi-gcc") is None:
         raise TransportError(f"arm-none-eabi-gcc not found: {PACKAGES}")
-    return make_firmware("mcu-pil", ctrl_dir, build_dir) / "mcu" / "snake_pil.elf"
+    return make_firmware("mcu-pil", ctrl_dir, build_dir, board) / board / "snake_pil.elf"
 
 
 def image_size(elf: Path) -> dict:
@@ -98,8 +102,9 @@ class CountingPort:
 class PilTarget:
     """One QEMU run of the PIL image; ``open`` gives the Link, ``profile`` what the image logged."""
 
-    def __init__(self, image: Path = DEFAULT_IMAGE):
-        self.image = Path(image)
+    def __init__(self, image: Path | None = None, board: str = "m4f"):
+        self.board = board
+        self.image = Path(image) if image is not None else default_image(board)
         self._dir = tempfile.TemporaryDirectory(prefix="snake-pil-")
         self.profile_path = Path(self._dir.name) / "profile.txt"
         self.stderr_path = Path(self._dir.name) / "qemu.stderr"
@@ -108,10 +113,10 @@ class PilTarget:
     def open(self, timeout_s: float = 20.0) -> Link:
         require_qemu()
         if not self.image.is_file():
-            raise TransportError(f"PIL image {self.image} is not built: run make -C firmware mcu-pil")
+            raise TransportError(f"PIL image {self.image} is not built: run make -C firmware mcu-pil TARGET={self.board}")
         port = _free_port()
         with open(self.stderr_path, "wb") as err:
-            proc = subprocess.Popen(["qemu-system-arm", *qemu_pil_args(), "-chardev", f"file,id=sh0,path={self.profile_path}",
+            proc = subprocess.Popen([*qemu_pil_command(self.board), "-chardev", f"file,id=sh0,path={self.profile_path}",
                                      "-serial", f"tcp:127.0.0.1:{port},server=on,wait=off", "-kernel", str(self.image)],
                                     stdin=subprocess.DEVNULL, stdout=err, stderr=err, preexec_fn=_die_with_parent)
         try:
@@ -119,7 +124,8 @@ class PilTarget:
         except BaseException:
             _stop_qemu(proc)
             raise
-        return Link(proc, bus, f"slcan socket://127.0.0.1:{port} (QEMU mps2-an386)", stop=_stop_qemu)
+        machine = qemu_pil_command(self.board)[2]  # qemu-system-arm -M MACHINE ...
+        return Link(proc, bus, f"slcan socket://127.0.0.1:{port} (QEMU {machine}, {self.board})", stop=_stop_qemu)
 
     def _connect(self, proc: subprocess.Popen, port: int, end: float) -> can.BusABC:
         while True:
@@ -165,7 +171,7 @@ class PilTarget:
         calibration, rows = self.profile()
         _, assembly, step, inputs, network = (list(col) for col in zip(*rows)) if rows else ([],) * 5
         spread = lambda v: {"min": min(v), "median": statistics.median(v), "max": max(v)} if v else None  # noqa: E731
-        return {"icount_shift": icount_shift(), "self_check_1000_nops": calibration,
+        return {"board": self.board, "icount_shift": icount_shift(self.board), "self_check_1000_nops": calibration,
                 "instructions_step": spread(step), "instructions_scan_assembly": spread(assembly),
                 "instructions_total": spread([a + b for a, b in zip(assembly, step)]),
                 # the step's parts, measured apart on the same scans (the gait is the rest of the step)

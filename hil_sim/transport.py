@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import os
 import socket
 import subprocess
@@ -22,15 +23,28 @@ class TransportError(RuntimeError):
 FIRMWARE = Path(__file__).resolve().parents[1] / "firmware"
 
 
-def make_firmware(target: str, ctrl_dir: Path | None = None, build_dir: Path | None = None) -> Path:
-    """make -C firmware TARGET (for another exported controller with ``ctrl_dir``, into
-    ``build_dir``); the build folder. One line of make's output on failure."""
+def make_firmware(rule: str, ctrl_dir: Path | None = None, build_dir: Path | None = None, board: str | None = None) -> Path:
+    """make -C firmware RULE (for another exported controller with ``ctrl_dir``, into
+    ``build_dir``, for the target ``board`` of firmware/Makefile's table); the build folder.
+    One line of make's output on failure."""
     extra = [f"CTRL={Path(ctrl_dir).resolve()}"] if ctrl_dir else []
     extra += [f"BUILD={Path(build_dir).resolve()}"] if build_dir else []
-    r = subprocess.run(["make", "-s", "-C", str(FIRMWARE), target, *extra], capture_output=True, text=True)
+    extra += [f"TARGET={board}"] if board else []
+    r = subprocess.run(["make", "-s", "-C", str(FIRMWARE), rule, *extra], capture_output=True, text=True)
     if r.returncode:
-        raise TransportError(f"make -C firmware {target} failed: {(r.stdout + r.stderr).strip().splitlines()[-1]}")
+        raise TransportError(f"make -C firmware {rule} failed: {(r.stdout + r.stderr).strip().splitlines()[-1]}")
     return Path(build_dir).resolve() if build_dir else FIRMWARE / "build"
+
+
+@functools.cache
+def firmware_value(rule: str, board: str) -> str:
+    """What firmware/Makefile's ``rule`` prints for target ``board`` (qemu-args: how its image
+    runs; mcu-tool: its binutils prefix): the Makefile's table is the one definition."""
+    r = subprocess.run(["make", "-s", "-C", str(FIRMWARE), rule, f"TARGET={board}"], capture_output=True, text=True)
+    if r.returncode:
+        raise TransportError(f"make -C firmware {rule} TARGET={board} failed: "
+                             f"{(r.stdout + r.stderr).strip().splitlines()[-1]}")
+    return r.stdout.strip()
 
 
 def build_host_firmware(ctrl_dir: Path | None = None, build_dir: Path | None = None) -> Path:

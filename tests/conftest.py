@@ -15,6 +15,15 @@ ARM_TOOLS = ("arm-none-eabi-gcc", "arm-none-eabi-nm", "qemu-system-arm")
 needs_arm = pytest.mark.skipif(
     any(shutil.which(t) is None for t in ARM_TOOLS),
     reason="needs gcc-arm-none-eabi, libnewlib-arm-none-eabi and qemu-system-arm (apt-get install them)")
+RISCV_TOOLS = ("riscv64-unknown-elf-gcc", "riscv64-unknown-elf-nm", "qemu-system-riscv32")
+needs_riscv = pytest.mark.skipif(
+    any(shutil.which(t) is None for t in RISCV_TOOLS),
+    reason="needs gcc-riscv64-unknown-elf, picolibc-riscv64-unknown-elf and qemu-system-misc (apt-get install them)")
+
+
+def targets(*names: str) -> list:
+    """firmware/Makefile's targets as pytest parameters, each skipped where its toolchain is missing."""
+    return [pytest.param(t, marks=needs_riscv if t == "rv32" else needs_arm, id=t) for t in names or ("m4f", "m3", "m0", "rv32")]
 
 
 @pytest.fixture(scope="session")

@@ -1,6 +1,7 @@
-"""The Cortex-M4F image under QEMU: parity bit for bit, and the size and instruction budgets.
+"""Every target's image under QEMU: parity bit for bit (the M4F with an FPU; the M3, the M0 and
+the RV32 in soft float), and the M4F's size and instruction budgets.
 
-Skipped, with the install command, where the ARM toolchain or QEMU is missing; CI installs
+Skipped, with the install command, where a target's toolchain or QEMU is missing; CI installs
 them (.ci/run).
 """
 
@@ -10,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import ROOT, needs_arm
+from conftest import ROOT, needs_arm, targets
 from snakeneat import SHIPPED_MODEL
 
 pytestmark = pytest.mark.slow  # over a few seconds: not in the fast tier (-m 'not slow')
@@ -18,11 +19,21 @@ pytestmark = pytest.mark.slow  # over a few seconds: not in the fast tier (-m 'n
 FIRMWARE = ROOT / "firmware"
 
 
-@needs_arm
-def test_mcu_test_runs_the_parity_vectors_bit_exact():
-    r = subprocess.run(["make", "-C", str(FIRMWARE), "mcu-test"], capture_output=True, text=True, timeout=600)
+@pytest.mark.parametrize("target", targets())
+def test_mcu_test_runs_the_parity_vectors_bit_exact(target):
+    r = subprocess.run(["make", "-C", str(FIRMWARE), "mcu-test", f"TARGET={target}"], capture_output=True, text=True,
+                       timeout=600)
     assert r.returncode == 0, r.stdout + r.stderr
     assert "parity: 48 of 48 steps bit-exact" in r.stdout
+
+
+def test_every_target_refuses_float_contraction_and_names_a_bad_target():
+    for target in ("m3", "m0", "rv32"):
+        r = subprocess.run(["make", "-C", str(FIRMWARE), "-n", "mcu", f"TARGET={target}",
+                            "WARN=-std=gnu99 -ffp-contract=fast"], capture_output=True, text=True)
+        assert r.returncode != 0 and "float contraction" in r.stderr, target
+    r = subprocess.run(["make", "-C", str(FIRMWARE), "-n", "mcu", "TARGET=m7"], capture_output=True, text=True)
+    assert r.returncode != 0 and "TARGET=m7 is not one of m4f m3 m0 rv32" in r.stderr
 
 
 @pytest.fixture(scope="module")
@@ -96,10 +107,11 @@ def test_table_form_of_a_paper_size_network_is_bit_exact_at_4_per_connection(mea
     assert got["instructions_per_connection"] <= 4.0, got["instructions"]
 
 
-@needs_arm
-def test_every_activation_and_aggregation_on_the_target(tmp_path):
-    """A controller whose genome carries every activation and aggregation, table form, on the
-    M4F: the kernel's padding next to the loops of max, min, product, median and the rest."""
+@pytest.mark.parametrize("target", targets())
+def test_every_activation_and_aggregation_on_the_target(tmp_path, target):
+    """A controller whose genome carries every activation and aggregation, table form, on each
+    target: the kernel's padding next to the loops of max, min, product, median and the rest,
+    and the float32 exp, tanh, sin and log of f32math in soft float."""
     from exporting import config_file, export, genomes, save
     from snakeneat.bench import mcu
     from snakeneat.export.plan import ACTIVATIONS, AGGREGATIONS, build_plan
@@ -113,8 +125,8 @@ def test_every_activation_and_aggregation_on_the_target(tmp_path):
         seen_aggs |= {n.aggregation for n in plan.nodes}
         code, c = export(tmp_path, save(tmp_path, g, ini, f"g{k}.pkl"), out_dir=f"o{k}")
         assert code == 0
-        mcu.build(c.parent, tmp_path / f"b{k}")
-        r = subprocess.run(["qemu-system-arm", *mcu.qemu_args(), "-kernel", str(tmp_path / f"b{k}" / "mcu" / "snake_mcu.elf")],
+        mcu.build(c.parent, tmp_path / f"b{k}", target)
+        r = subprocess.run([*mcu.qemu_command(target), "-kernel", str(tmp_path / f"b{k}" / target / "snake_mcu.elf")],
                            capture_output=True, text=True, timeout=120)
         assert r.returncode == 0 and "parity: 48 of 48 steps bit-exact" in r.stdout, (k, r.stdout[-400:])
     assert seen_acts == set(ACTIVATIONS) and seen_aggs == set(AGGREGATIONS)

@@ -1,6 +1,7 @@
-"""Processor-in-the-loop: the Cortex-M4F image itself, under QEMU, steers the simulated snake
-over SLCAN on its UART exactly as the host build and the twin do; its instruction counts,
-SLCAN bytes and fault counters are what they must be; QEMU never outlives snake-sil."""
+"""Processor-in-the-loop: a target's image itself (the Cortex-M4F, and the Cortex-M3 in soft
+float), under QEMU, steers the simulated snake over SLCAN on its UART exactly as the host
+build and the twin do; its instruction counts, SLCAN bytes and fault counters are what they
+must be; QEMU never outlives snake-sil."""
 
 import json
 import os
@@ -25,11 +26,21 @@ TWIN = ROOT / "firmware" / "generated" / "controller_twin.py"
 FIRMWARE = ROOT / "firmware"
 
 
+BOARDS = ["m4f", "m3"]
+# the image's own count of one control step, by board (deterministic under -icount): the M3
+# computes the same float32 bits in libgcc's soft float, about eight times the instructions
+STEP_INSTRUCTIONS = {"m4f": (1000, 20000), "m3": (8000, 80000)}
+
+
+def pil_image(board: str) -> str:
+    r = subprocess.run(["make", "-C", str(FIRMWARE), "mcu-pil", f"TARGET={board}"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
+    return str(FIRMWARE / "build" / board / "snake_pil.elf")
+
+
 @pytest.fixture(scope="module")
 def image():
-    r = subprocess.run(["make", "-C", str(FIRMWARE), "mcu-pil"], capture_output=True, text=True)
-    assert r.returncode == 0, r.stdout + r.stderr
-    return str(FIRMWARE / "build" / "mcu" / "snake_pil.elf")
+    return pil_image("m4f")
 
 
 def sil(tmp_path, name: str, *args: str) -> dict:
@@ -50,9 +61,10 @@ def twin_episode(start: str) -> dict:
 
 
 @needs_arm
+@pytest.mark.parametrize("board", BOARDS)
 @pytest.mark.parametrize("start", STARTS)
-def test_pil_steers_exactly_as_the_host_build_and_the_twin(tmp_path, image, start):
-    mcu = sil(tmp_path, "mcu", "--target", "mcu", "--image", image, f"--start={start}")
+def test_pil_steers_exactly_as_the_host_build_and_the_twin(tmp_path, board, start):
+    mcu = sil(tmp_path, "mcu", "--target", "mcu", "--board", board, "--image", pil_image(board), f"--start={start}")
     host = sil(tmp_path, "host", "--can", "socketpair", "--firmware", build("host"), f"--start={start}")
     twin = twin_episode(start)
     for key in ("steps", "collisions", "reached_goal", "final_head_pose", "path_length_m"):
@@ -61,12 +73,16 @@ def test_pil_steers_exactly_as_the_host_build_and_the_twin(tmp_path, image, star
     p = mcu["pil"]
     assert p["self_check_1000_nops"] == 1001  # 1,000 nops and the SysTick read: the unit is exact
     # the instructions CTRL_STATUS carries are the image's own count of each step
-    assert mcu["compute_cost_instructions"]["p50"] == p["instructions_step"]["median"]
-    assert 1000 < p["instructions_step"]["min"] <= p["instructions_step"]["max"] < 20000
+    assert mcu["compute_cost_instructions"]["max"] == p["instructions_step"]["max"]
+    lo, hi = STEP_INSTRUCTIONS[board]
+    assert p["board"] == board and lo < p["instructions_step"]["min"] <= p["instructions_step"]["max"] < hi
     assert p["instructions_scan_assembly"]["min"] > 0
     split = [p[f"instructions_step_{part}"]["median"] for part in ("inputs", "network", "gait")]
-    assert all(v > 0 for v in split) and 150 < split[1] < 300  # snake-bench mcu: 244 for the shipped network (table form)
-    budget = json.loads((FIRMWARE / "budgets.json").read_text())["pil"]  # deterministic under -icount: hard bounds
+    assert all(v > 0 for v in split)
+    if board == "m4f":
+        assert 150 < split[1] < 300  # snake-bench mcu: 244 for the shipped network (table form)
+    budget = json.loads((FIRMWARE / "budgets.json").read_text())["pil" if board == "m4f" else f"pil_{board}"]
+    # deterministic under -icount: hard bounds
     assert p["instructions_step"]["max"] <= budget["instructions_step"]
     assert p["instructions_total"]["max"] <= budget["instructions_scan"]
     # every SLCAN byte accounted for (counted from the version query on): "V\r", then a line
@@ -81,10 +97,11 @@ def test_pil_steers_exactly_as_the_host_build_and_the_twin(tmp_path, image, star
 
 
 @needs_arm
-def test_pil_image_within_budget(image):
+@pytest.mark.parametrize("board", BOARDS)
+def test_pil_image_within_budget(board):
     from snakeneat.hil_sim.pil import image_size
-    budget = json.loads((FIRMWARE / "budgets.json").read_text())["pil"]
-    size = image_size(image)
+    budget = json.loads((FIRMWARE / "budgets.json").read_text())["pil" if board == "m4f" else f"pil_{board}"]
+    size = image_size(pil_image(board))
     assert 4000 < size["flash_bytes"] <= budget["flash_bytes"] and 0 < size["ram_bytes"] <= budget["ram_bytes"], size
 
 
@@ -112,13 +129,14 @@ def _alive(pid: int) -> bool:
         return False
 
 
-def _start_mid_run(tmp_path, image) -> tuple[subprocess.Popen, int]:
+def _start_mid_run(tmp_path, image, board="m4f") -> tuple[subprocess.Popen, int]:
     """snake-sil --target mcu, once its episode is under way; it and QEMU's pid.
 
     SIGINT is reset to its default in the child: a test run started in the background of a
     non-interactive shell (nohup make test &) inherits SIGINT ignored, and Python then never
     raises KeyboardInterrupt, which is the shell's rule for background jobs, not snake-sil's."""
-    proc = subprocess.Popen([str(BIN / "snake-sil"), "--target", "mcu", "--image", image, "--json", "--deadline-ms", "2000",
+    proc = subprocess.Popen([str(BIN / "snake-sil"), "--target", "mcu", "--board", board, "--image", image, "--json",
+                             "--deadline-ms", "2000",
                              "--log", str(tmp_path / "k.log"), "--plot", str(tmp_path / "k.png")],
                             cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
@@ -132,9 +150,9 @@ def _start_mid_run(tmp_path, image) -> tuple[subprocess.Popen, int]:
 
 
 @needs_arm
-@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
-def test_qemu_never_outlives_snake_sil(tmp_path, image, sig):
-    proc, qemu = _start_mid_run(tmp_path, image)
+@pytest.mark.parametrize("board,sig", [("m4f", signal.SIGTERM), ("m4f", signal.SIGINT), ("m3", signal.SIGTERM)])
+def test_qemu_never_outlives_snake_sil(tmp_path, board, sig):
+    proc, qemu = _start_mid_run(tmp_path, pil_image(board), board)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130 and err.strip().splitlines()[-1] == "snake-sil: interrupted"
@@ -153,11 +171,12 @@ def test_qemu_killed_mid_run_is_a_clear_error(tmp_path, image):
     assert m["steps"] >= 100 and "error" in m
 
 
-def test_missing_qemu_names_the_packages(tmp_path):
+@pytest.mark.parametrize("board", BOARDS)
+def test_missing_qemu_names_the_packages(tmp_path, board):
     empty = tmp_path / "bin"
     empty.mkdir()
-    r = subprocess.run([str(BIN / "snake-sil"), "--target", "mcu", "--json"], cwd=ROOT, capture_output=True, text=True,
-                       env={**os.environ, "PATH": str(empty)})
+    r = subprocess.run([str(BIN / "snake-sil"), "--target", "mcu", "--board", board, "--json"], cwd=ROOT,
+                       capture_output=True, text=True, env={**os.environ, "PATH": str(empty)})
     assert r.returncode == 2
     assert r.stderr.strip().splitlines()[-1] == (
         "snake-sil: error: qemu-system-arm not found: apt-get install gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm")

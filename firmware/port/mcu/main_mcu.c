@@ -38,8 +38,10 @@ static void snake_frame(snake_frame_t *f, uint32_t id, int len)
     f->len = len < 0 ? 0u : (uint8_t)len; /* a failed pack sends an empty frame: counted as a bad length */
 }
 
-/* One scan of vector ``vi`` as the bus carries it, packed with the generated codec. */
-static void snake_scan_frames(snake_frame_t frames[SNAKE_SCAN_FRAMES], const snake_vector_in_t *vi, uint8_t seq)
+/* One scan of vector ``vi`` as the bus carries it, packed with the generated codec; its tick
+ * carries ``flags`` (SIM_TICK's EPISODE_START on an episode's first scan). */
+static void snake_scan_frames(snake_frame_t frames[SNAKE_SCAN_FRAMES], const snake_vector_in_t *vi, uint8_t seq,
+                              uint8_t flags)
 {
     struct snake_bus_lidar_seg_t seg;
     struct snake_bus_body_heading_t heading;
@@ -69,7 +71,7 @@ static void snake_scan_frames(snake_frame_t frames[SNAKE_SCAN_FRAMES], const sna
     k++;
     tick.sim_time_us = 0u;
     tick.scan_seq = seq;
-    tick.flags = SNAKE_BUS_SIM_TICK_FLAGS_EPISODE_START_CHOICE;
+    tick.flags = flags;
     snake_frame(&frames[k], SNAKE_BUS_SIM_TICK_FRAME_ID, snake_bus_sim_tick_pack(frames[k].data, &tick, sizeof(frames[k].data)));
 }
 
@@ -82,10 +84,9 @@ int main(void)
     float in[SNAKE_NET_INPUTS];
     float out[SNAKE_NET_OUTPUTS];
     int16_t servo[SNAKE_JOINTS];
-    uint32_t j, bad = 0u;
+    uint32_t j, step, bad = 0u;
     snake_ctrl_init(&ctrl);
 #ifndef SNAKE_MEASURE_ONLY
-    uint32_t step;
     for (step = 0u; step < SNAKE_VECTOR_STEPS; step++) {
         const snake_vector_in_t *vi = &snake_vector_in[step];
         const snake_vector_out_t *vo = &snake_vector_out[step];
@@ -94,7 +95,7 @@ int main(void)
         snake_net_eval(in, out);
         snake_ctrl_step(&ctrl, vi->ranges, vi->heading, &vi->goal, servo);
         for (j = 0u; j < SNAKE_NET_OUTPUTS; j++) {
-            ok &= (uint32_t)(snake_float_bits(out[j]) == vo->out_bits[j]);
+            ok &= snake_float_same(out[j], vo->out_bits[j]);
         }
         for (j = 0u; j < SNAKE_JOINTS; j++) {
             ok &= (uint32_t)(servo[j] == vo->servo[j]);
@@ -110,7 +111,7 @@ int main(void)
 
     /* Marked regions for instruction counting: 0 empty, 1 the network, 2 one controller step,
      * 3 one whole scan through the core (40 LIDAR_SEG, BODY_HEADING, GOAL_VECTOR, SIM_TICK:
-     * decode, assemble, step, pack and send the three replies). */
+     * decode, assemble, step, pack and send the three replies), 4 and up below. */
     snake_ctrl_inputs(snake_vector_in[2].ranges, &snake_vector_in[2].goal, in);
     snake_mark(0u); /* region 0: nothing, the markers' own cost */
     snake_mark(0u);
@@ -121,7 +122,7 @@ int main(void)
     snake_ctrl_step(&ctrl, snake_vector_in[2].ranges, snake_vector_in[2].heading, &snake_vector_in[2].goal, servo);
     snake_mark(2u);
     snake_app_init(&app, &port);
-    snake_scan_frames(frames, &snake_vector_in[2], 7u);
+    snake_scan_frames(frames, &snake_vector_in[2], 7u, SNAKE_BUS_SIM_TICK_FLAGS_EPISODE_START_CHOICE);
     snake_mark(3u);
     for (j = 0u; j < SNAKE_SCAN_FRAMES; j++) {
         (void)snake_app_on_frame(&app, &frames[j]);
@@ -129,5 +130,21 @@ int main(void)
     snake_mark(3u);
     snake_semihost_write_uint(snake_app_faults(&app)->computed);
     snake_semihost_write(" scan computed through the core\n");
+
+    /* Regions 4 and up: every vector's scan in turn through one core, as an episode would
+     * send them (the scan's cost varies with its data, most under soft float): the most of
+     * them is the image's worst scan. */
+    snake_app_init(&app, &port);
+    for (step = 0u; step < SNAKE_VECTOR_STEPS; step++) {
+        snake_scan_frames(frames, &snake_vector_in[step], (uint8_t)step,
+                          step == 0u ? SNAKE_BUS_SIM_TICK_FLAGS_EPISODE_START_CHOICE : SNAKE_BUS_SIM_TICK_FLAGS_NONE_CHOICE);
+        snake_mark(4u);
+        for (j = 0u; j < SNAKE_SCAN_FRAMES; j++) {
+            (void)snake_app_on_frame(&app, &frames[j]);
+        }
+        snake_mark(4u);
+    }
+    snake_semihost_write_uint(snake_app_faults(&app)->computed);
+    snake_semihost_write(" scans computed in turn\n");
     return (int)bad;
 }

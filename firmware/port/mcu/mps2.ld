@@ -1,4 +1,5 @@
-/* QEMU mps2-an386 (Cortex-M4): 4 MB SSRAM1 at 0 for code, 4 MB SSRAM2/3 at 0x20000000 for data. */
+/* QEMU mps2-an385 (Cortex-M3) and mps2-an386 (Cortex-M4): 4 MB SSRAM1 at 0 for code, 4 MB SSRAM2/3
+ * at 0x20000000 for data. */
 ENTRY(Reset_Handler)
 MEMORY
 {

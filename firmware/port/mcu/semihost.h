@@ -24,4 +24,15 @@ static inline uint32_t snake_float_bits(float f)
     return b.u;
 }
 
+/* Whether ``f`` is the float of bit pattern ``bits``, any NaN being the same as any other:
+ * soft float (libgcc) and the FPUs agree on every result that is not a NaN, but not on a
+ * NaN's sign and payload. */
+static inline uint32_t snake_float_same(float f, uint32_t bits)
+{
+    uint32_t got = snake_float_bits(f);
+    uint32_t nan_got = (uint32_t)((got & 0x7FFFFFFFu) > 0x7F800000u);
+    uint32_t nan_want = (uint32_t)((bits & 0x7FFFFFFFu) > 0x7F800000u);
+    return (uint32_t)(got == bits) | (nan_got & nan_want);
+}
+
 #endif /* SNAKE_SEMIHOST_H */

@@ -1,6 +1,7 @@
 /*
- * Startup for the Cortex-M4F on QEMU mps2-an386: vector table, reset handler (FPU on,
- * .data copied, .bss zeroed), semihosting output and exit, the region marker. No newlib, no libm.
+ * Startup for the Cortex-M targets (m4f, m3, m0; firmware/Makefile): vector table, reset
+ * handler (the FPU on where there is one, .data copied, .bss zeroed), semihosting output and
+ * exit, the region marker. No newlib, no libm. Thumb-1 only, so the Cortex-M0 runs it too.
  */
 #include <stdint.h>
 
@@ -24,8 +25,10 @@ void Reset_Handler(void)
 {
     uint32_t *src = &_data_load;
     uint32_t *dst;
+#if defined(__ARM_FP)
     SNAKE_CPACR |= (0xFu << 20); /* CP10, CP11: full access to the FPU */
     __asm__ volatile("dsb\n\tisb");
+#endif
     for (dst = &_data_start; dst < &_data_end;) {
         *dst++ = *src++;
     }

@@ -1,0 +1,85 @@
+/*
+ * Startup for the RV32 target (rv32: SiFive E31 on QEMU sifive_e; firmware/Makefile): stack
+ * and global pointer, .data copied, .bss zeroed, semihosting output and exit, the region
+ * marker. No C library, no libm; soft float comes from libgcc.
+ */
+#include <stdint.h>
+
+#include "semihost.h"
+
+extern uint32_t _data_load, _data_start, _data_end, _bss_start, _bss_end;
+int main(void);
+void snake_rv32_start(void);
+
+/* The reset entry: sp and gp set before any C runs, then snake_rv32_start. */
+__asm__(".section .text.start, \"ax\"\n"
+        ".globl _start\n"
+        "_start:\n"
+        ".option push\n"
+        ".option norelax\n"
+        "    la gp, __global_pointer$\n"
+        ".option pop\n"
+        "    la sp, _stack_top\n"
+        "    j snake_rv32_start\n");
+
+void snake_rv32_start(void)
+{
+    uint32_t *src = &_data_load;
+    uint32_t *dst;
+    for (dst = &_data_start; dst < &_data_end;) {
+        *dst++ = *src++;
+    }
+    for (dst = &_bss_start; dst < &_bss_end;) {
+        *dst++ = 0u;
+    }
+    snake_semihost_exit(main());
+}
+
+/* RISC-V semihosting: a0 the operation, a1 its argument, then the three-instruction
+ * sequence (uncompressed, in one page) that QEMU recognises around the ebreak. */
+static uint32_t snake_semihost_call(uint32_t op, const void *arg)
+{
+    register uint32_t a0 __asm__("a0") = op;
+    register const void *a1 __asm__("a1") = arg;
+    __asm__ volatile(".option push\n"
+                     ".option norvc\n"
+                     ".balign 16\n"
+                     "slli x0, x0, 0x1f\n"
+                     "ebreak\n"
+                     "srai x0, x0, 7\n"
+                     ".option pop\n"
+                     : "+r"(a0)
+                     : "r"(a1)
+                     : "memory");
+    return a0;
+}
+
+void snake_semihost_write(const char *text)
+{
+    (void)snake_semihost_call(0x04u, text); /* SYS_WRITE0 */
+}
+
+void snake_semihost_write_uint(uint32_t value)
+{
+    char buf[12];
+    int i = 11;
+    buf[i] = '\0';
+    do {
+        buf[--i] = (char)('0' + (char)(value % 10u));
+        value /= 10u;
+    } while (value != 0u && i > 0);
+    snake_semihost_write(&buf[i]);
+}
+
+__attribute__((noinline)) void snake_mark(uint32_t region)
+{
+    __asm__ volatile("" : : "r"(region) : "memory");
+}
+
+void snake_semihost_exit(int code)
+{
+    uint32_t args[2] = { 0x20026u, (uint32_t)code }; /* ADP_Stopped_ApplicationExit, status */
+    for (;;) {
+        (void)snake_semihost_call(0x20u, args); /* SYS_EXIT_EXTENDED */
+    }
+}
