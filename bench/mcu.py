@@ -21,7 +21,8 @@ from pathlib import Path
 
 from snakeneat import genome_io
 from snakeneat.bench import ROOT
-from snakeneat.export.plan import build_plan
+from snakeneat.export.plan import ExportError, build_plan
+from snakeneat.export.quantize import input_ranges, quantize
 from snakeneat.hil_sim.transport import firmware_value, make_firmware
 
 FIRMWARE = ROOT / "firmware"
@@ -51,8 +52,9 @@ def tool(target: str, name: str) -> str:
 # what the controller's own flash and RAM are made of, by symbol name
 GROUPS = {
     "network": re.compile(r"^snake_(net_eval|nodes|source|weight|output_index|activate|aggregate|weighted_sum|dot"
-                          r"|copy_quads|v|zero|a|c|expf|tanhf|sinf|logf|pow2)$"),
-    "gait": re.compile(r"^snake_(ctrl_\w+|joint_phase)$"),
+                          r"|copy_quads|v|zero|a|c|expf|tanhf|sinf|logf|pow2"
+                          r"|qnodes|qsource|qweight|q|acc|acc_scale|srdhm|rdbpot|requantize)$"),
+    "gait": re.compile(r"^snake_(ctrl_\w+|joint_phase|quantize_proximity|quantize_unit)$"),
     "core": re.compile(r"^snake_(app_\w+|on_\w+|send\w*|fault_tick|result_\w+|straight|sat8)$"),
     "codec": re.compile(r"^snake_bus_\w+$"),
     # libgcc's routines linked into the image: the controller's soft float where the core has
@@ -141,14 +143,15 @@ def count_instructions(elf: Path, workdir: Path, target: str = "m4f") -> dict:
             "scan_worst_of_vectors": max(scans), "scans_measured": len(scans)}
 
 
-def measure(model: Path, fold: bool, log=print, target: str = "m4f") -> dict:
+def measure(model: Path, fold: bool, log=print, target: str = "m4f", quantize: bool = False) -> dict:
     genome, cfg, *_ = genome_io.load_controller(model)
     plan = build_plan(genome, cfg)
     with tempfile.TemporaryDirectory(prefix="snake-bench-mcu-") as tmp_name:
         tmp = Path(tmp_name)
         ctrl = tmp / "ctrl"
         from snakeneat.export.cli import main as export_main
-        args = [str(model), "-o", str(ctrl / "controller.c")] + (["--fold-affine"] if fold else [])
+        args = [str(model), "-o", str(ctrl / "controller.c")] + (["--fold-affine"] if fold else []) \
+            + (["--quantize", "int8"] if quantize else [])
         if export_main(args) != 0:
             raise RuntimeError("snake-export failed")
         build(ctrl, tmp / "build", target)
@@ -156,7 +159,7 @@ def measure(model: Path, fold: bool, log=print, target: str = "m4f") -> dict:
         parity = subprocess.run([*qemu_command(target), "-kernel", str(elf)], capture_output=True, text=True, timeout=120)
         sizes = symbol_sizes(elf, target=target)
         counts = count_instructions(tmp / "build" / target / "snake_measure.elf", tmp, target)
-    mode = "fold-affine" if fold else "table"
+    mode = "int8" if quantize else "fold-affine" if fold else "table"
     conns = 2 * plan.num_inputs if fold else plan.connections
     result = {"mode": mode, "connections_evaluated": conns, "parameters": plan.parameters,
               "parity": parity.stdout.strip().splitlines()[0] if parity.stdout else "", "parity_exit_code": parity.returncode,
@@ -208,7 +211,8 @@ def run(model: Path, log=print) -> dict:
 
 def run_targets(model: Path, targets: tuple[str, ...] = TARGETS, log=print) -> dict:
     """``model`` in the form the firmware carries it (folded where affine, else the table) on
-    each target: sizes, instructions and the worst scan at the target's typical clocks."""
+    each target, and in its int8 form where it has one: sizes, instructions and the worst
+    scan at the target's typical clocks."""
     from snakeneat.train.controllers import load
     for target in targets:
         require_tools(target)
@@ -218,12 +222,26 @@ def run_targets(model: Path, targets: tuple[str, ...] = TARGETS, log=print) -> d
     out: dict = {"benchmark": "mcu-targets", "model": str(model), "form": "fold-affine" if fold else "table",
                  "unit": "instructions (QEMU -singlestep), not cycles; times at a clock are lower bounds "
                          "(one instruction a cycle)", "control_period_ms": period_ms, "targets": {}}
+    try:
+        plan = build_plan(*genome_io.load_controller(model)[:2])
+        quantize(plan, input_ranges(plan.num_inputs, None))
+        int8 = True
+    except ExportError as e:
+        log(f"no int8 form: {e}")
+        int8 = False
     for target in targets:
-        got = measure(model, fold=fold, log=log, target=target)
-        worst = got["instructions"]["scan_worst_of_vectors"]
-        got["part"] = TARGET_PARTS[target]
-        got["worst_scan_at_clock"] = [{"clock_mhz": mhz, "ms_lower_bound": worst / (1e3 * mhz),
-                                       "share_of_control_period": worst / (1e3 * mhz) / period_ms}
-                                      for mhz in TARGET_CLOCKS_MHZ[target]]
+        got = {"part": TARGET_PARTS[target], **_with_clocks(measure(model, fold=fold, log=log, target=target),
+                                                            target, period_ms)}
+        if int8:
+            got["int8"] = _with_clocks(measure(model, fold=False, log=log, target=target, quantize=True), target, period_ms)
+            got["int8"]["network_over_float"] = got["int8"]["instructions"]["network"] / got["instructions"]["network"]
         out["targets"][target] = got
     return out
+
+
+def _with_clocks(got: dict, target: str, period_ms: float) -> dict:
+    worst = got["instructions"]["scan_worst_of_vectors"]
+    got["worst_scan_at_clock"] = [{"clock_mhz": mhz, "ms_lower_bound": worst / (1e3 * mhz),
+                                   "share_of_control_period": worst / (1e3 * mhz) / period_ms}
+                                  for mhz in TARGET_CLOCKS_MHZ[target]]
+    return got

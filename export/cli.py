@@ -30,6 +30,9 @@ def build_parser() -> argparse.ArgumentParser:
     form.add_argument("--fold-affine", action="store_true", help="emit y = A x + c (every node identity/sum)")
     form.add_argument("--fold-when-affine", action="store_true",
                       help="the firmware's form: folded when every node is identity/sum, else table-driven")
+    ap.add_argument("--quantize", choices=["int8"], default=None,
+                    help="int8: the network in int8 with int32 sums (TensorFlow Lite's requantisation), for parts "
+                         "without an FPU; identity and relu nodes, sum aggregation (export/quantize.py)")
     ap.add_argument("--report", action="store_true", help="print the network's size figures and write nothing")
     ap.add_argument("--json", action="store_true", help="with --report: one JSON object on stdout")
     return ap
@@ -80,9 +83,11 @@ def main(argv: list[str] | None = None) -> int:
     try:
         genome, neat_config, neat_text, task_dict, _arena = genome_io.load_controller(args.genome, args.config)
         plan = build_plan(genome, neat_config)
+        if args.quantize and args.fold_affine:
+            raise ExportError("--quantize int8 is table-driven: it does not go with --fold-affine")
         if args.fold_affine:
             fold_affine(plan)  # refuses a network that is not affine
-        args.fold_affine = args.fold_affine or (args.fold_when_affine and plan.affine)
+        args.fold_affine = not args.quantize and (args.fold_affine or (args.fold_when_affine and plan.affine))
         task = task_mod.resolve_task(args.task, task_dict, args.genome)
         if not args.net_only and (plan.num_inputs != task.num_inputs or plan.num_outputs != 2):
             raise ExportError(f"a controller of input set {task.inputs.set} needs {task.num_inputs} inputs and 2 outputs; "
@@ -109,12 +114,13 @@ def main(argv: list[str] | None = None) -> int:
     ]
     try:
         files = generate(plan, c_name=c_path.name, header_name=h_path.name, twin_name=twin_path.name, provenance=provenance,
-                         task=task.to_dict(), net_only=args.net_only, folded=args.fold_affine)
+                         task=task.to_dict(), net_only=args.net_only, folded=args.fold_affine,
+                         quantized=args.quantize == "int8")
         _write_all({c_path: files[c_path.name], h_path: files[h_path.name], twin_path: files[twin_path.name]})
     except (ValueError, OSError) as e:
         return fail("snake-export", f"{e}")
     print(f"snake-export: wrote {c_path}, {h_path}, {twin_path} ({plan.parameters} parameters, "
-          f"{'folded' if args.fold_affine else 'table'} mode)", file=sys.stderr)
+          f"{'int8' if args.quantize else 'folded' if args.fold_affine else 'table'} mode)", file=sys.stderr)
     return 0
 
 

@@ -23,6 +23,7 @@ from snakeneat.export.plan import (
     check_functions,
     fold_affine,
 )
+from snakeneat.export.quantize import INT8_MAX, input_ranges, quantize
 
 
 def f32(x: float) -> float:
@@ -86,14 +87,45 @@ def _math_needed(plan: NetPlan, net_only: bool) -> set[str]:
     return need
 
 
+def _quant_context(plan: NetPlan, task: dict | None, net_only: bool) -> dict:
+    """What the templates write of the int8 form of ``plan``."""
+    resolved = task_mod.from_dict(task, "the export's task") if task is not None else None
+    nav = resolved is not None and resolved.inputs.set == "nav"
+    ranges = input_ranges(plan.num_inputs, resolved.inputs.set if resolved else None,
+                          resolved.inputs.sectors if nav and resolved else 0)
+    qp = quantize(plan, ranges)
+    rows, first = [], 0
+    for n in qp.nodes:
+        rows.append({"key": n.key, "first": first, "count": len(n.sources), "bias": n.bias, "multiplier": n.multiplier,
+                     "shift": n.shift, "low": 0 if n.relu else -INT8_MAX})
+        first += len(n.sources)
+    sources = [str(s) for n in qp.nodes for s in n.sources]
+    weights = [str(w) for n in qp.nodes for w in n.weights]
+    out = {"qnodes": rows, "qsources": _rows([f"{s}u" for s in sources], 16), "qweights": _rows(weights, 16),
+           "qsources_py": _rows(sources, 16), "qweights_py": _rows(weights, 16),
+           "qsource_type": "uint8_t" if plan.num_inputs + len(plan.nodes) <= 256 else "uint16_t",
+           "acc_scales": ", ".join(c_float(n.acc_scale) for n in qp.nodes),
+           "acc_scales_py": ", ".join(py_float(n.acc_scale) for n in qp.nodes)}
+    if not net_only and resolved is not None:
+        prox_mm = resolved.inputs.sector_range_mm if nav else resolved.lidar.max_range_mm
+        out["q_proximity"] = round(INT8_MAX * 65536 / prox_mm)
+        if nav:
+            out["q_goal"] = round(INT8_MAX * 65536 / resolved.inputs.goal_range_mm)
+    return out
+
+
 def generate(plan: NetPlan, *, c_name: str, header_name: str, twin_name: str, provenance: list[str],
-             task: dict | None, net_only: bool, folded: bool) -> dict[str, str]:
-    """The three files for ``plan``. ``task`` (the training config) is required unless net_only."""
+             task: dict | None, net_only: bool, folded: bool, quantized: bool = False) -> dict[str, str]:
+    """The three files for ``plan``. ``task`` (the training config) is required unless net_only;
+    ``quantized``: the int8 form (export/quantize.py) instead of float32."""
+    if quantized and folded:
+        raise ValueError("the int8 form is table-driven: it is not also folded")
     for n in plan.nodes:  # a plan made by hand meets the same check as build_plan's
         check_functions(n.key, n.activation, n.aggregation)
     acts = [a for a in ACTIVATIONS if any(n.activation == a for n in plan.nodes)] or ["identity"]
     aggs = [a for a in AGGREGATIONS if any(n.aggregation == a for n in plan.nodes)] or ["sum"]
-    math_needed = _math_needed(plan, net_only) if not folded else ({"exp", "tanh", "sin"} if not net_only else set())
+    float_net = not (folded or quantized)
+    math_needed = _math_needed(plan, net_only) if float_net else ({"exp", "tanh", "sin"} if not net_only else set())
     # the C's connection slots: each node's connections, padded to a multiple of four with
     # zero weights on a zero source (controller.c.j2, snake_dot)
     nodes: list[dict] = []
@@ -133,7 +165,10 @@ def generate(plan: NetPlan, *, c_name: str, header_name: str, twin_name: str, pr
         "guard": guard, "joints": contract.NUM_JOINTS, "servo_limit": contract.SERVO_LIMIT_COUNTS,
         "stride": contract.LIDAR_USED_STRIDE, "rays": contract.LIDAR_RAYS, "rays_used": contract.LIDAR_USED_RAYS,
     }
+    ctx["quantized"] = quantized
     constants = dict(MATH_CONSTANTS)
+    if quantized:
+        ctx.update(_quant_context(plan, task, net_only))
     if folded:
         fp: AffinePlan = fold_affine(plan)
         # input-major (A transposed): one input's weights to every output side by side, so

@@ -352,7 +352,7 @@ uint32_t snake_app_last_cost(const snake_app_t *app)
     return app->last_cost;
 }
 
-void snake_app_inputs(const snake_app_t *app, float in[SNAKE_NET_INPUTS])
+void snake_app_inputs(const snake_app_t *app, snake_net_in_t in[SNAKE_NET_INPUTS])
 {
     snake_ctrl_inputs(app->ranges, &app->goal, in);
 }

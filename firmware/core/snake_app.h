@@ -162,7 +162,7 @@ uint8_t snake_app_last_seq(const snake_app_t *app);
 uint32_t snake_app_last_cost(const snake_app_t *app);
 
 /* The network inputs of the scan the last control step computed on. */
-void snake_app_inputs(const snake_app_t *app, float in[SNAKE_NET_INPUTS]);
+void snake_app_inputs(const snake_app_t *app, snake_net_in_t in[SNAKE_NET_INPUTS]);
 
 /* A fixed name for each result, for logs and tests. */
 const char *snake_result_name(snake_result_t result);

@@ -270,7 +270,7 @@ static float snake_aggregate(const snake_node_t *node)
     }
 }
 
-void snake_net_eval(const float in[], float out[])
+void snake_net_eval(const snake_net_in_t in[], float out[])
 {
     uint16_t i;
     snake_copy_quads(snake_v, in, SNAKE_NET_INPUTS / 4u);
@@ -309,9 +309,7 @@ void snake_net_eval(const float in[], float out[])
 #define SNAKE_GOAL_RANGE_MM 5000u
 #define SNAKE_GOAL_SCALE 0.000199999995f    /* 1 / goal range, per mm */
 #define SNAKE_YAW_TO_RAYS 0.00190985936f    /* heading counts to used rays */
-#define SNAKE_HALF_PI 1.57079637f
-
-/* i * delta for joint i (0 = head); the wave runs head to tail. */
+#define SNAKE_HALF_PI 1.57079637f/* i * delta for joint i (0 = head); the wave runs head to tail. */
 static const float snake_joint_phase[SNAKE_JOINTS] = { 0.0f, 0.52359879f, 1.04719758f, 1.57079637f, 2.09439516f, 2.61799383f, 3.14159274f, 3.66519141f };
 
 void snake_ctrl_init(snake_ctrl_t *ctrl)
@@ -321,7 +319,7 @@ void snake_ctrl_init(snake_ctrl_t *ctrl)
     ctrl->phi0 = 0.0f;
 }
 
-void snake_ctrl_inputs(const uint16_t ranges_mm[SNAKE_RANGES], const snake_goal_t *goal, float in[SNAKE_NET_INPUTS])
+void snake_ctrl_inputs(const uint16_t ranges_mm[SNAKE_RANGES], const snake_goal_t *goal, snake_net_in_t in[SNAKE_NET_INPUTS])
 {
     /* The used rays turned into the body frame: body ray j is head ray j - shift, shift the
      * head's yaw relative to the body in rays; each sector's minimum range as a proximity.
@@ -349,16 +347,16 @@ void snake_ctrl_inputs(const uint16_t ranges_mm[SNAKE_RANGES], const snake_goal_
         in[k] = 1.0f - (float)m * SNAKE_INPUT_SCALE;
     }
     b = (float)goal->bearing * SNAKE_HEADING_LSB;
+    d = goal->distance_mm < SNAKE_GOAL_RANGE_MM ? goal->distance_mm : (uint16_t)SNAKE_GOAL_RANGE_MM;
     in[SNAKE_SECTORS] = snake_sinf(b);
     in[SNAKE_SECTORS + 1u] = snake_sinf(b + SNAKE_HALF_PI); /* cos */
-    d = goal->distance_mm < SNAKE_GOAL_RANGE_MM ? goal->distance_mm : (uint16_t)SNAKE_GOAL_RANGE_MM;
     in[SNAKE_SECTORS + 2u] = (float)d * SNAKE_GOAL_SCALE;
 }
 
 void snake_ctrl_step(snake_ctrl_t *ctrl, const uint16_t ranges_mm[SNAKE_RANGES], int16_t heading,
                      const snake_goal_t *goal, int16_t servo[SNAKE_JOINTS])
 {
-    float in[SNAKE_NET_INPUTS];
+    snake_net_in_t in[SNAKE_NET_INPUTS];
     float out[SNAKE_NET_OUTPUTS];
     float omega, phi0, offset, target, q;
     float lo, hi;

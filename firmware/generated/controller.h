@@ -23,8 +23,11 @@
 #define SNAKE_NET_INPUTS 27
 #define SNAKE_NET_OUTPUTS 2
 
+/* The network's input type: float32. */
+typedef float snake_net_in_t;
+
 /* Evaluate the network: in[SNAKE_NET_INPUTS] -> out[SNAKE_NET_OUTPUTS]. */
-void snake_net_eval(const float in[], float out[]);
+void snake_net_eval(const snake_net_in_t in[], float out[]);
 
 #define SNAKE_RANGES 120
 #define SNAKE_JOINTS 8
@@ -49,7 +52,7 @@ void snake_ctrl_init(snake_ctrl_t *ctrl);
 
 /* The network's inputs: 24 body-frame sectors of the ranges (minimum of each as
  * 1 - min(mm, max) / max), sin and cos of the goal bearing, min(distance, range) / range. */
-void snake_ctrl_inputs(const uint16_t ranges_mm[SNAKE_RANGES], const snake_goal_t *goal, float in[SNAKE_NET_INPUTS]);
+void snake_ctrl_inputs(const uint16_t ranges_mm[SNAKE_RANGES], const snake_goal_t *goal, snake_net_in_t in[SNAKE_NET_INPUTS]);
 
 /* One control step of 83.3 ms: ranges, heading and goal in, servo counts out. */
 void snake_ctrl_step(snake_ctrl_t *ctrl, const uint16_t ranges_mm[SNAKE_RANGES], int16_t heading,

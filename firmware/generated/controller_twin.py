@@ -234,9 +234,10 @@ def inputs_from_sensors(ranges_mm, goal):
                 m = mm
         out.append(_f(1.0 - _f(float(m) * _F_INPUT_SCALE)))
     b = _f(float(bearing) * _F_HEADING_LSB)
+    d = min(distance, GOAL_RANGE_MM)
     out.append(sinf(b))
     out.append(sinf(_f(b + _F_HALF_PI)))
-    out.append(_f(float(min(distance, GOAL_RANGE_MM)) * _F_GOAL_SCALE))
+    out.append(_f(float(d) * _F_GOAL_SCALE))
     return out
 
 

@@ -81,7 +81,7 @@ int main(void)
     static snake_app_t app;
     snake_port_t port = { 0, snake_discard, snake_no_cost, snake_no_cost_end };
     static snake_frame_t frames[SNAKE_SCAN_FRAMES];
-    float in[SNAKE_NET_INPUTS];
+    snake_net_in_t in[SNAKE_NET_INPUTS];
     float out[SNAKE_NET_OUTPUTS];
     int16_t servo[SNAKE_JOINTS];
     uint32_t j, step, bad = 0u;

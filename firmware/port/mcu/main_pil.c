@@ -114,7 +114,7 @@ static void snake_pil_on_frame(void *ctx, const snake_slcan_frame_t *frame)
     if (f.id == SNAKE_BUS_SIM_TICK_FRAME_ID) {
         (void)snake_app_on_frame(&pil->app, &f); /* sends the replies: not counted */
         if (snake_app_faults(&pil->app)->computed != computed) {
-            float in[SNAKE_NET_INPUTS];
+            snake_net_in_t in[SNAKE_NET_INPUTS];
             float out[SNAKE_NET_OUTPUTS];
             uint32_t inputs, network;
             begin = snake_pil_now(0); /* the step's pure parts again, on the scan it computed */
