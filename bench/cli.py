@@ -24,9 +24,9 @@ def main(argv: list[str] | None = None) -> int:
     sim.add_argument("--repeats", type=int, default=3, help="interleaved repeats of each path; the best counts (default: 3)")
     mcu = sub.add_parser("mcu", parents=common, help="flash, RAM and instructions of the controller on a target under QEMU")
     mcu.add_argument("--model", default=DEFAULT_MODEL, help=f"trained controller (default: {DEFAULT_MODEL})")
-    mcu.add_argument("--target", default="m4f", choices=["m4f", "m3", "m0", "rv32", "all"],
+    mcu.add_argument("--target", default="m4f", choices=["m4f", "m3", "m0", "rv32", "rv32f", "all"],
                      help="m4f (default): the Cortex-M4F, its table and folded forms and the paper-size network; "
-                          "m3, m0, rv32 or all: the form the firmware carries on each, with the worst scan at "
+                          "m3, m0, rv32, rv32f or all: the form the firmware carries on each, with the worst scan at "
                           "its typical clocks")
     mcu.add_argument("--peers", action="store_true",
                      help="also the same folded network exported by emlearn (and onnx2c where it builds), on the same QEMU")

@@ -31,11 +31,12 @@ FIRMWARE = ROOT / "firmware"
 # The targets of firmware/Makefile's table, with a clock typical of a part of each core: the
 # worst scan is timed at these, one instruction a cycle (a lower bound: QEMU counts
 # instructions, and no part runs one a cycle from flash with wait states).
-TARGET_CLOCKS_MHZ = {"m4f": (168.0,), "m3": (72.0,), "m0": (16.0, 48.0), "rv32": (320.0,)}
+TARGET_CLOCKS_MHZ = {"m4f": (168.0,), "m3": (72.0,), "m0": (16.0, 48.0), "rv32": (320.0,), "rv32f": (144.0,)}
 TARGET_PARTS = {"m4f": "Cortex-M4F, hard float (QEMU mps2-an386; at 168 MHz: an STM32F407)",
                 "m3": "Cortex-M3, soft float (QEMU mps2-an385; at 72 MHz: an STM32F103)",
                 "m0": "Cortex-M0, soft float (QEMU microbit; at 16 MHz: the nRF51822, at 48 MHz: an STM32F0)",
-                "rv32": "RV32IMAC, soft float (QEMU sifive_e; at 320 MHz: the FE310's E31)"}
+                "rv32": "RV32IMAC, soft float (QEMU sifive_e; at 320 MHz: the FE310's E31)",
+                "rv32f": "RV32IMAFC, hard float (QEMU virt; at 144 MHz: a CH32V307)"}
 TARGETS = tuple(TARGET_CLOCKS_MHZ)
 
 
@@ -76,7 +77,8 @@ def require_tools(target: str = "m4f") -> None:
     tools = [tool(target, "gcc"), tool(target, "nm"), qemu_command(target)[0]]
     missing = [t for t in tools if shutil.which(t) is None]
     if missing:
-        raise ToolMissing(f"{', '.join(missing)} not found: apt-get install {PACKAGES['riscv' if target == 'rv32' else 'arm']}")
+        raise ToolMissing(f"{', '.join(missing)} not found: "
+                          f"apt-get install {PACKAGES['riscv' if target.startswith('rv32') else 'arm']}")
 
 
 def build(ctrl_dir: Path, build_dir: Path, target: str = "m4f") -> None:

@@ -37,7 +37,8 @@ HOST_CFLAGS := $(WARN) -O2 $(INC)
 #   m3    Cortex-M3, soft float (libgcc) QEMU mps2-an385 (the AN386's memory map and CMSDK UART)
 #   m0    Cortex-M0, soft float          QEMU microbit (nRF51822: 256 KB flash, 16 KB RAM)
 #   rv32  RV32IMAC, soft float           QEMU sifive_e (SiFive E31)
-TARGETS := m4f m3 m0 rv32
+#   rv32f RV32IMAFC, hard float (F)      QEMU virt
+TARGETS := m4f m3 m0 rv32 rv32f
 TARGET ?= m4f
 m4f_PREFIX := arm-none-eabi-
 m4f_ARCH := -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard
@@ -60,6 +61,12 @@ rv32_HEADERS := --specs=picolibc.specs  # picolibc's headers (the codec includes
 rv32_LD := port/mcu/sifive_e.ld
 rv32_START := port/mcu/startup_rv32.c
 rv32_QEMU := qemu-system-riscv32 -M sifive_e
+rv32f_PREFIX := riscv64-unknown-elf-
+rv32f_ARCH := -march=rv32imafc -mabi=ilp32f -mcmodel=medany
+rv32f_HEADERS := --specs=picolibc.specs
+rv32f_LD := port/mcu/riscv_virt.ld
+rv32f_START := port/mcu/startup_rv32.c
+rv32f_QEMU := qemu-system-riscv32 -M virt -bios none
 ifeq ($(filter $(TARGET),$(TARGETS)),)
 $(error firmware: TARGET=$(TARGET) is not one of $(TARGETS))
 endif
@@ -69,7 +76,7 @@ T_SIZE := $($(TARGET)_PREFIX)size
 T_ARCH := $($(TARGET)_ARCH)
 T_QEMU := $($(TARGET)_QEMU)
 T_BUILD := $(BUILD)/$(TARGET)
-T_PACKAGES := $(if $(filter rv32,$(TARGET)),gcc-riscv64-unknown-elf picolibc-riscv64-unknown-elf qemu-system-misc,gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm)
+T_PACKAGES := $(if $(filter rv32 rv32f,$(TARGET)),gcc-riscv64-unknown-elf picolibc-riscv64-unknown-elf qemu-system-misc,gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm)
 MCU_CFLAGS := $(WARN) $(T_ARCH) $($(TARGET)_HEADERS) -O2 -ffunction-sections -fdata-sections -fno-tree-loop-distribute-patterns \
 	-ffreestanding $(INC) -Iport/mcu -I$(T_BUILD)
 MCU_LDFLAGS := -nostdlib -nostartfiles -Wl,--gc-sections -T $($(TARGET)_LD)

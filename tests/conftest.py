@@ -23,7 +23,8 @@ needs_riscv = pytest.mark.skipif(
 
 def targets(*names: str) -> list:
     """firmware/Makefile's targets as pytest parameters, each skipped where its toolchain is missing."""
-    return [pytest.param(t, marks=needs_riscv if t == "rv32" else needs_arm, id=t) for t in names or ("m4f", "m3", "m0", "rv32")]
+    return [pytest.param(t, marks=needs_riscv if t.startswith("rv32") else needs_arm, id=t)
+            for t in names or ("m4f", "m3", "m0", "rv32", "rv32f")]
 
 
 @pytest.fixture(scope="session")

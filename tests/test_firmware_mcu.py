@@ -28,12 +28,12 @@ def test_mcu_test_runs_the_parity_vectors_bit_exact(target):
 
 
 def test_every_target_refuses_float_contraction_and_names_a_bad_target():
-    for target in ("m3", "m0", "rv32"):
+    for target in ("m3", "m0", "rv32", "rv32f"):
         r = subprocess.run(["make", "-C", str(FIRMWARE), "-n", "mcu", f"TARGET={target}",
                             "WARN=-std=gnu99 -ffp-contract=fast"], capture_output=True, text=True)
         assert r.returncode != 0 and "float contraction" in r.stderr, target
     r = subprocess.run(["make", "-C", str(FIRMWARE), "-n", "mcu", "TARGET=m7"], capture_output=True, text=True)
-    assert r.returncode != 0 and "TARGET=m7 is not one of m4f m3 m0 rv32" in r.stderr
+    assert r.returncode != 0 and "TARGET=m7 is not one of m4f m3 m0 rv32 rv32f" in r.stderr
 
 
 @pytest.fixture(scope="module")

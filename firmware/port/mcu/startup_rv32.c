@@ -1,6 +1,7 @@
 /*
- * Startup for the RV32 target (rv32: SiFive E31 on QEMU sifive_e; firmware/Makefile): stack
- * and global pointer, .data copied, .bss zeroed, semihosting output and exit, the region
+ * Startup for the RV32 targets (rv32: SiFive E31 on QEMU sifive_e, soft float; rv32f:
+ * RV32IMAFC on QEMU virt, hard float; firmware/Makefile): stack and global pointer, the FPU
+ * on where there is one, .data copied, .bss zeroed, semihosting output and exit, the region
  * marker. No C library, no libm; soft float comes from libgcc.
  */
 #include <stdint.h>
@@ -11,7 +12,14 @@ extern uint32_t _data_load, _data_start, _data_end, _bss_start, _bss_end;
 int main(void);
 void snake_rv32_start(void);
 
-/* The reset entry: sp and gp set before any C runs, then snake_rv32_start. */
+#if defined(__riscv_flen)
+#define SNAKE_FPU_ON "    li t0, 0x2000\n    csrs mstatus, t0\n" /* mstatus.FS = initial: the FPU on */
+#else
+#define SNAKE_FPU_ON ""
+#endif
+
+/* The reset entry: sp and gp set (and the FPU on, where there is one) before any C runs,
+ * then snake_rv32_start. */
 __asm__(".section .text.start, \"ax\"\n"
         ".globl _start\n"
         "_start:\n"
@@ -20,6 +28,7 @@ __asm__(".section .text.start, \"ax\"\n"
         "    la gp, __global_pointer$\n"
         ".option pop\n"
         "    la sp, _stack_top\n"
+        SNAKE_FPU_ON
         "    j snake_rv32_start\n");
 
 void snake_rv32_start(void)
