@@ -22,7 +22,7 @@ from snakeneat.hil_sim import pil
 from snakeneat.hil_sim.harness import Faults, FirmwareLost, Harness
 from snakeneat.hil_sim.transport import TransportError, open_link, pin_to_cpu
 from snakeneat.train.sim import arena as arena_mod
-from snakeneat.train.sim import plots
+from snakeneat.train.sim import perturb, plots
 from snakeneat.train.sim.env import SnakeEnv
 
 DEFAULT_FIRMWARE = Path("firmware/build/host/snake_ctrl")
@@ -73,6 +73,11 @@ def build_parser() -> argparse.ArgumentParser:
                     help="start pose offset from the layout's start: metres, metres, degrees (default: 0,0,0; "
                          "--start=-0.1,0,0 for a negative first value)")
     ap.add_argument("--range-noise-mm", type=float, default=0.0, help="Gaussian LiDAR range noise in the simulator (mm)")
+    ap.add_argument("--perturb", choices=list(perturb.NAMED), default=None, metavar="NAME",
+                    help="the robot the firmware meets, drawn from --seed (snake-eval protocol --set stress): "
+                         + "; ".join(f"{k}: {what}" for k, (what, _) in perturb.NAMED.items())
+                         + ". Goal error and dead rays go out in GOAL_VECTOR and LIDAR_SEG, latency delays the "
+                           "firmware's commands, robot constants change the simulator")
     ap.add_argument("--pin-cpu", type=int, default=None, metavar="CPU",
                     help="run snake-sil and the host firmware on this one CPU: in lockstep they never run at once, "
                          "and the bus round trip drops by about half on an idle machine (default: no pinning)")
@@ -139,7 +144,8 @@ def _episode(args, err, layout, task, link, target, start) -> tuple[dict, int]:
     """Run the episode on the open link: (metrics, exit code)."""
     args.log.parent.mkdir(parents=True, exist_ok=True)
     logger = can.Logger(str(args.log))
-    env = SnakeEnv(layout, task, goal_radius="eval", range_noise_mm=args.range_noise_mm)
+    env = SnakeEnv(layout, task, goal_radius="eval", range_noise_mm=args.range_noise_mm,
+                   perturbations=perturb.NAMED[args.perturb][1] if args.perturb else None)
     harness = Harness(env, link.bus, link.proc, Faults(args.drop_rate, args.corrupt_rate, args.delay_ms, args.seed, args.delay_rate),
                       args.deadline_ms / 1000, logger,
                       progress=lambda steps, d, coll: err(f"  step {steps}: {d:.2f} m to the goal, {coll} collisions"),

@@ -131,6 +131,61 @@ class Collision:
     separation_s: float
 
 
+WHEEL_MODELS = ("friction", "rolling")
+
+
+@dataclasses.dataclass(frozen=True)
+class Robot:
+    """The snake's physical constants (paper Table I plus the choices it leaves open), the
+    ``[robot]`` section: a user states their own robot here. The joint count (8) and the
+    joints' range (+-45 degrees) are the deployment contract's, not keys (snakeneat/contract.py).
+
+    Wheel model: ``friction`` (a passive wheel rolls freely along the link and grips across
+    it: anisotropic friction on the link's contact, the wheels' mass added to the link) or
+    ``rolling`` (two free-spinning wheel links per body link, with real contact). The defaults
+    are the values every task stored before this section existed ran with.
+    """
+
+    link_length_m: float = 0.100
+    link_width_m: float = 0.050
+    link_height_m: float = 0.050
+    link_mass_kg: float = 0.300
+    wheel_radius_m: float = 0.030
+    wheel_width_m: float = 0.010
+    wheel_mass_kg: float = 0.010
+    joint_torque_limit_nm: float = 1.5
+    joint_speed_limit_rad_s: float = 6.0
+    servo_time_constant_s: float = 240.0 ** -1 / 0.1
+    wheel_model: str = "friction"
+    lateral_friction: float = 1.0
+    rolling_friction_ratio: float = 0.02
+
+    @property
+    def num_joints(self) -> int:
+        return contract.NUM_JOINTS
+
+    @property
+    def num_links(self) -> int:
+        return self.num_joints + 1
+
+    @property
+    def joint_limit_rad(self) -> float:
+        return contract.JOINT_LIMIT_RAD
+
+    @property
+    def joint_limit_deg(self) -> float:
+        return math.degrees(self.joint_limit_rad)
+
+    @property
+    def length_m(self) -> float:
+        return self.num_links * self.link_length_m
+
+    @property
+    def link_mass_total_kg(self) -> float:
+        """A body link's mass as simulated: with the friction model, its two wheels' too."""
+        return self.link_mass_kg + (2 * self.wheel_mass_kg if self.wheel_model == "friction" else 0.0)
+
+
 @dataclasses.dataclass(frozen=True)
 class TaskConfig:
     physics: Physics
@@ -142,6 +197,7 @@ class TaskConfig:
     episode: Episode
     collision: Collision
     inputs: Inputs = Inputs()
+    robot: Robot = Robot()
 
     @property
     def num_inputs(self) -> int:
@@ -153,11 +209,17 @@ class TaskConfig:
         return _build(self.to_dict(), sections, "override")
 
     def to_dict(self) -> dict[str, dict[str, Any]]:
-        return dataclasses.asdict(self)
+        """The stored form (best.pkl, run.json, the export's TASK_JSON and its sha256). A robot
+        equal to ``Robot()`` is left out: every controller stored before ``[robot]`` existed
+        keeps its bytes, and a robot of one's own is recorded wherever the task is."""
+        d = dataclasses.asdict(self)
+        if self.robot == Robot():
+            del d["robot"]
+        return d
 
 
 _CLASSES = {"physics": Physics, "lidar": Lidar, "gait": Gait, "mapping": Mapping, "head_angle": HeadAngle,
-            "fitness": Fitness, "episode": Episode, "collision": Collision, "inputs": Inputs}
+            "fitness": Fitness, "episode": Episode, "collision": Collision, "inputs": Inputs, "robot": Robot}
 
 
 def _build(base: dict[str, Any], overrides: dict[str, Any], source: str) -> TaskConfig:
@@ -218,6 +280,18 @@ def _validate(cfg: TaskConfig, source: str) -> None:
         (0 < cfg.inputs.sector_range_m <= cfg.lidar.max_range_m,
          f"inputs sector_range_m must be in (0, {cfg.lidar.max_range_m:g}] (the LiDAR's max_range_m)"),
         (cfg.episode.max_steps > 0, "episode max_steps must be positive"),
+        (cfg.robot.wheel_model in WHEEL_MODELS,
+         f"robot wheel_model must be one of {', '.join(WHEEL_MODELS)}, not {cfg.robot.wheel_model!r}"),
+        (min(cfg.robot.link_length_m, cfg.robot.link_width_m, cfg.robot.link_height_m, cfg.robot.link_mass_kg,
+             cfg.robot.wheel_radius_m, cfg.robot.wheel_width_m) > 0,
+         "robot link and wheel sizes and link_mass_kg must be positive"),
+        (cfg.robot.wheel_mass_kg >= 0, "robot wheel_mass_kg must be 0 or more"),
+        (cfg.robot.wheel_radius_m > cfg.robot.link_height_m / 2,
+         "robot wheel_radius_m must be more than half link_height_m (the wheels carry the body clear of the ground)"),
+        (min(cfg.robot.joint_torque_limit_nm, cfg.robot.joint_speed_limit_rad_s, cfg.robot.servo_time_constant_s) > 0,
+         "robot joint_torque_limit_nm, joint_speed_limit_rad_s and servo_time_constant_s must be positive"),
+        (cfg.robot.lateral_friction >= 0 and 0 <= cfg.robot.rolling_friction_ratio <= 1,
+         "robot lateral_friction must be 0 or more and rolling_friction_ratio in [0, 1]"),
         (cfg.fitness.x_min_m < cfg.fitness.x_max_m, "fitness x_min_m must be below x_max_m"),
     ]
     for ok, message in checks:

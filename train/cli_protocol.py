@@ -21,7 +21,8 @@ from snakeneat.train.sim.episode import jittered_start, run_episode
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="snake-eval protocol", description=protocol.__doc__.split("\n\n")[0],
                                  parents=parents(workers=True, json=True),
-                                 epilog="Conditions: " + "; ".join(f"{c.name}: {c.what}" for c in protocol.CONDITIONS))
+                                 epilog="Conditions: " + "; ".join(f"{c.name}: {c.what}" for c in protocol.CONDITIONS)
+                                 + ". The stress set: " + "; ".join(f"{c.name}: {c.what}" for c in protocol.STRESS))
     ap.add_argument("controllers", nargs="+",
                     help="best.pkl / best.json, a baseline (straight, reactive, gap) or twin:PATH, each with @TASK "
                          "to run it with another task (best.pkl@nav-brisk); each runs every episode")
@@ -30,8 +31,12 @@ def build_parser() -> argparse.ArgumentParser:
                          "choosing and tuning controllers")
     ap.add_argument("--starts", type=int, default=200, help="episodes per paper condition (default: 200)")
     ap.add_argument("--layouts", type=int, default=50, help="random layouts, one episode each (default: 50)")
+    ap.add_argument("--set", dest="condition_set", choices=list(protocol.CONDITION_SETS), default="robust",
+                    help="robust: starts, range noise, layouts and frame loss (default); stress: the robot it will "
+                         "meet (servo lag, latency, grip, drag, mass, torque, localisation error, dead rays, all of "
+                         "them at once), on the nominal starts")
     ap.add_argument("--conditions", default=None, metavar="NAME,...",
-                    help="only these conditions (default: all six; each episode's seed is the same either way)")
+                    help="only these conditions of the set (default: all; each episode's seed is the same either way)")
     ap.add_argument("--out", type=Path, default=Path("out/protocol"),
                     help="folder: protocol.md, protocol.json, protocol.png, collisions.png, representative runs "
                          "(default: out/protocol)")
@@ -50,11 +55,12 @@ def main(argv: list[str] | None = None) -> int:
         dt = time.perf_counter() - t0
         err(f"  {done}/{total} episodes, {dt:.0f} s, ETA {dt / done * (total - done):.0f} s")
 
-    err(f"snake-eval protocol: {len(args.controllers)} controller(s) on {args.workers} worker(s), {args.seeds} seeds")
+    err(f"snake-eval protocol: {len(args.controllers)} controller(s) on {args.workers} worker(s), {args.seeds} seeds, "
+        f"{args.condition_set} set")
     try:
         conditions = tuple(c.strip() for c in args.conditions.split(",")) if args.conditions else None
         results = protocol.run(args.controllers, args.starts, args.layouts, args.seeds, args.workers, progress,
-                               conditions=conditions)
+                               conditions=conditions, condition_set=args.condition_set)
     except (ValueError, OSError) as e:  # a bad controller or layout count, before any episode runs
         return fail("snake-eval protocol", str(e))
     rows = protocol.summarise(results, args.controllers)
@@ -76,7 +82,7 @@ def main(argv: list[str] | None = None) -> int:
             name += f"@{Path(task).stem}" if task else ""
             figures[spec] = str(out / f"representative-{name}.png")
             _draw_representative(spec, picks, Path(figures[spec]))
-    doc = {"command": command, "seeds": args.seeds, "wall_s": round(time.perf_counter() - t0, 1), "rows": rows,
+    doc = {"command": command, "seeds": args.seeds, "set": args.condition_set, "wall_s": round(time.perf_counter() - t0, 1), "rows": rows,
            "representative": {s: str(p) for s, p in figures.items()}, "episodes": results}
     genome_io.write_atomic(out / "protocol.json", json.dumps(doc, indent=1) + "\n")
     if args.json:

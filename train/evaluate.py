@@ -43,6 +43,7 @@ from snakeneat.train.neat_controller import NeatController
 from snakeneat.train.sim.arena import generate_random
 from snakeneat.train.sim.env import SnakeEnv, draw_start
 from snakeneat.train.sim.episode import run_episode
+from snakeneat.train.sim.perturb import NAMED
 
 
 @dataclasses.dataclass(frozen=True)
@@ -59,6 +60,7 @@ class TrainRule:
     range_noise_mm: float = 0.0  # Gaussian LiDAR range noise in every training episode
     collision_penalty: float = 0.1  # --score goal: subtracted per collision
     episode_offset: int = 0  # episodes of generation g are drawn as those of g + offset (a fine-tune meets new ones)
+    randomise: str = "none"  # domain randomisation: a perturbation of train/sim/perturb.py NAMED, drawn per episode
 
 
 @dataclasses.dataclass(frozen=True)
@@ -105,12 +107,14 @@ def episode_score(env: SnakeEnv, m: dict, collision_penalty: float = 0.1, score:
     return 2.0 * m["reached_goal"] + progress - collision_penalty * m["collisions"] - time_cost
 
 
-def _env(arena, task: TaskConfig, rule: TrainRule) -> SnakeEnv:
-    return SnakeEnv(arena, task, goal_radius="train", range_noise_mm=rule.range_noise_mm)
+def training_env(arena, task: TaskConfig, rule: TrainRule) -> SnakeEnv:
+    """A training episode's environment: the rule's range noise and domain randomisation."""
+    return SnakeEnv(arena, task, goal_radius="train", range_noise_mm=rule.range_noise_mm,
+                    perturbations=NAMED[rule.randomise][1] if rule.randomise != "none" else None)
 
 
 def init_worker(arenas: list, task: TaskConfig, neat_config: neat.Config, rule: TrainRule = TrainRule()) -> None:
-    _WORKER["envs"] = [_env(a, task, rule) for a in arenas]
+    _WORKER["envs"] = [training_env(a, task, rule) for a in arenas]
     _WORKER["rule"] = rule
     _WORKER["task"] = task
     _WORKER["neat_config"] = neat_config
@@ -124,7 +128,7 @@ def _generation_envs(generation: int) -> list[SnakeEnv]:
     if gen != generation:
         for env in envs:
             env.close()
-        envs = [_env(generate_random(s), _WORKER["task"], rule) for s in seeds.train_layouts(generation, rule.layouts)]
+        envs = [training_env(generate_random(s), _WORKER["task"], rule) for s in seeds.train_layouts(generation, rule.layouts)]
         _WORKER["generation_envs"] = (generation, envs)
     return envs
 

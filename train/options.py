@@ -19,6 +19,7 @@ from snakeneat.cli_options import JITTER_TEXT, parse_jitter
 from snakeneat.task import START_JITTER
 from snakeneat.train.evaluate import SCORES, TrainRule
 from snakeneat.train.neat_setup import PAPER_CONFIG
+from snakeneat.train.sim.perturb import NAMED
 
 NEAT, CMA, PPO = "neat", "cma", "ppo"
 LEARNERS = (NEAT, CMA, PPO)
@@ -79,6 +80,9 @@ OPTIONS: tuple[Option, ...] = (
            kind=float, minimum=0),
     Option("episode_offset", 0, "draw generation g's starts, layouts and noise as generation g+N's, so a fine-tune "
            "meets episodes the run it starts from never saw", kind=int, minimum=0),
+    Option("randomise", "none", "domain randomisation: every training episode meets a perturbation drawn from its "
+           "seed, 'combined' (grip x0.5-1.5, mass x0.7-1.3, servo x1-3, latency 0-2 steps, bearing bias 0-10 deg, "
+           "0-10% dead rays) or one kind of train/sim/perturb.py's NAMED", choices=("none", *NAMED)),
     Option("init_from", None, "start from this controller: NEAT seeds generation 0 with it and mutated copies; "
            "CMA-ES starts its mean at its folded weights (an affine genome). In a recipe: a stage or selection "
            "name", kind="path", learners=EVOLUTION),
@@ -196,7 +200,8 @@ def rule(opts: dict) -> TrainRule:
     return TrainRule(opts["starts"], resample=opts["resample_starts"] != "none", nominal=opts["resample_starts"] != "all",
                      gate=not opts["every_start"], jitter=opts["jitter"], score=opts["score"],
                      layouts=opts["train_layouts"], range_noise_mm=opts["range_noise_mm"],
-                     collision_penalty=opts["collision_penalty"], episode_offset=opts["episode_offset"])
+                     collision_penalty=opts["collision_penalty"], episode_offset=opts["episode_offset"],
+                     randomise=opts["randomise"])
 
 
 def flags(opts: dict, learner: str) -> list[str]:

@@ -29,7 +29,7 @@ import numpy as np
 
 from snakeneat.task import TaskConfig
 from snakeneat.train import seeds
-from snakeneat.train.evaluate import TrainRule, start_offsets
+from snakeneat.train.evaluate import TrainRule, start_offsets, training_env
 from snakeneat.train.sim.arena import generate_random
 from snakeneat.train.sim.env import SnakeEnv
 
@@ -48,7 +48,7 @@ class DeployedInputsEnv(gym.Env):
         self.task, self.rule, self.arenas = task, rule, list(arenas)
         self.worker, self.workers = worker, workers
         self.episodes_started = 0  # this worker's; a checkpoint records it
-        self._fixed = [SnakeEnv(a, task, goal_radius="train", range_noise_mm=rule.range_noise_mm) for a in self.arenas]
+        self._fixed = [training_env(a, task, rule) for a in self.arenas]
         self._random: dict[int, SnakeEnv] = {}  # this generation's random layouts, by seed
         self.env: SnakeEnv = self._fixed[0] if self._fixed else self.episode(0)[0]
         n = task.num_inputs
@@ -87,8 +87,7 @@ class DeployedInputsEnv(gym.Env):
             if layout_seed not in self._random:
                 for old in self._random.values():
                     old.close()
-                self._random = {layout_seed: SnakeEnv(generate_random(layout_seed), self.task, goal_radius="train",
-                                                      range_noise_mm=self.rule.range_noise_mm)}
+                self._random = {layout_seed: training_env(generate_random(layout_seed), self.task, self.rule)}
             env = self._random[layout_seed]
         offset = start_offsets(self.rule.starts, g, nominal=False, jitter=self.rule.jitter)[i]
         return env, seeds.train_episode(g, li, i), offset

@@ -89,7 +89,8 @@ def train_rule(opts: dict) -> TrainRule:
     """The episode stream's rule: every start jittered and drawn anew, every start run."""
     return TrainRule(opts["starts"], resample=True, nominal=False, gate=False, jitter=opts["jitter"],
                      score=opts["score"], layouts=opts["train_layouts"], range_noise_mm=opts["range_noise_mm"],
-                     collision_penalty=opts["collision_penalty"], episode_offset=opts["episode_offset"])
+                     collision_penalty=opts["collision_penalty"], episode_offset=opts["episode_offset"],
+                     randomise=opts["randomise"])
 
 
 def policy_layers(model) -> list[tuple[np.ndarray, np.ndarray]]:

@@ -16,6 +16,13 @@ which obstacles were hit and how often (collisions.png):
 | ``loss-1%`` | paper | +-2 cm, +-2 deg | 1% of LIDAR_SEG frames lost, filled as the firmware does |
 | ``loss-5%`` | paper | +-2 cm, +-2 deg | 5% lost |
 
+``--set stress`` runs the robot a controller will really meet instead, on the nominal
+starts: the servo time constant x2 and x3, commands 1 and 2 control steps late, lateral grip
+x0.5 and x1.5, rolling drag x2.5, link mass x1.5, servo torque x0.6, a goal bearing bias of
+10 degrees, bearing noise of 5 degrees, 10% of the used rays dead, and all of them drawn per
+episode (``combined``; train/sim/perturb.py). Its conditions' seeds follow the six's in the
+same range.
+
 Every episode has its own seed (start pose, noise, losses), from ``seeds.REPORT_EPISODES``
 (``--seeds report``, the default) or ``seeds.SELECT_EPISODES`` (``--seeds select``, for
 choosing and tuning; its layouts are random:60000 and up). No training run uses either
@@ -43,6 +50,7 @@ from snakeneat.train.sim import episode as episode_mod
 from snakeneat.train.sim.env import SnakeEnv
 from snakeneat.train.sim.episode import jittered_start, run_episode
 from snakeneat.train.sim.frame_loss import CommandLoss, FrameLoss
+from snakeneat.train.sim.perturb import NAMED, Perturbations
 from snakeneat.train.sim.results import wilson
 
 
@@ -50,21 +58,31 @@ from snakeneat.train.sim.results import wilson
 class Condition:
     name: str
     what: str
+    seed_offset: int  # the condition's episode seeds: the range's base + seed_offset + episode
     jitter: tuple[float, float] = START_JITTER  # metres, degrees
     range_noise_mm: float = 0.0
     drop_rate: float = 0.0
     layouts: bool = False  # one episode in each of the protocol's random layouts, else paper
+    perturbations: Perturbations = Perturbations()  # the robot it meets (train/sim/perturb.py)
 
 
+CONDITION_STRIDE = 100_000  # episode seeds of robust condition c: base + c * stride + episode
 CONDITIONS = (
-    Condition("nominal", "paper, starts +-2 cm / +-2 deg"),
-    Condition("hard-starts", "paper, starts +-10 cm / +-10 deg", jitter=(0.10, 10.0)),
-    Condition("range-noise", "paper, LiDAR range noise 10 mm", range_noise_mm=10.0),
-    Condition("layouts", "unseen random layouts, one start each", layouts=True),
-    Condition("loss-1%", "paper, 1% of LIDAR_SEG frames lost", drop_rate=0.01),
-    Condition("loss-5%", "paper, 5% of LIDAR_SEG frames lost", drop_rate=0.05),
+    Condition("nominal", "paper, starts +-2 cm / +-2 deg", 0 * CONDITION_STRIDE),
+    Condition("hard-starts", "paper, starts +-10 cm / +-10 deg", 1 * CONDITION_STRIDE, jitter=(0.10, 10.0)),
+    Condition("range-noise", "paper, LiDAR range noise 10 mm", 2 * CONDITION_STRIDE, range_noise_mm=10.0),
+    Condition("layouts", "unseen random layouts, one start each", 3 * CONDITION_STRIDE, layouts=True),
+    Condition("loss-1%", "paper, 1% of LIDAR_SEG frames lost", 4 * CONDITION_STRIDE, drop_rate=0.01),
+    Condition("loss-5%", "paper, 5% of LIDAR_SEG frames lost", 5 * CONDITION_STRIDE, drop_rate=0.05),
 )
-CONDITION_STRIDE = 100_000  # episode seeds of condition c: base + c * stride + episode
+# The stress set (--set stress): the robot a controller will really meet, each perturbation
+# alone on the nominal starts, then all of them drawn per episode. Its seeds follow the
+# robust set's six conditions in the same range, 10,000 a condition.
+STRESS_BASE, STRESS_STRIDE = 600_000, 10_000
+STRESS = tuple(Condition(name, f"paper, {what}", STRESS_BASE + k * STRESS_STRIDE, perturbations=pert)
+               for k, (name, (what, pert)) in enumerate(NAMED.items()))
+CONDITION_SETS = {"robust": CONDITIONS, "stress": STRESS}
+ALL_CONDITIONS = CONDITIONS + STRESS  # an episode's condition indexes this
 
 
 @dataclasses.dataclass(frozen=True)
@@ -77,14 +95,20 @@ class Episode:
 
 
 def plan(n_controllers: int, starts: int, layouts: int, which: str, skip: int = 0,
-         conditions: tuple[str, ...] | None = None) -> list[Episode]:
+         conditions: tuple[str, ...] | None = None, condition_set: str = "robust") -> list[Episode]:
     """Every episode of the protocol, in a fixed order. ``skip``: leave out the first ``skip``
     episodes of each condition (layouts included), so a second look meets only new ones.
-    ``conditions``: only these (by name); an episode's seed is the same either way."""
-    names = [c.name for c in CONDITIONS]
+    ``conditions``: only these (by name) of ``condition_set`` (robust, stress); an episode's
+    seed is the same either way."""
+    if condition_set not in CONDITION_SETS:
+        raise ValueError(f"no condition set {condition_set!r}: {', '.join(CONDITION_SETS)}")
+    chosen = CONDITION_SETS[condition_set]
+    names = [c.name for c in chosen]
     unknown = [c for c in conditions or () if c not in names]
     if unknown:
-        raise ValueError(f"no condition {unknown[0]!r}: the protocol's are {', '.join(names)}")
+        raise ValueError(f"no condition {unknown[0]!r} in the {condition_set} set: {', '.join(names)}")
+    if condition_set == "stress" and skip + starts > STRESS_STRIDE:
+        raise ValueError(f"at most {STRESS_STRIDE} starts a stress condition")
     base = {"report": seeds.REPORT_EPISODES, "select": seeds.SELECT_EPISODES}[which].start
     layout_seeds = {"report": seeds.REPORT_LAYOUTS, "select": seeds.SELECT_LAYOUTS}[which]
     if skip < 0:
@@ -93,13 +117,13 @@ def plan(n_controllers: int, starts: int, layouts: int, which: str, skip: int = 
         raise ValueError(f"at most {len(layout_seeds)} layouts in the {which} range")
     out = []
     for ci in range(n_controllers):
-        for k, cond in enumerate(CONDITIONS):
+        for cond in chosen:
             if conditions and cond.name not in conditions:
                 continue
             count = layouts if cond.layouts else starts
             for i in range(skip, skip + count):
                 arena = f"random:{layout_seeds[i]}" if cond.layouts else "paper"
-                out.append(Episode(ci, k, i, base + k * CONDITION_STRIDE + i, arena))
+                out.append(Episode(ci, ALL_CONDITIONS.index(cond), i, base + cond.seed_offset + i, arena))
     return out
 
 
@@ -119,14 +143,14 @@ def _run(ep: Episode) -> dict:
     if spec not in _W["loaded"]:
         _W["loaded"][spec] = load(spec)
     controller, task = _W["loaded"][spec]
-    cond = CONDITIONS[ep.condition]
-    key = (spec, ep.arena, cond.range_noise_mm)
+    cond = ALL_CONDITIONS[ep.condition]
+    key = (spec, ep.arena, cond.range_noise_mm, cond.perturbations)
     env = _W["envs"].get(key)
     if env is None:
-        for old in [k for k in _W["envs"] if k[0] == spec and k[1] != "paper"]:
-            _W["envs"].pop(old).close()  # one random layout at a time
+        for old in [k for k in _W["envs"] if k[0] == spec and (k[1] != "paper" or k[3] != cond.perturbations)]:
+            _W["envs"].pop(old).close()  # one random layout, one perturbation at a time
         env = _W["envs"][key] = SnakeEnv(arena_mod.load_layout(ep.arena), task, goal_radius="eval",
-                                         range_noise_mm=cond.range_noise_mm)
+                                         range_noise_mm=cond.range_noise_mm, perturbations=cond.perturbations)
     if cond.drop_rate:
         lossy = FrameLoss if hasattr(controller, "step_counts") else CommandLoss
         ctrl = lossy(controller, cond.drop_rate, ep.seed)
@@ -141,10 +165,10 @@ def _run(ep: Episode) -> dict:
 
 
 def run(specs: list[str], starts: int, layouts: int, which: str = "report", workers: int = 1, progress=None,
-        skip: int = 0, conditions: tuple[str, ...] | None = None) -> list[dict]:
+        skip: int = 0, conditions: tuple[str, ...] | None = None, condition_set: str = "robust") -> list[dict]:
     """Every episode's outcome, in plan order (the same for any number of workers). A bad
     spec or layout count raises ValueError or OSError here, before any episode runs."""
-    episodes = plan(len(specs), starts, layouts, which, skip, conditions)
+    episodes = plan(len(specs), starts, layouts, which, skip, conditions, condition_set)
     for spec in specs:
         load(spec)
     out = []
@@ -173,7 +197,7 @@ def summarise(results: list[dict], specs: list[str]) -> list[dict]:
     """One row per controller and condition."""
     rows = []
     for ci, spec in enumerate(specs):
-        for k, cond in enumerate(CONDITIONS):
+        for k, cond in enumerate(ALL_CONDITIONS):
             rs = [r for r in results if r["controller"] == ci and r["condition"] == k]
             if not rs:
                 continue

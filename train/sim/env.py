@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import collections
 import math
 from typing import Any
 
@@ -15,6 +16,8 @@ from snakeneat.train.sim import arena as arena_mod
 from snakeneat.train.sim.collisions import CollisionCounter
 from snakeneat.train.sim.fitness import step_terms
 from snakeneat.train.sim.lidar import USED_RAYS, AnalyticLidar, PyBulletLidar
+from snakeneat.train.sim.perturb import Episode as PerturbedEpisode
+from snakeneat.train.sim.perturb import Perturbations
 from snakeneat.train.sim.world import BodyState, World
 
 
@@ -58,6 +61,11 @@ class SnakeEnv(gym.Env):
 
     ``range_noise_mm`` adds Gaussian noise of that standard deviation to every range before
     it is quantised (drawn from ``np_random``: seeded by ``reset(seed=...)``).
+
+    ``perturbations`` (train/sim/perturb.py) draws each episode's perturbation of the robot
+    from the reset's seed: robot constants, actuation latency, goal-vector bias and noise,
+    dead rays; ``info["perturbation"]`` is what was drawn. ``reset(options={"perturbation":
+    episode})`` sets one instead.
 
     ## Rewards
     The paper's per-step fitness (``info["terms"]``), weights from the task's ``[fitness]``:
@@ -103,7 +111,7 @@ class SnakeEnv(gym.Env):
     def __init__(self, arena: str | arena_mod.Layout = "paper", task: str | config_mod.TaskConfig = "paper",
                  goal_radius: str | float = "train", start_jitter: tuple[float, float] = (0.0, 0.0),
                  visuals: bool = False, range_noise_mm: float = 0.0,
-                 render_mode: str | None = None):
+                 render_mode: str | None = None, perturbations: Perturbations | None = None):
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, not {render_mode!r}")
         self.render_mode = render_mode
@@ -121,6 +129,9 @@ class SnakeEnv(gym.Env):
         if range_noise_mm < 0:
             raise ValueError(f"range_noise_mm must be 0 or more, not {range_noise_mm}")
         self.range_noise_m = range_noise_mm / contract.MM_PER_M
+        self.perturbations = perturbations if perturbations is not None and not perturbations.none else None
+        self.perturbation: PerturbedEpisode | None = None
+        self._pending: collections.deque = collections.deque()
         self.world = World(self.layout, self.task, visuals=visuals)
         # one step path, the deployed one: the export's own controller layer (float32, as the C)
         self._layer_module = layer_of(self.task)
@@ -150,7 +161,17 @@ class SnakeEnv(gym.Env):
         elif any(self.start_jitter):
             dx, dy, dyaw_deg = draw_start(self.np_random, self.start_jitter)
             offset = (dx, dy, math.radians(dyaw_deg))
-        self.state = self.world.reset(offset)
+        if options and "perturbation" in options:
+            self.perturbation = options["perturbation"]
+        elif self.perturbations is not None:
+            draw_seed = seed if seed is not None else int(self.np_random.integers(2**31))
+            self.perturbation = self.perturbations.draw(draw_seed, self.task.robot)
+        else:
+            self.perturbation = None
+        pert = self.perturbation
+        self.state = self.world.reset(offset, robot=pert.robot if pert else None)
+        # actuation latency: the commands of the last k steps, oldest first; the servos start straight
+        self._pending = collections.deque([[0] * contract.NUM_JOINTS] * (pert.latency_steps if pert else 0))
         if self.task.lidar.backend == "pybullet":
             self.lidar = PyBulletLidar(self.world.client, self.task.lidar.max_range_m,
                                        self.task.lidar.mount_height_m, self.world.snake)
@@ -176,7 +197,11 @@ class SnakeEnv(gym.Env):
         """One control step from servo counts directly (an exported controller's own output)."""
         prev = self.state
         t_prev = self.world.t_s
-        self.state = self.world.apply_servo_counts(counts)
+        applied = counts
+        if self._pending:
+            self._pending.append(list(counts))
+            applied = self._pending.popleft()
+        self.state = self.world.apply_servo_counts(applied)
         self.steps += 1
         new = self.collisions.update(self.world.t_s, self.state.touched, t_prev)
         for key in new:
@@ -218,7 +243,10 @@ class SnakeEnv(gym.Env):
         """The 120 used rays from the head, quantised as the sensor reports them."""
         hx, hy = self.state.head_xy
         noise = self.np_random.normal(0.0, self.range_noise_m, USED_RAYS.shape) if self.range_noise_m else None
-        return self.lidar.scan_mm(hx, hy, self.state.head_yaw_rad, USED_RAYS, noise)
+        scan = self.lidar.scan_mm(hx, hy, self.state.head_yaw_rad, USED_RAYS, noise)
+        if self.perturbation is not None and self.perturbation.dead_rays:
+            scan[list(self.perturbation.dead_rays)] = contract.LIDAR_NO_RETURN
+        return scan
 
     def goal_vector(self) -> tuple[int, int, int]:
         """GOAL_VECTOR as the robot's localisation would give it, from ground truth: the goal's
@@ -227,8 +255,10 @@ class SnakeEnv(gym.Env):
         s = self.state
         (hx, hy), (gx, gy) = s.head_xy, self.layout.goal
         goal_dir = math.atan2(-(gx - hx), gy - hy)
-        return contract.goal_vector_counts(goal_dir - s.heading_rad, math.hypot(gx - hx, gy - hy),
-                                           s.head_yaw_rad - math.pi / 2 - s.heading_rad)
+        bearing, distance = goal_dir - s.heading_rad, math.hypot(gx - hx, gy - hy)
+        if self.perturbation is not None:
+            bearing, distance = self.perturbation.goal(bearing, distance)
+        return contract.goal_vector_counts(bearing, distance, s.head_yaw_rad - math.pi / 2 - s.heading_rad)
 
     def _observe(self) -> dict[str, np.ndarray]:
         return {"scan_mm": self.scan_used_mm(),
@@ -251,6 +281,7 @@ class SnakeEnv(gym.Env):
             "phi0_applied": phi0,
             "servo_counts": counts,
             "steps": self.steps,
+            "perturbation": self.perturbation,
         }
 
 

@@ -21,7 +21,7 @@ import pybullet as p
 import pybullet_data
 
 from snakeneat import contract
-from snakeneat.task import TaskConfig
+from snakeneat.task import Robot, TaskConfig
 from snakeneat.train.sim import robot as robot_mod
 from snakeneat.train.sim.arena import Layout
 
@@ -60,8 +60,7 @@ def body_heading(link_xy) -> float:
 
 
 class World:
-    def __init__(self, layout: Layout, task: TaskConfig, robot: robot_mod.RobotSpec | None = None,
-                 wall_geometry: str = "boxes", visuals: bool = False):
+    def __init__(self, layout: Layout, task: TaskConfig, wall_geometry: str = "boxes", visuals: bool = False):
         """``wall_geometry``: "boxes" (one box per side, the default) or "cubes" (the paper's
         0.5 m cubes, one collision object each: what the paper-style benchmark path uses).
         ``visuals``: give the obstacles visual shapes, for ``render`` (training needs none)."""
@@ -71,7 +70,7 @@ class World:
         self.wall_geometry = wall_geometry
         self.layout = layout
         self.task = task
-        self.robot = robot or robot_mod.RobotSpec()
+        self.robot = task.robot  # this episode's: reset() may take another (a perturbed robot)
         self.client = p.connect(p.DIRECT)
         self.obstacle_keys: dict[int, tuple[str, int]] = {}
         self.snake = -1
@@ -90,8 +89,19 @@ class World:
             pass
 
     # -- building -------------------------------------------------------------------------
-    def reset(self, start_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> BodyState:
-        """Rebuild the world with the snake at the layout's start (plus dx, dy, dyaw_rad)."""
+    def reset(self, start_offset: tuple[float, float, float] = (0.0, 0.0, 0.0), robot: Robot | None = None) -> BodyState:
+        """Rebuild the world with the snake at the layout's start (plus dx, dy, dyaw_rad); the
+        task's robot, or ``robot`` for this episode (its sizes must be the task's: the URDF is
+        built once per robot shape; its masses, friction and servo may differ)."""
+        self.robot = robot or self.task.robot
+        shape = self.task.robot
+        if dataclasses.replace(self.robot, link_mass_kg=shape.link_mass_kg, wheel_mass_kg=shape.wheel_mass_kg,
+                               lateral_friction=shape.lateral_friction,
+                               rolling_friction_ratio=shape.rolling_friction_ratio,
+                               servo_time_constant_s=shape.servo_time_constant_s,
+                               joint_torque_limit_nm=shape.joint_torque_limit_nm,
+                               joint_speed_limit_rad_s=shape.joint_speed_limit_rad_s) != shape:
+            raise ValueError("an episode's robot may change masses, friction and the servo, not the task's sizes")
         c = self.client
         ph = self.task.physics
         p.resetSimulation(physicsClientId=c)
@@ -106,8 +116,8 @@ class World:
         x, y = self.layout.start
         yaw = math.radians(self.layout.start_yaw_deg) + start_offset[2]
         self.snake = p.loadURDF(
-            robot_mod.urdf_path(self.robot),
-            [x + start_offset[0], y + start_offset[1], robot_mod.spawn_height_m(self.robot) + 1e-3],
+            robot_mod.urdf_path(shape),
+            [x + start_offset[0], y + start_offset[1], robot_mod.spawn_height_m(shape) + 1e-3],
             p.getQuaternionFromEuler([0, 0, yaw]),
             physicsClientId=c,
         )
@@ -121,6 +131,12 @@ class World:
             found = re.match(r"(?:link|wheel)(\d+)", link_name)
             assert found, f"the URDF template names its links link<k> or wheel<k>, not {link_name}"
             self.segment_of[j] = int(found.group(1))
+        if self.robot.link_mass_total_kg != shape.link_mass_total_kg:  # a perturbed mass: the URDF's is the task's
+            m = self.robot.link_mass_total_kg
+            inertia = robot_mod.box_inertia(m, shape.link_length_m, shape.link_width_m, shape.link_height_m)
+            for link in [-1] + self.joints:
+                p.changeDynamics(self.snake, link, mass=m, localInertiaDiagonal=[inertia["ixx"], inertia["iyy"],
+                                                                                 inertia["izz"]], physicsClientId=c)
         if self.robot.wheel_model == "friction":
             r = self.robot.rolling_friction_ratio
             for link in [-1] + self.joints:
