@@ -1,6 +1,7 @@
 """The PPO learner: its environment computes what the deployed controller computes, its policy
 takes the export path to the bit, and a short run is deterministic and resumable."""
 
+import csv
 import json
 import subprocess
 
@@ -165,3 +166,29 @@ def test_short_training_is_deterministic_resumable_and_refuses_bad_options(tmp_p
     assert bad.returncode == 2 and "score 'goal' or 'clean', not 'fitness'" in bad.stderr.strip().splitlines()[-1]
     bad = run_cli("snake-train", "ppo", "--task", "paper", "--score", "goal", "--out", str(tmp_path / "x"))
     assert bad.returncode == 2 and "nav input set" in bad.stderr.strip().splitlines()[-1]
+
+
+@pytest.mark.slow
+def test_learning_curves_of_a_ppo_run_and_a_neat_pipeline_in_one_figure(tmp_path):
+    """snake-train curve: PPO's own curve beside a NEAT pipeline's generation bests, scored on
+    the same nominal selection starts at the control steps spent; a second call reuses the scores."""
+    pytest.importorskip("stable_baselines3", reason="needs the rl extra: pip install -e '.[rl]'")
+    from snakeneat.train.neat_setup import CONFIGS_DIR
+    ppo = tmp_path / "ppo"
+    r = subprocess.run(ppo_cmd(tmp_path, ppo, steps=1024), cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    neat_run = tmp_path / "neat"
+    r = run_cli("snake-train", "--task", str(tmp_path / "short.toml"), "--config", str(CONFIGS_DIR / "nav.ini"),
+                "--pop-size", "4", "--generations", "2", "--score", "goal", "--workers", "1", "--out", str(neat_run))
+    assert r.returncode == 0, r.stderr
+    fig = tmp_path / "fig" / "curves.png"
+    args = ["curve", "--ppo", f"ppo={ppo}", "--pipeline", f"neat={neat_run}", "--starts", "1", "--out", str(fig)]
+    r = run_cli("snake-train", *args)
+    assert r.returncode == 0, r.stderr
+    assert fig.read_bytes()[:4] == b"\x89PNG"
+    rows = list(csv.DictReader(open(fig.parent / "curve-neat.csv")))
+    assert len(rows) == 2 and 0 < int(rows[0]["control_steps"]) < int(rows[1]["control_steps"])
+    again = run_cli("snake-train", *args)
+    assert again.returncode == 0 and "1/2" not in again.stderr  # scored once
+    bad = run_cli("snake-train", "curve", "--pipeline", f"x={tmp_path / 'none'}", "--out", str(fig))
+    assert bad.returncode == 2 and "statistics.csv" in bad.stderr.strip().splitlines()[-1]

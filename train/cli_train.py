@@ -18,6 +18,7 @@ def build_parser() -> argparse.ArgumentParser:
                                         "snake-train pick --help: rank trained controllers on held-out starts; "
                                         "snake-train cma --help: CMA-ES on a fixed linear topology; "
                                         "snake-train ppo --help: PPO (stable-baselines3) on the same inputs; "
+                                        "snake-train curve --help: learning curves of runs side by side; "
                                         "snake-train ablate --help: the head-angle ablation. "
                                         "docs/training-options.md: every option, with its recipe key")
     options.add_flags(ap, options.NEAT)
@@ -28,7 +29,8 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     sub = {"run": "snakeneat.train.recipe", "ablate": "snakeneat.train.ablation", "cma": "snakeneat.train.cma_learner",
-           "pick": "snakeneat.train.pick", "ppo": "snakeneat.train.ppo_learner"}
+           "pick": "snakeneat.train.pick", "ppo": "snakeneat.train.ppo_learner",
+           "curve": "snakeneat.train.curves"}
     if argv[:1] and argv[0] in sub:
         return importlib.import_module(sub[argv[0]]).main(argv[1:])
     args = build_parser().parse_args(argv)

@@ -39,7 +39,7 @@ import numpy as np
 from snakeneat import __version__, genome_io
 from snakeneat import task as task_mod
 from snakeneat.cli_options import fail
-from snakeneat.train import options, protocol, seeds
+from snakeneat.train import curves, options, seeds
 from snakeneat.train.evaluate import TrainRule
 from snakeneat.train.mlp_genome import MLP_CONFIG, mlp_config, mlp_genome
 from snakeneat.train.policy_env import DeployedInputsEnv
@@ -197,7 +197,7 @@ def train_ppo(opts: dict, *, out: Path, resume: bool, command: list[str], run_in
                 path = out / GENERATIONS_DIR / f"{k:04d}.json"
                 genome_io.save_controller_json(path, genome, neat_text, task.to_dict(), opts["arena"])
                 row = {"checkpoint": k, "control_steps": int(model.num_timesteps), "train_s": round(train_s, 1),
-                       **score_on_curve(path, opts["curve_starts"])}
+                       **curves.score(path, opts["curve_starts"])}
                 curve.append(row)
                 _save_checkpoint(out, model, venv, torch, curve)
                 _write_outputs(out, curve, opts, command, run_info, neat_text, task)
@@ -211,20 +211,9 @@ def train_ppo(opts: dict, *, out: Path, resume: bool, command: list[str], run_in
         venv.close()
 
 
-def score_on_curve(path: Path, starts: int) -> dict:
-    """A checkpoint's nominal selection starts: reached, collisions, clean runs, steps."""
-    if not starts:
-        return {"reached": 0, "episodes": 0, "collisions_mean": 0.0, "collision_free": 0, "steps_mean": 0.0}
-    rs = protocol.run([str(path)], starts, 0, "select", workers=1, conditions=("nominal",))
-    return {"reached": sum(r["reached_goal"] for r in rs), "episodes": len(rs),
-            "collisions_mean": round(float(np.mean([r["collisions"] for r in rs])), 3),
-            "collision_free": sum(r["reached_goal"] and r["collisions"] == 0 for r in rs),
-            "steps_mean": round(float(np.mean([r["steps"] for r in rs])), 1)}
-
-
 def best_checkpoint(curve: list[dict]) -> int:
     """The checkpoint that reached the goal most often on the curve's starts, then fewest
-    collisions, then the later one (the last one when the curve scores nothing)."""
+    collisions a success, then the later one (the last one when the curve scores nothing)."""
     return max(range(len(curve)), key=lambda k: (curve[k]["reached"], -curve[k]["collisions_mean"], k))
 
 

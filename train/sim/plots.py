@@ -15,7 +15,7 @@ from snakeneat.genome_io import write_atomic  # noqa: E402
 from snakeneat.train.sim.arena import Layout  # noqa: E402
 
 
-def _save(fig, path: Path) -> None:
+def save(fig, path: Path) -> None:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110, bbox_inches="tight", metadata={"Software": None})
     plt.close(fig)
@@ -49,7 +49,7 @@ def trajectory(layout: Layout, paths: dict[str, list[tuple[float, float]]], path
             ax.plot(xs[-1], ys[-1], marker="o", color=line.get_color(), ms=6, zorder=4)
     ax.legend(loc="upper left", fontsize=7, bbox_to_anchor=(0, -0.06))
     ax.set_title(title or layout.name, fontsize=9)
-    _save(fig, path)
+    save(fig, path)
 
 
 def fitness_curve(stats: list[dict], path: Path) -> None:
@@ -61,7 +61,7 @@ def fitness_curve(stats: list[dict], path: Path) -> None:
     ax.set_ylabel("fitness")
     ax.grid(alpha=0.3)
     ax.legend()
-    _save(fig, path)
+    save(fig, path)
 
 
 def dynamics(traces: dict, path: Path) -> None:
@@ -80,7 +80,7 @@ def dynamics(traces: dict, path: Path) -> None:
         ax.grid(alpha=0.3)
     axes.flat[0].legend(fontsize=7)
     fig.tight_layout()
-    _save(fig, path)
+    save(fig, path)
 
 
 def torques(trace, path: Path) -> None:
@@ -99,7 +99,7 @@ def torques(trace, path: Path) -> None:
     for ax in axes[-1]:
         ax.set_xlabel("t (s)")
     fig.tight_layout()
-    _save(fig, path)
+    save(fig, path)
 
 
 def snapshots(frames: list, path: Path, count: int = 4) -> None:
@@ -115,7 +115,7 @@ def snapshots(frames: list, path: Path, count: int = 4) -> None:
     for ax in list(axes.flat)[len(picks):]:
         ax.axis("off")
     fig.tight_layout()
-    _save(fig, path)
+    save(fig, path)
 
 
 def layouts_mosaic(results: list[tuple[Layout, list[tuple[float, float]], bool]], path: Path, title: str) -> None:
@@ -138,7 +138,7 @@ def layouts_mosaic(results: list[tuple[Layout, list[tuple[float, float]], bool]]
         ax.set_xlabel("")
         ax.set_ylabel("")
     fig.suptitle(title, fontsize=9)
-    _save(fig, path)
+    save(fig, path)
 
 
 def collision_map(layout: Layout, hits: dict[str, dict[str, int]], path: Path, title: str = "") -> None:
@@ -159,7 +159,7 @@ def collision_map(layout: Layout, hits: dict[str, dict[str, int]], path: Path, t
         walls = sum(n for key, n in h.items() if not key.startswith("cylinder"))
         ax.set_title(f"{label}\n{sum(h.values())} events" + (f" ({walls} on walls)" if walls else ""), fontsize=8)
     fig.suptitle(title, fontsize=9)
-    _save(fig, path)
+    save(fig, path)
 
 
 def protocol_rates(rows: list[dict], path: Path) -> None:
@@ -191,4 +191,4 @@ def protocol_rates(rows: list[dict], path: Path) -> None:
         ax.grid(axis="y", alpha=0.3)
         ax.set_title(f"{label}, % of episodes (95% interval)", fontsize=9)
     axes[0].legend(fontsize=7, loc="lower center", bbox_to_anchor=(0.5, 1.12), ncol=min(4, len(controllers)), frameon=False)
-    _save(fig, path)
+    save(fig, path)
