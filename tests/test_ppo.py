@@ -142,13 +142,21 @@ def outcome(out):
     return [(out / "generations" / f"{k:04d}.json").read_bytes() for k in range(3)] + [curve]
 
 
-@pytest.mark.slow
-def test_short_training_is_deterministic_resumable_and_refuses_bad_options(tmp_path):
+@pytest.fixture(scope="module")
+def ppo_run(tmp_path_factory):
+    """One short PPO run (3 checkpoints) the tests below compare with and draw from."""
     pytest.importorskip("stable_baselines3", reason="needs the rl extra: pip install -e '.[rl]'")
-    a, b, cut = tmp_path / "a", tmp_path / "b", tmp_path / "cut"
-    for out in (a, b):
-        r = subprocess.run(ppo_cmd(tmp_path, out), cwd=ROOT, capture_output=True, text=True, timeout=600)
-        assert r.returncode == 0, r.stderr
+    tmp = tmp_path_factory.mktemp("ppo")
+    r = subprocess.run(ppo_cmd(tmp, tmp / "a"), cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    return tmp / "a"
+
+
+@pytest.mark.slow
+def test_short_training_is_deterministic_resumable_and_refuses_bad_options(tmp_path, ppo_run):
+    a, b, cut = ppo_run, tmp_path / "b", tmp_path / "cut"
+    r = subprocess.run(ppo_cmd(tmp_path, b), cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
     assert outcome(a) == outcome(b)
     run = json.loads((a / "run.json").read_text())
     assert run["control_steps"] == 1536 and run["generations_run"] == 3 and run["learner"] == "ppo"
@@ -169,14 +177,12 @@ def test_short_training_is_deterministic_resumable_and_refuses_bad_options(tmp_p
 
 
 @pytest.mark.slow
-def test_learning_curves_of_a_ppo_run_and_a_neat_pipeline_in_one_figure(tmp_path):
+def test_learning_curves_of_a_ppo_run_and_a_neat_pipeline_in_one_figure(tmp_path, ppo_run):
     """snake-train curve: PPO's own curve beside a NEAT pipeline's generation bests, scored on
     the same nominal selection starts at the control steps spent; a second call reuses the scores."""
-    pytest.importorskip("stable_baselines3", reason="needs the rl extra: pip install -e '.[rl]'")
     from snakeneat.train.neat_setup import CONFIGS_DIR
-    ppo = tmp_path / "ppo"
-    r = subprocess.run(ppo_cmd(tmp_path, ppo, steps=1024), cwd=ROOT, capture_output=True, text=True, timeout=600)
-    assert r.returncode == 0, r.stderr
+    ppo = ppo_run
+    (tmp_path / "short.toml").write_text(SHORT_TASK)
     neat_run = tmp_path / "neat"
     r = run_cli("snake-train", "--task", str(tmp_path / "short.toml"), "--config", str(CONFIGS_DIR / "nav.ini"),
                 "--pop-size", "4", "--generations", "2", "--score", "goal", "--workers", "1", "--out", str(neat_run))
