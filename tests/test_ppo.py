@@ -198,3 +198,18 @@ def test_learning_curves_of_a_ppo_run_and_a_neat_pipeline_in_one_figure(tmp_path
     assert again.returncode == 0 and "1/2" not in again.stderr  # scored once
     bad = run_cli("snake-train", "curve", "--pipeline", f"x={tmp_path / 'none'}", "--out", str(fig))
     assert bad.returncode == 2 and "statistics.csv" in bad.stderr.strip().splitlines()[-1]
+
+
+@pytest.mark.slow
+def test_ppo_policy_runs_in_sil_as_it_ran_in_training(tmp_path, ppo_run):
+    """The stored policy, exported and built for the host, steers the snake over the bus in the
+    episode the trainer's own controller (the same genome, in the deployed arithmetic) runs."""
+    from snakeneat.hil_sim.chain import export_and_build
+    ctrl, binary = export_and_build(ppo_run / "best.pkl", tmp_path, log=lambda s: None)
+    sil = run_cli("snake-sil", "--can", "socketpair", "--firmware", str(binary), "--controller", str(ctrl),
+                  "--json", "--log", str(tmp_path / "b.log"), "--plot", str(tmp_path / "b.png"))
+    assert sil.returncode == 0, sil.stderr
+    ev = run_cli("snake-eval", str(ppo_run / "best.pkl"), "--json", "--plot", str(tmp_path / "e.png"))
+    assert ev.returncode == 0, ev.stderr
+    a, b = json.loads(sil.stdout), json.loads(ev.stdout)
+    assert (a["steps"], a["collisions"], a["final_head_pose"]) == (b["steps"], b["collisions"], b["final_head_pose"])
