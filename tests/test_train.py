@@ -120,17 +120,37 @@ def test_ray_executor(small, tmp_path):
     assert outcome(tmp_path / "ray") == outcome(tmp_path / "local")
 
 
-def test_ablation_writes_its_table(small, tmp_path):
-    r = run_cli("snake-train", "ablate", "--head-angles", "30,90", "--config", str(small / "neat.ini"),
-                "--task", str(small / "task.toml"), "--generations", "1", "--workers", "1", "--out", str(tmp_path),
-                "--runs-dir", str(tmp_path / "runs"))
+def test_ablation_runs_the_recipe_at_each_angle_and_replicate_and_judges_by_the_protocol(small, tmp_path):
+    r_toml = tmp_path / "r.toml"
+    r_toml.write_text(f"""description = "tiny"
+[[stage]]
+name = "one"
+task = "{small / 'task.toml'}"
+config = "{small / 'neat.ini'}"
+generations = 1
+seed = 7
+keep_going = true
+[store]
+from = "one"
+""")
+    cmd = ["ablate", str(r_toml), "--head-angles", "30,90", "--seeds", "2", "--starts", "2", "--layouts", "1",
+           "--workers", "1", "--out", str(tmp_path / "abl")]
+    r = run_cli("snake-train", *cmd)
     assert r.returncode == 0, r.stderr
-    table = (tmp_path / "ablation.md").read_text()
-    assert "| 30 |" in table and "| 90 |" in table and "4 / 1523 / 2145.6" in table
-    assert "evolved from random genomes" in table
-    runs = tmp_path / "runs"
-    assert (runs / "head-30" / "best.pkl").exists() and (runs / "head-90" / "run.json").exists()
-    assert json.loads((runs / "head-30" / "best.json").read_text())["task"]["head_angle"]["max_deg"] == 30
+    table = (tmp_path / "abl" / "ablation.md").read_text()
+    assert "| 30 | 1 |" in table and "| 90 | 2 |" in table and "4 / 1523 / 2145.6" in table and "Pooled" in table
+    for angle in (30, 90):
+        for rep, seed in ((1, 7), (2, 107)):
+            run = json.loads((tmp_path / "abl" / f"head-{angle}" / f"seed-{rep}" / "run" / "run.json").read_text())
+            assert run["steps"]["one"]["options"]["seed"] == seed
+            stored = json.loads((tmp_path / "abl" / f"head-{angle}" / f"seed-{rep}" / "run" / "model" / "best.json").read_text())
+            assert stored["task"]["head_angle"]["max_deg"] == angle
+    doc = json.loads((tmp_path / "abl" / "ablation.json").read_text())
+    assert {(row["condition"], row["episodes"]) for row in doc["rows"]} == {("nominal", 2), ("layouts", 1)}
+    again = run_cli("snake-train", *cmd)  # every run is done: only the protocol runs again
+    assert again.returncode == 0 and "done already" in again.stderr
+    bad = run_cli("snake-train", "ablate", str(r_toml), "--head-angles", "0", "--out", str(tmp_path / "x"))
+    assert bad.returncode == 2 and "--head-angles must be in (0, 180]" in bad.stderr
 
 
 def test_init_from_seeds_generation_zero_with_the_genome(small, tmp_path):

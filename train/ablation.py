@@ -1,91 +1,173 @@
-"""``snake-train ablate``: the paper's head-angle ablation (tab:head_angle_ablation).
+"""``snake-train ablate RECIPE``: the paper's head-angle ablation, by the protocol.
 
-One evolution per maximum head angle, each with the same seed and budget; each row is the
-best genome of its run, evaluated from the nominal start (0.5 m goal rule): collisions,
-steps to the goal (or "-"), and its final training fitness. The table and the exact command
-go to OUT/ablation.md, every run's files (checkpoints included) to RUNS/head-DEG/; an
-interrupted ablation continues where it stopped when run again.
+A matrix of recipe runs: for each maximum head angle and each of ``--seeds`` replicates, the
+recipe with every stage's task (and every selection's and the store's) at that angle and
+every stage's seed moved by ``SEED_STRIDE`` a replicate (replicate 1 is the recipe's own
+seeds). Each variant is written as a recipe of its own (OUT/head-A/seed-S/recipe.toml, its
+tasks beside it) and run like ``snake-train run`` (resumable: run the ablation again to
+continue). Every stored controller is then judged by the protocol's nominal and layouts
+conditions on the report seeds, and the table gives each run and each angle's pooled rate
+with its Wilson 95% interval, the paper's row beside it (tab:head_angle_ablation: one start,
+collisions and steps).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
 from snakeneat import task as task_mod
 from snakeneat.cli_options import fail, parents
 from snakeneat.genome_io import write_atomic
-from snakeneat.neat_config import load_neat_config
-from snakeneat.train import neat_setup
-from snakeneat.train.evaluate import TrainRule
-from snakeneat.train.executors import local_executor
-from snakeneat.train.neat_controller import NeatController
-from snakeneat.train.sim import arena as arena_mod
-from snakeneat.train.sim.env import SnakeEnv
-from snakeneat.train.sim.episode import run_episode
-from snakeneat.train.trainer import Interrupted, train
+from snakeneat.train import protocol, recipe
+from snakeneat.train.sim.results import wilson
+from snakeneat.train.trainer import Interrupted
 
 PAPER = {30: (4, 1523, 2145.6), 45: (0, 1781, 2181.1), 60: (3, 2203, 1872.7), 90: (2, 1927, 1812.2), 180: (4, 2046, 1730.7)}
+SEED_STRIDE = 100  # replicate r runs every stage at seed + 100 (r - 1)
+CONDITIONS = ("nominal", "layouts")
+
+
+def toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return repr(v)
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(toml_value(x) for x in v) + "]"
+    raise ValueError(f"no TOML form for {v!r}")
+
+
+def task_toml(task: task_mod.TaskConfig) -> str:
+    """A complete task file: every section and key."""
+    lines = []
+    for section, values in task.to_dict().items():
+        lines += [f"[{section}]", *(f"{k} = {toml_value(v)}" for k, v in values.items()), ""]
+    return "\n".join(lines)
+
+
+def variant_text(base: recipe.Recipe, angle: float, replicate: int, tasks: dict[str, str]) -> str:
+    """The recipe at one head angle and replicate, every option stated (the stages' resolved
+    ones), each task a file of ``tasks`` (its spec -> the variant's task file)."""
+    lines = [f"description = {toml_value(f'{base.description} (head angle {angle:g} deg, replicate {replicate})')}", ""]
+    for st in base.stages:
+        lines += ["[[stage]]", f"name = {toml_value(st.name)}", f"learner = {toml_value(st.learner)}"]
+        for k, v in st.opts.items():
+            if v is None:
+                continue
+            if k == "task":
+                v = tasks[v]
+            elif k == "seed":
+                v = v + SEED_STRIDE * (replicate - 1)
+            lines.append(f"{k} = {toml_value(v)}")
+        lines.append("")
+    for sel in base.selections:
+        lines += ["[[selection]]", f"name = {toml_value(sel.name)}", f"from = {toml_value(sel.source)}",
+                  f"champion = {toml_value(sel.champion)}", f"starts = {sel.starts}", f"layouts = {sel.layouts}",
+                  f"rank = {toml_value(list(sel.rank))}"]
+        if sel.generations:
+            lines.append(f"generations = {toml_value(list(sel.generations))}")
+        if sel.task:
+            lines.append(f"task = {toml_value(tasks[sel.task])}")
+        lines.append("")
+    lines += ["[store]", f"from = {toml_value(base.store_from)}"]
+    if base.store_task:
+        lines.append(f"task = {toml_value(tasks[base.store_task])}")
+    return "\n".join(lines) + "\n"
+
+
+def write_variant(base: recipe.Recipe, angle: float, replicate: int, folder: Path) -> Path:
+    """OUT/head-A/seed-S/recipe.toml and its task files; the recipe's path."""
+    specs = {st.opts["task"] for st in base.stages} | {s.task for s in base.selections if s.task}
+    specs |= {base.store_task} if base.store_task else set()
+    tasks = {}
+    for k, spec in enumerate(sorted(specs)):
+        path = (folder / f"task-{k}-{Path(spec).stem}.toml").resolve()
+        write_atomic(path, task_toml(task_mod.load_task(spec).replace(head_angle={"max_deg": angle})))
+        tasks[spec] = str(path)
+    path = folder / "recipe.toml"
+    write_atomic(path, variant_text(base, angle, replicate, tasks))
+    return path
 
 
 def main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(prog="snake-train ablate", description=__doc__.splitlines()[0],
-                                 parents=parents(task="steer", arena="paper", seed=1, workers=True))
+                                 parents=parents(workers=True))
+    ap.add_argument("recipe", type=Path, help="the pipeline to ablate (recipes/nav.toml)")
     ap.add_argument("--head-angles", default="30,45,60,90,180", help="maximum head angles in degrees (default: the paper's)")
-    ap.add_argument("--config", default=str(neat_setup.PAPER_CONFIG))
-    ap.add_argument("--generations", type=int, default=20, help="budget of each run (default: 20)")
-    ap.add_argument("--starts", type=int, default=1, help="episodes per genome, as snake-train --starts (default: 1)")
-    ap.add_argument("--init-from", type=Path, default=None,
-                    help="fine-tune this controller for each angle instead of evolving from random genomes "
-                         "(as snake-train --init-from; use --config train/configs/finetune.ini)")
-    ap.add_argument("--out", type=Path, default=Path("out/ablation"), help="folder of ablation.md (default: out/ablation)")
-    ap.add_argument("--runs-dir", type=Path, default=Path("runs/ablation"), help="folder of the runs (default: runs/ablation)")
+    ap.add_argument("--seeds", type=int, default=3, help="replicates of each angle (default: 3)")
+    ap.add_argument("--starts", type=int, default=200, help="nominal starts of each controller's protocol (default: 200)")
+    ap.add_argument("--layouts", type=int, default=50, help="layouts of each controller's protocol (default: 50)")
+    ap.add_argument("--out", type=Path, default=Path("runs/ablation"),
+                    help="folder of the runs and of ablation.md, ablation.json (default: runs/ablation)")
     args = ap.parse_args(argv)
+    log = lambda s: print(s, file=sys.stderr, flush=True)  # noqa: E731
     try:
         angles = [float(a) for a in args.head_angles.split(",")]
-        if min(args.generations, args.workers, args.starts) < 1:
-            raise ValueError("--generations, --workers and --starts must be at least 1")
-        neat_config = load_neat_config(args.config)
-        init_genome, run_info = neat_setup.load_seed_genome(args.init_from, neat_config) if args.init_from else (None, None)
-        base = task_mod.load_task(args.task)
-        arenas = arena_mod.parse_arena_list(args.arena)
-    except (ValueError, OSError) as e:
+        if min(args.seeds, args.workers, args.starts, args.layouts) < 1:
+            raise ValueError("--seeds, --workers, --starts and --layouts must be at least 1")
+        if any(not 0 < a <= 180 for a in angles):
+            raise ValueError("--head-angles must be in (0, 180] degrees")
+        base = recipe.load(args.recipe)
+        runs = []
+        for angle in angles:
+            for rep in range(1, args.seeds + 1):
+                folder = args.out / f"head-{angle:g}" / f"seed-{rep}"
+                variant = recipe.load(write_variant(base, angle, rep, folder))
+                log(f"snake-train ablate: head angle {angle:g} deg, replicate {rep} -> {folder}")
+                runner = recipe.Runner(variant, folder / "run", args.workers, True, ["snake-train", "ablate", *argv], log)
+                runs.append((angle, rep, runner.run(), runner.record))
+        specs = [str(model / "best.pkl") for _, _, model, _ in runs]
+        results = protocol.run(specs, args.starts, args.layouts, "report", args.workers, conditions=CONDITIONS,
+                               progress=lambda d, t: log(f"  protocol: {d}/{t} episodes"))
+    except (ValueError, OSError, RuntimeError) as e:
         return fail("snake-train ablate", str(e))
-    neat_config.no_fitness_termination = True
-    rows = []
-    for angle in angles:
-        task = base.replace(head_angle={"max_deg": angle})
-        out = args.runs_dir / f"head-{angle:g}"
-        print(f"snake-train ablate: max head angle {angle:g} deg -> {out}", file=sys.stderr)
-        executor = local_executor(arenas, task, neat_config, args.workers, TrainRule(args.starts))
-        try:
-            state = train(neat_config=neat_config, neat_config_text=Path(args.config).read_text(), task=task,
-                          arena_spec=args.arena, executor=executor, generations=args.generations, seed=args.seed,
-                          out_dir=out, resume=True, checkpoint_every=1, command=["snake-train", "ablate", *argv],
-                          init_from=init_genome, run_info=run_info)
-        except Interrupted:
-            return 130
-        finally:
-            executor.close()
-        best = state.population.best_genome
-        env = SnakeEnv(arenas[0], task, goal_radius="eval")
-        m, _ = run_episode(env, NeatController(best, neat_config, task))
-        env.close()
-        rows.append((angle, m["collisions"], m["steps"] if m["reached_goal"] else None, best.fitness))
-    origin = (f"fine-tuned from `{args.init_from}` (generation 0: it and mutated copies)" if args.init_from
-              else "evolved from random genomes")
-    lines = [f"# Head-angle ablation in `{args.arena}`", "",
-             f"Made by `snake-train ablate {' '.join(argv)}`: each run {args.generations} generations of "
-             f"`{args.config}`, {origin}, seed {args.seed}, task `{args.task}`, {args.starts} start(s) per genome; "
-             "the best genome of each run from the nominal start (0.5 m goal rule). A reduced budget: the paper "
-             "trains each angle from scratch and does not give its budget.", "",
-             "| max head angle (deg) | collisions | steps to goal | final fitness | paper: collisions / steps / fitness |",
-             "| --- | --- | --- | --- | --- |"]
-    for angle, coll, steps, fit in rows:
-        p = PAPER.get(int(angle))
-        lines.append(f"| {angle:g} | {coll} | {steps if steps is not None else '- (not reached)'} | {fit:.1f} | "
-                     f"{'%d / %d / %.1f' % p if p else '-'} |")
-    write_atomic(args.out / "ablation.md", "\n".join(lines) + "\n")
-    print("\n".join(lines))
+    except Interrupted:
+        log(f"snake-train ablate: interrupted; run it again to continue ({args.out})")
+        return 130
+    rows = protocol.summarise(results, specs)
+    write_atomic(args.out / "ablation.json", json.dumps({"command": "snake-train ablate " + " ".join(argv),
+                                                         "runs": [{"head_angle_deg": a, "replicate": r, "model": str(m),
+                                                                   "control_steps": rec["control_steps"]}
+                                                                  for a, r, m, rec in runs], "rows": rows}, indent=1) + "\n")
+    text = table(runs, rows, specs, argv)
+    write_atomic(args.out / "ablation.md", text)
+    print(text)
     return 0
+
+
+def table(runs, rows, specs, argv) -> str:
+    by = {(r["controller"], r["condition"]): r for r in rows}
+    lines = [f"# Head-angle ablation of `{argv[0]}`", "",
+             f"Made by `snake-train ablate {' '.join(argv)}`; each controller judged by the protocol on the report "
+             "seeds. Success with its Wilson 95% interval; collisions a success; collision-free runs.", "",
+             "| max head angle (deg) | replicate | control steps | nominal | layouts | paper (one start): collisions / "
+             "steps / fitness |", "| --- | --- | --- | --- | --- | --- |"]
+    pooled: dict[float, dict[str, list[int]]] = {}
+    for (angle, rep, _model, rec), spec in zip(runs, specs):
+        cells = []
+        for cond in CONDITIONS:
+            r = by[(spec, cond)]
+            lo, hi = r["wilson95"]
+            coll = r["collisions_mean_success"]
+            cells.append(f"{r['success']}/{r['episodes']} ({100 * lo:.1f}-{100 * hi:.1f}%); "
+                         f"{'-' if coll is None else format(coll, '.2f')}, {r['collision_free']} clean")
+            acc = pooled.setdefault(angle, {}).setdefault(cond, [0, 0])
+            acc[0] += r["success"]
+            acc[1] += r["episodes"]
+        p = PAPER.get(int(angle)) if float(angle).is_integer() else None
+        lines.append(f"| {angle:g} | {rep} | {rec['control_steps']:,} | {cells[0]} | {cells[1]} | "
+                     f"{'%d / %d / %.1f' % p if p else '-'} |")
+    lines += ["", "Pooled over the replicates:", "", "| max head angle (deg) | nominal | layouts |", "| --- | --- | --- |"]
+    for angle, conds in pooled.items():
+        cells = []
+        for cond in CONDITIONS:
+            k, n = conds[cond]
+            lo, hi = wilson(k, n)
+            cells.append(f"{k}/{n} = {100 * k / n:.1f}% ({100 * lo:.1f}-{100 * hi:.1f}%)")
+        lines.append(f"| {angle:g} | {cells[0]} | {cells[1]} |")
+    return "\n".join(lines) + "\n"
