@@ -208,3 +208,18 @@ from = "linear"
     assert stage["learner"] == "cma-es" and stage["options"]["pop_size"] == 4 and stage["generations_run"] == 2
     assert stage["control_steps"] == 2 * 4 * 40  # no genome reaches the goal in 40 steps
     assert (tmp_path / "out" / "model" / "best.json").read_bytes() == (tmp_path / "out" / "linear" / "best.json").read_bytes()
+
+
+def test_a_ppo_stage_counts_its_checkpoints_as_generations(tmp_path):
+    """learner = "ppo": the stage's options are PPO's, and a selection over its last
+    generations ranks its last checkpoints (control_steps / checkpoint_steps, whole rollouts)."""
+    path = tmp_path / "ppo.toml"
+    path.write_text('[[stage]]\nname = "p"\nlearner = "ppo"\ntask = "nav-brisk"\nscore = "goal"\n'
+                    'control_steps = 10000\ncheckpoint_steps = 4096\nn_envs = 2\nn_steps = 1024\n'
+                    '[[selection]]\nname = "pick"\nfrom = "p"\ngenerations = [-2, -1]\n[store]\nfrom = "pick"\n')
+    r = recipe.load(path)
+    assert r.stages[0].learner == "ppo" and r.stages[0].opts["control_steps"] == 10000
+    assert recipe.generations_of(r.stages[0]) == 3  # 4,096 a checkpoint: 4,096, 8,192, then the last 1,808
+    path.write_text('[[stage]]\nname = "p"\nlearner = "ppo"\ngenerations = 5\n[store]\nfrom = "p"\n')
+    with pytest.raises(ValueError, match="unknown key 'generations' \\(a cma option, not ppo\\)"):
+        recipe.load(path)

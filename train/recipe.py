@@ -174,7 +174,7 @@ def load(path: str | Path) -> Recipe:
         selections.append(Selection(name, source, tuple(gens) if gens else None, champion, task, starts, layouts, rank))
         names.add(name)
     for stage in stages:
-        if stage.opts["init_from"] is not None and stage.opts["init_from"] not in names - {stage.name}:
+        if stage.opts.get("init_from") is not None and stage.opts["init_from"] not in names - {stage.name}:
             raise ValueError(f"{path}: stage {stage.name!r}: init_from {stage.opts['init_from']!r} names no stage "
                              "or selection")
     store = doc.get("store")
@@ -328,8 +328,8 @@ class Runner:
         from snakeneat.train.cma_learner import train_cma
         from snakeneat.train.ppo_learner import train_ppo
         out = self.out / stage.name
-        init_from = self._winner(stage.opts["init_from"])[0] if stage.opts["init_from"] else None
-        opts = {**stage.opts, "init_from": str(init_from) if init_from else None}
+        init_from = self._winner(stage.opts["init_from"])[0] if stage.opts.get("init_from") else None
+        opts = {**stage.opts, **({"init_from": str(init_from) if init_from else None} if "init_from" in stage.opts else {})}
         command = ["snake-train", "run", str(self.recipe.path), "--out", str(self.out)]
         self.record["steps"][stage.name] = {"status": "running", "out": str(out)}
         self._save()
