@@ -221,5 +221,5 @@ def test_a_ppo_stage_counts_its_checkpoints_as_generations(tmp_path):
     assert r.stages[0].learner == "ppo" and r.stages[0].opts["control_steps"] == 10000
     assert recipe.generations_of(r.stages[0]) == 3  # 4,096 a checkpoint: 4,096, 8,192, then the last 1,808
     path.write_text('[[stage]]\nname = "p"\nlearner = "ppo"\ngenerations = 5\n[store]\nfrom = "p"\n')
-    with pytest.raises(ValueError, match="unknown key 'generations' \\(a cma option, not ppo\\)"):
+    with pytest.raises(ValueError, match="unknown key 'generations' \\(a neat option, not ppo\\)"):
         recipe.load(path)
