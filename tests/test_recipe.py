@@ -161,7 +161,7 @@ def test_a_bad_recipe_gets_one_line_naming_file_and_key(tmp_path, text, message)
     assert not (tmp_path / "out").exists()
 
 
-@pytest.mark.parametrize("name", ["nav", "quick", "paper", "cma-linear"])
+@pytest.mark.parametrize("name", ["nav", "quick", "paper", "cma-linear", "ppo-nav"])
 def test_the_shipped_recipes_load(name):
     r = recipe.load(ROOT / "recipes" / f"{name}.toml")
     assert r.steps() and r.store_from
