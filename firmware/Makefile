@@ -80,7 +80,7 @@ T_PACKAGES := $(if $(filter rv32 rv32f,$(TARGET)),gcc-riscv64-unknown-elf picoli
 MCU_CFLAGS := $(WARN) $(T_ARCH) $($(TARGET)_HEADERS) -O2 -ffunction-sections -fdata-sections -fno-tree-loop-distribute-patterns \
 	-ffreestanding $(INC) -Iport/mcu -I$(T_BUILD)
 MCU_LDFLAGS := -nostdlib -nostartfiles -Wl,--gc-sections -T $($(TARGET)_LD)
-MCU_SRC := $(CORE) $($(TARGET)_START) port/mcu/main_mcu.c port/mcu/libc_min.c
+MCU_SRC := $(CORE) $($(TARGET)_START) port/mcu/semihost.c port/mcu/main_mcu.c port/mcu/libc_min.c
 QEMU_MACHINE := $(wordlist 2,99,$(T_QEMU)) -display none -monitor none
 QEMU_RUN := $(QEMU_MACHINE) -serial none -chardev stdio,id=sh0 -semihosting-config enable=on,target=native,chardev=sh0
 QEMU := $(firstword $(T_QEMU))
@@ -91,7 +91,7 @@ QEMU := $(firstword $(T_QEMU))
 PIL_TARGETS := m4f m3
 ICOUNT_SHIFT := 7
 QEMU_PIL := $(QEMU_MACHINE) -icount shift=$(ICOUNT_SHIFT) -semihosting-config enable=on,target=native,chardev=sh0
-PIL_SRC := $(CORE) port/mcu/startup_cortex_m.c port/mcu/main_pil.c port/mcu/libc_min.c port/mcu/uart_cmsdk.c port/mcu/slcan.c
+PIL_SRC := $(CORE) port/mcu/startup_cortex_m.c port/mcu/semihost.c port/mcu/main_pil.c port/mcu/libc_min.c port/mcu/uart_cmsdk.c port/mcu/slcan.c
 
 .PHONY: all host asan check lint mcu mcu-test mcu-pil mcu-peer generate check-toolchain qemu-args qemu-pil-args mcu-cflags mcu-tool clean
 
@@ -138,7 +138,7 @@ $(T_BUILD)/vectors.h: $(CTRL)/controller_twin.py
 	@mkdir -p $(@D)
 	$(PYTHON) -m snakeneat.export.vectors $(CTRL)/controller_twin.py $@
 
-$(T_BUILD)/snake_mcu.elf: $(MCU_SRC) $($(TARGET)_LD) $(T_BUILD)/vectors.h
+$(T_BUILD)/snake_mcu.elf: $(MCU_SRC) port/mcu/semihost.h $($(TARGET)_LD) $(T_BUILD)/vectors.h
 	@mkdir -p $(@D)
 	$(T_CC) $(MCU_CFLAGS) $(MCU_LDFLAGS) -Wl,-Map,$(T_BUILD)/snake_mcu.map -o $@ $(MCU_SRC) -lgcc
 	$(T_SIZE) -A $@ | head -6
@@ -160,7 +160,8 @@ PEER_FLAGS ?= $(MCU_CFLAGS)
 $(T_BUILD)/snake_peer.elf: port/mcu/main_peer.c $(PEER)/peer_net.h $(T_BUILD)/vectors.h $(CTRL)/controller.c
 	@mkdir -p $(@D)
 	$(T_CC) $(PEER_FLAGS) -I$(PEER) -isystem $(PEER_INC) $(MCU_LDFLAGS) -o $@ \
-		port/mcu/main_peer.c $(CTRL)/controller.c port/mcu/startup_cortex_m.c port/mcu/libc_min.c -lm -lc -lgcc
+		port/mcu/main_peer.c $(CTRL)/controller.c port/mcu/startup_cortex_m.c port/mcu/semihost.c port/mcu/libc_min.c \
+		-lm -lc -lgcc
 
 mcu-peer: check-toolchain $(T_BUILD)/snake_peer.elf
 

@@ -1,9 +1,13 @@
-/* Semihosting on the target: text to the host's stdout, and the exit code QEMU passes on;
- * and the marker whose calls snake-bench counts instructions between. */
+/* Semihosting on the target (semihost.c): text to the host's stdout, and the exit code QEMU
+ * passes on; and the marker whose calls snake-bench counts instructions between. */
 #ifndef SNAKE_SEMIHOST_H
 #define SNAKE_SEMIHOST_H
 
 #include <stdint.h>
+
+/* The semihosting trap of the target's architecture (its startup file): operation, argument
+ * block, result. */
+uint32_t snake_semihost_call(uint32_t op, const void *arg);
 
 void snake_semihost_write(const char *text);
 void snake_semihost_write_uint(uint32_t value); /* in decimal */

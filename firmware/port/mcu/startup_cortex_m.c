@@ -44,40 +44,10 @@ void Fault_Handler(void)
     snake_semihost_exit(99);
 }
 
-static uint32_t snake_semihost_call(uint32_t op, const void *arg)
+uint32_t snake_semihost_call(uint32_t op, const void *arg)
 {
     register uint32_t r0 __asm__("r0") = op;
     register const void *r1 __asm__("r1") = arg;
     __asm__ volatile("bkpt 0xab" : "+r"(r0) : "r"(r1) : "memory");
     return r0;
-}
-
-void snake_semihost_write(const char *text)
-{
-    (void)snake_semihost_call(0x04u, text); /* SYS_WRITE0 */
-}
-
-void snake_semihost_write_uint(uint32_t value)
-{
-    char buf[12];
-    int i = 11;
-    buf[i] = '\0';
-    do {
-        buf[--i] = (char)('0' + (char)(value % 10u));
-        value /= 10u;
-    } while (value != 0u && i > 0);
-    snake_semihost_write(&buf[i]);
-}
-
-__attribute__((noinline)) void snake_mark(uint32_t region)
-{
-    __asm__ volatile("" : : "r"(region) : "memory");
-}
-
-void snake_semihost_exit(int code)
-{
-    uint32_t args[2] = { 0x20026u, (uint32_t)code }; /* ADP_Stopped_ApplicationExit, status */
-    for (;;) {
-        (void)snake_semihost_call(0x20u, args); /* SYS_EXIT_EXTENDED */
-    }
 }

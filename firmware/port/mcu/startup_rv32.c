@@ -46,7 +46,7 @@ void snake_rv32_start(void)
 
 /* RISC-V semihosting: a0 the operation, a1 its argument, then the three-instruction
  * sequence (uncompressed, in one page) that QEMU recognises around the ebreak. */
-static uint32_t snake_semihost_call(uint32_t op, const void *arg)
+uint32_t snake_semihost_call(uint32_t op, const void *arg)
 {
     register uint32_t a0 __asm__("a0") = op;
     register const void *a1 __asm__("a1") = arg;
@@ -61,34 +61,4 @@ static uint32_t snake_semihost_call(uint32_t op, const void *arg)
                      : "r"(a1)
                      : "memory");
     return a0;
-}
-
-void snake_semihost_write(const char *text)
-{
-    (void)snake_semihost_call(0x04u, text); /* SYS_WRITE0 */
-}
-
-void snake_semihost_write_uint(uint32_t value)
-{
-    char buf[12];
-    int i = 11;
-    buf[i] = '\0';
-    do {
-        buf[--i] = (char)('0' + (char)(value % 10u));
-        value /= 10u;
-    } while (value != 0u && i > 0);
-    snake_semihost_write(&buf[i]);
-}
-
-__attribute__((noinline)) void snake_mark(uint32_t region)
-{
-    __asm__ volatile("" : : "r"(region) : "memory");
-}
-
-void snake_semihost_exit(int code)
-{
-    uint32_t args[2] = { 0x20026u, (uint32_t)code }; /* ADP_Stopped_ApplicationExit, status */
-    for (;;) {
-        (void)snake_semihost_call(0x20u, args); /* SYS_EXIT_EXTENDED */
-    }
 }
