@@ -27,6 +27,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
+from snakeneat.export.runtime import layer_of
 from snakeneat.task import TaskConfig
 from snakeneat.train import seeds
 from snakeneat.train.evaluate import TrainRule, start_offsets, training_env
@@ -46,6 +47,7 @@ class DeployedInputsEnv(gym.Env):
     def __init__(self, arenas: list, task: TaskConfig, rule: TrainRule, worker: int = 0, workers: int = 1):
         self.check(task, rule)
         self.task, self.rule, self.arenas = task, rule, list(arenas)
+        self._layer_module = layer_of(task)  # the deployed controller layer: the twin the export writes
         self.worker, self.workers = worker, workers
         self.episodes_started = 0  # this worker's; a checkpoint records it
         self._fixed = [training_env(a, task, rule) for a in self.arenas]
@@ -99,7 +101,7 @@ class DeployedInputsEnv(gym.Env):
         self.episodes_started += 1
         self.env, episode_seed, offset = self.episode(k)
         obs, _info = self.env.reset(seed=episode_seed, options={"start_offset": offset})
-        self._layer = self.env._layer_module.Controller(net=self._outputs)
+        self._layer = self._layer_module.Controller(net=self._outputs)
         self._action = (0.0, 0.0)
         (sx, sy), (gx, gy) = self.env.layout.start, self.env.layout.goal
         self._d0 = max(1e-6, float(np.hypot(gx - sx, gy - sy)))
@@ -112,7 +114,7 @@ class DeployedInputsEnv(gym.Env):
     def _inputs(self, obs) -> np.ndarray:
         self._obs = obs
         goal = tuple(int(v) for v in obs["goal"])
-        self._net_inputs = self.env._layer_module.inputs_from_sensors(obs["scan_mm"], goal)
+        self._net_inputs = self._layer_module.inputs_from_sensors(obs["scan_mm"], goal)
         return np.asarray(self._net_inputs, dtype=np.float32)
 
     def step(self, action):
