@@ -75,7 +75,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--range-noise-mm", type=float, default=0.0, help="Gaussian LiDAR range noise in the simulator (mm)")
     ap.add_argument("--perturb", choices=list(perturb.NAMED), default=None, metavar="NAME",
                     help="the robot the firmware meets, drawn from --seed (snake-eval protocol --set stress): "
-                         + "; ".join(f"{k}: {what}" for k, (what, _) in perturb.NAMED.items())
+                         + "; ".join(f"{k}: {what}" for k, (what, _) in perturb.NAMED.items()).replace("%", "%%")
                          + ". Goal error and dead rays go out in GOAL_VECTOR and LIDAR_SEG, latency delays the "
                            "firmware's commands, robot constants change the simulator")
     ap.add_argument("--pin-cpu", type=int, default=None, metavar="CPU",

@@ -40,10 +40,14 @@ def test_bad_input_one_line_error(args, message):
     assert len(err) == 1 and message in err[0]
 
 
-def test_help():
-    for name in ("snake-eval", "snake-bench", "snake-train"):
-        r = run_cli(name, "--help")
-        assert r.returncode == 0 and "usage" in r.stdout
+@pytest.mark.parametrize("command", ["snake-eval", "snake-eval protocol", "snake-bench", "snake-bench mcu", "snake-train",
+                                     "snake-train run", "snake-train cma", "snake-train ppo", "snake-train pick",
+                                     "snake-train ablate", "snake-train curve", "snake-export", "snake-sil",
+                                     "snake-sil loss-sweep"])
+def test_help(command):
+    """Every command's --help prints (a help text with a bare % once broke argparse)."""
+    r = run_cli(*command.split(), "--help")
+    assert r.returncode == 0 and "usage" in r.stdout, r.stderr[-300:]
 
 
 def test_list_of_layouts_reports_each_and_the_success_rate(tmp_path):

@@ -131,7 +131,7 @@ def for_learner(learner: str) -> list[Option]:
 def add_flags(ap: argparse.ArgumentParser, learner: str) -> None:
     """The table's options of ``learner`` as flags; parse with ``from_args``."""
     for o in for_learner(learner):
-        text = f"{o.help} (default: {o.shown_default})" if o.kind is not bool else o.help
+        text = (f"{o.help} (default: {o.shown_default})" if o.kind is not bool else o.help).replace("%", "%%")
         if o.kind is bool:
             ap.add_argument(o.flag, action="store_true", help=text)
         else:
