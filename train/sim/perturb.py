@@ -82,7 +82,7 @@ class Perturbations:
         bias = u(self.bearing_bias_deg) * (1.0 if rng.random() < 0.5 else -1.0)
         n_dead = round(u(self.dead_rays) * contract.LIDAR_USED_RAYS)
         dead = tuple(sorted(int(k) for k in rng.choice(contract.LIDAR_USED_RAYS, size=n_dead, replace=False)))
-        return Episode(episode_robot if episode_robot != robot else robot, latency, math.radians(bias),
+        return Episode(episode_robot, latency, math.radians(bias),
                        math.radians(self.bearing_noise_deg), self.distance_noise_m, dead,
                        np.random.default_rng([seed, PERTURB_STREAM, 1]))
 
