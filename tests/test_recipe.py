@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from conftest import BIN, ROOT, run_cli, terminate_when
-from snakeneat.train import options, recipe
+from snakeneat.train import options, protocol, recipe
 from snakeneat.train.neat_setup import CONFIGS_DIR
 
 SHORT_TASK = """
@@ -135,6 +135,33 @@ def test_killed_and_resumed_equals_uninterrupted(uninterrupted, tmp_path, cut_wh
     assert outcome(out) == outcome(full)
 
 
+@pytest.mark.slow
+def test_an_adapted_recipe_reuses_the_steps_it_shares(uninterrupted, tmp_path):
+    """Only the selection changes (it ranks on a stress condition too): stage one is copied
+    from the first run, the selection and the stage that starts from its winner run again."""
+    d, first, _ = uninterrupted
+    text = (d / "r.toml").read_text().replace('rank = ["reached", "clean", "steps"]',
+                                              'rank = ["reached", "clean", "steps"]\nconditions = ["nominal", "combined"]')
+    path = tmp_path / "adapted.toml"
+    path.write_text(text)
+    out = tmp_path / "out"
+    r = run_cli("snake-train", "run", str(path), "--out", str(out), "--workers", "1", "--reuse", str(first))
+    assert r.returncode == 0, r.stderr
+    assert "one: the same step as in" in r.stderr and "snake-train run: pick (selection)" in r.stderr
+    assert "snake-train run: two (stage)" in r.stderr
+    mine, theirs = (json.loads((o / "run.json").read_text())["steps"] for o in (out, first))
+    assert mine["one"]["reused_from"]["run"] == str(first) and "reused_from" not in mine["pick"]
+    assert mine["one"]["control_steps"] == theirs["one"]["control_steps"]  # the cost from nothing counts
+    assert mine["one"]["out"] == str(out / "one")
+    assert (out / "one" / "statistics.csv").read_bytes() == (first / "one" / "statistics.csv").read_bytes()
+    # the selection ran on the nominal and combined conditions of the selection seeds, one start each
+    episodes = json.loads((out / "pick" / "pick.json").read_text())["episodes"]
+    assert {protocol.ALL_CONDITIONS[e["condition"]].name for e in episodes} == {"nominal", "combined"}
+    assert all(c.startswith(str(out)) for c in mine["pick"]["candidates"])
+    bad = run_cli("snake-train", "run", str(path), "--out", str(tmp_path / "o2"), "--reuse", str(tmp_path))
+    assert bad.returncode == 2 and "--reuse" in bad.stderr and "not a recipe run" in bad.stderr
+
+
 BAD = [
     ('[[stage]]\nname = "a"\ngenerations = 1\nstartz = 3\n[store]\nfrom = "a"\n', "stage 'a': unknown key 'startz'"),
     ('[[stage]]\nname = "a"\ninit_from = "nothing"\n[store]\nfrom = "a"\n', "init_from 'nothing' names no stage"),
@@ -146,6 +173,8 @@ BAD = [
     ('[[stage]]\nname = "a"\nscore = "speed"\n[store]\nfrom = "a"\n', "score = 'speed' is not one of"),
     ('[[stage]]\nname = "a"\n[[selection]]\nname = "p"\nfrom = "a"\nchampion = true\nrank = ["luck"]\n'
      '[store]\nfrom = "p"\n', "rank ['luck'] must name some of"),
+    ('[[stage]]\nname = "a"\n[[selection]]\nname = "p"\nfrom = "a"\nchampion = true\nconditions = ["storm"]\n'
+     '[store]\nfrom = "p"\n', "conditions ['storm'] must name some of the protocol's"),
     ('title = 1\n', "unknown key 'title'"),
 ]
 
@@ -161,10 +190,16 @@ def test_a_bad_recipe_gets_one_line_naming_file_and_key(tmp_path, text, message)
     assert not (tmp_path / "out").exists()
 
 
-@pytest.mark.parametrize("name", ["nav", "quick", "paper", "cma-linear", "ppo-nav"])
+@pytest.mark.parametrize("name", ["nav", "nav-robust", "quick", "paper", "cma-linear", "ppo-nav"])
 def test_the_shipped_recipes_load(name):
     r = recipe.load(ROOT / "recipes" / f"{name}.toml")
     assert r.steps() and r.store_from
+
+
+def test_the_robust_recipe_shares_the_nav_recipes_first_stages():
+    nav, robust = (recipe.load(ROOT / "recipes" / f"{n}.toml") for n in ("nav", "nav-robust"))
+    assert robust.stages[:2] == nav.stages[:2]  # so --reuse takes them from a nav run
+    assert robust.stages[2].opts["randomise"] == "combined" and robust.stages[2].opts["init_from"] == "stage2"
 
 
 def test_the_options_page_is_the_table():

@@ -34,10 +34,13 @@ DEFAULT_RANK = ("reached", "collisions", "steps")
 
 
 def rank(candidates: list[str], starts: int, layouts: int, workers: int, skip: int = 0,
-         order: tuple[str, ...] = DEFAULT_RANK, progress=None) -> tuple[list[dict], list[dict]]:
+         order: tuple[str, ...] = DEFAULT_RANK, progress=None,
+         conditions: tuple[str, ...] | None = None) -> tuple[list[dict], list[dict]]:
     """Every candidate on the same selection episodes, ranked by ``order`` (keys of
-    ``RANK_KEYS``), ties kept in the candidates' order; (ranking, every episode)."""
-    results = protocol.run(candidates, starts, layouts, "select", workers, progress=progress, skip=skip)
+    ``RANK_KEYS``), ties kept in the candidates' order; (ranking, every episode).
+    ``conditions``: these of the protocol's conditions, robust or stress (default: the robust set)."""
+    results = protocol.run(candidates, starts, layouts, "select", workers, progress=progress, skip=skip,
+                           conditions=conditions, condition_set="all" if conditions else "robust")
     ranking = []
     for ci, spec in enumerate(candidates):
         rs = [r for r in results if r["controller"] == ci]
@@ -63,6 +66,9 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--layouts", type=int, default=20, help="selection layouts, one episode each (default: 20)")
     ap.add_argument("--skip", type=int, default=0, metavar="N",
                     help="leave out each condition's first N episodes, for a second look on new ones (default: 0)")
+    ap.add_argument("--conditions", default=None, metavar="A,B",
+                    help="rank on these of the protocol's conditions, robust or stress (snake-eval protocol --list): "
+                         "for example nominal,layouts,combined (default: the robust set)")
     ap.add_argument("--out", type=Path, default=None, help="also write pick.json (the ranking and every episode) here")
     args = ap.parse_args(argv)
     err = lambda s: print(s, file=sys.stderr, flush=True)  # noqa: E731
@@ -71,8 +77,9 @@ def main(argv: list[str]) -> int:
             raise ValueError("--starts, --layouts and --workers must be at least 1")
         if args.skip < 0:
             raise ValueError("--skip must be 0 or more")
+        conditions = tuple(args.conditions.split(",")) if args.conditions else None
         ranking, results = rank(args.candidates, args.starts, args.layouts, args.workers, args.skip,
-                                progress=lambda d, t: err(f"  {d}/{t} episodes"))
+                                progress=lambda d, t: err(f"  {d}/{t} episodes"), conditions=conditions)
     except (ValueError, OSError) as e:  # a bad candidate or layout count, before any episode runs
         return fail("snake-train pick", str(e))
     command = "snake-train pick " + " ".join(argv)

@@ -81,8 +81,8 @@ CONDITIONS = (
 STRESS_BASE, STRESS_STRIDE = 600_000, 10_000
 STRESS = tuple(Condition(name, f"paper, {what}", STRESS_BASE + k * STRESS_STRIDE, perturbations=pert)
                for k, (name, (what, pert)) in enumerate(NAMED.items()))
-CONDITION_SETS = {"robust": CONDITIONS, "stress": STRESS}
 ALL_CONDITIONS = CONDITIONS + STRESS  # an episode's condition indexes this
+CONDITION_SETS = {"robust": CONDITIONS, "stress": STRESS, "all": ALL_CONDITIONS}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -107,7 +107,7 @@ def plan(n_controllers: int, starts: int, layouts: int, which: str, skip: int = 
     unknown = [c for c in conditions or () if c not in names]
     if unknown:
         raise ValueError(f"no condition {unknown[0]!r} in the {condition_set} set: {', '.join(names)}")
-    if condition_set == "stress" and skip + starts > STRESS_STRIDE:
+    if any(c in STRESS and (not conditions or c.name in conditions) for c in chosen) and skip + starts > STRESS_STRIDE:
         raise ValueError(f"at most {STRESS_STRIDE} starts a stress condition")
     base = {"report": seeds.REPORT_EPISODES, "select": seeds.SELECT_EPISODES}[which].start
     layout_seeds = {"report": seeds.REPORT_LAYOUTS, "select": seeds.SELECT_LAYOUTS}[which]

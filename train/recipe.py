@@ -20,6 +20,7 @@ A recipe has training stages, selections and a store (recipes/quick.toml is the 
     generations = [-1, -1]     # the distinct generation bests of this range (negative: from the end)
     champion = true            # and the stage's champion
     rank = ["reached", "collisions", "steps"]
+    conditions = ["nominal", "combined"]   # optional: rank on these of the protocol's conditions
 
     [store]                    # the pipeline's controller: OUT/model/best.pkl and best.json
     from = "pick"
@@ -31,6 +32,9 @@ after its stage), file order otherwise. OUT/run.json records the recipe's text a
 every step's resolved options, outputs, control steps and wall time, and is rewritten after
 each step; ``--resume`` skips the steps it records as done and continues an interrupted
 stage from its checkpoint, so the result is the uninterrupted run's, bit for bit.
+``--reuse RUN`` copies the steps a recipe shares with another recipe's run (the same name
+and definition, and everything they start from shared too) instead of running them again:
+a recipe adapted from another reruns only what changed.
 """
 
 from __future__ import annotations
@@ -39,6 +43,7 @@ import argparse
 import dataclasses
 import hashlib
 import json
+import shutil
 import sys
 import time
 import tomllib
@@ -47,14 +52,14 @@ from pathlib import Path
 from snakeneat import genome_io
 from snakeneat import task as task_mod
 from snakeneat.cli_options import fail, parents
-from snakeneat.train import options, pick
+from snakeneat.train import options, pick, protocol
 from snakeneat.train.controllers import split_spec
 from snakeneat.train.neat_setup import CONFIGS_DIR
 from snakeneat.train.trainer import GENERATIONS_DIR, Interrupted, SigtermAsInterrupt, provenance, train_neat
 
 TOP_KEYS = {"description", "defaults", "stage", "selection", "store"}
 STAGE_KEYS = {"name", "learner"}
-SELECTION_KEYS = {"name", "from", "generations", "champion", "task", "starts", "layouts", "rank"}
+SELECTION_KEYS = {"name", "from", "generations", "champion", "task", "starts", "layouts", "rank", "conditions"}
 STORE_KEYS = {"from", "task"}
 MODEL_DIR = "model"
 
@@ -76,6 +81,7 @@ class Selection:
     starts: int
     layouts: int
     rank: tuple[str, ...]
+    conditions: tuple[str, ...] | None = None  # of the protocol's, robust or stress; None: the robust set
 
 
 @dataclasses.dataclass(frozen=True)
@@ -119,9 +125,16 @@ def load(path: str | Path) -> Recipe:
     path = Path(path)
     try:
         text = path.read_text()
-        doc = tomllib.loads(text)
     except OSError as e:
         raise ValueError(f"{path}: {e.strerror}") from None
+    return parse(text, path)
+
+
+def parse(text: str, path: Path) -> Recipe:
+    """A recipe from its text (``path``: where it was read, for messages and NEAT configs
+    named relative to it)."""
+    try:
+        doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise ValueError(f"{path}: not TOML: {e}") from None
     _known(doc, TOP_KEYS, f"{path}")
@@ -171,7 +184,14 @@ def load(path: str | Path) -> Recipe:
         task = raw.get("task")
         if task is not None:
             _check_task(task, where)
-        selections.append(Selection(name, source, tuple(gens) if gens else None, champion, task, starts, layouts, rank))
+        conditions = raw.get("conditions")
+        if conditions is not None:
+            known = [c.name for c in protocol.ALL_CONDITIONS]
+            if not (isinstance(conditions, list) and conditions and all(c in known for c in conditions)):
+                raise ValueError(f"{where}: conditions {conditions} must name some of the protocol's: {', '.join(known)}")
+            conditions = tuple(conditions)
+        selections.append(Selection(name, source, tuple(gens) if gens else None, champion, task, starts, layouts, rank,
+                                    conditions))
         names.add(name)
     for stage in stages:
         if stage.opts.get("init_from") is not None and stage.opts["init_from"] not in names - {stage.name}:
@@ -267,10 +287,13 @@ def _genome_text(path: Path) -> str:
 
 
 class Runner:
-    """Runs a recipe's steps into ``out``, recording each in OUT/run.json."""
+    """Runs a recipe's steps into ``out``, recording each in OUT/run.json. ``reuse``: the
+    folder of another recipe's run whose shared steps are copied instead of run again."""
 
-    def __init__(self, recipe: Recipe, out: Path, workers: int, resume: bool, command: list[str], log):
+    def __init__(self, recipe: Recipe, out: Path, workers: int, resume: bool, command: list[str], log,
+                 reuse: Path | None = None):
         self.recipe, self.out, self.workers, self.log = recipe, out, workers, log
+        self.shared = _shared_steps(recipe, reuse) if reuse else {}
         self.record_path = out / "run.json"
         if self.record_path.is_file():
             record = json.loads(self.record_path.read_text())
@@ -298,8 +321,11 @@ class Runner:
             if done:
                 self.log(f"snake-train run: {step.name}: done already")
                 continue
-            self.log(f"snake-train run: {step.name} ({type(step).__name__.lower()})")
-            info = self._stage(step) if isinstance(step, Stage) else self._select(step)
+            if step.name in self.shared:
+                info = self._copy(step.name, *self.shared[step.name])
+            else:
+                self.log(f"snake-train run: {step.name} ({type(step).__name__.lower()})")
+                info = self._stage(step) if isinstance(step, Stage) else self._select(step)
             self.record["steps"][step.name] = {**info, "status": "done"}
             self._save()
         model = self.out / MODEL_DIR
@@ -312,6 +338,18 @@ class Runner:
         self.record["wall_s"] = round(sum(s["wall_s"] for s in steps), 1)
         self._save()
         return model
+
+    def _copy(self, name: str, prefix: str, entry: dict, source: dict) -> dict:
+        """Step ``name`` of the run at ``prefix``: its folder copied here (to a temporary name,
+        then renamed) and its record with this run's paths; its cost stays the cost it had."""
+        dest, tmp = self.out / name, self.out / f".{name}.copying"
+        shutil.rmtree(tmp, ignore_errors=True)
+        shutil.copytree(Path(prefix) / name, tmp)
+        shutil.rmtree(dest, ignore_errors=True)  # an interrupted attempt at the step
+        tmp.rename(dest)
+        self.log(f"snake-train run: {name}: the same step as in {prefix}; copied from there")
+        info = json.loads(json.dumps(entry).replace(json.dumps(prefix + "/")[1:-1], json.dumps(f"{self.out}/")[1:-1]))
+        return {**info, "reused_from": source}
 
     def _save(self) -> None:
         genome_io.write_atomic(self.record_path, json.dumps(self.record, indent=1) + "\n")
@@ -348,7 +386,8 @@ class Runner:
         cands = candidates(sel, Path(stage["out"]), stage["generations_run"])
         t0 = time.perf_counter()
         ranking, results = pick.rank(cands, sel.starts, sel.layouts, self.workers, order=sel.rank,
-                                     progress=lambda d, t: self.log(f"  {sel.name}: {d}/{t} episodes"))
+                                     progress=lambda d, t: self.log(f"  {sel.name}: {d}/{t} episodes"),
+                                     conditions=sel.conditions)
         wall = time.perf_counter() - t0
         out = self.out / sel.name
         genome_io.write_atomic(out / "pick.json", json.dumps({"ranking": ranking, "episodes": results}, indent=1) + "\n")
@@ -356,8 +395,31 @@ class Runner:
             self.log(f"  {r['candidate']}: {r['reached']}/{r['episodes']} reached, {r['collision_free']} clean, "
                      f"{r['collisions_mean']:.2f} collisions, {r['steps_mean']:.0f} steps")
         return {"kind": "selection", "out": str(out), "candidates": cands, "rank": list(sel.rank), "starts": sel.starts,
-                "layouts": sel.layouts, "winner": ranking[0]["candidate"],
+                "layouts": sel.layouts, **({"conditions": list(sel.conditions)} if sel.conditions else {}),
+                "winner": ranking[0]["candidate"],
                 "control_steps": sum(r["control_steps"] for r in ranking), "wall_s": round(wall, 1)}
+
+
+def _shared_steps(recipe: Recipe, run: Path) -> dict[str, tuple[str, dict, dict]]:
+    """The steps of ``recipe`` that the recipe run in folder ``run`` has done already, by name:
+    the same definition (resolved options, candidates, ranking) and everything they start from
+    shared as well, so their outputs are the ones this recipe would compute. Each as (the
+    folder its step folders are in, its record, where it came from)."""
+    try:
+        record = json.loads((run / "run.json").read_text())
+        other = parse(record["recipe"]["text"], Path(record["recipe"]["path"]))
+    except (OSError, ValueError, KeyError) as e:
+        raise ValueError(f"--reuse {run}: not a recipe run ({e})") from None
+    theirs = {s.name: s for s in other.steps()}
+    shared: dict[str, tuple[str, dict, dict]] = {}
+    for step in recipe.steps():
+        entry = record["steps"].get(step.name, {})
+        if theirs.get(step.name) != step or entry.get("status") != "done" or not _needs(step) <= set(shared):
+            continue
+        prefix = entry["out"][: -len(step.name) - 1]
+        shared[step.name] = (prefix, entry, {"run": str(run), "recipe_sha256": record["recipe"]["sha256"],
+                                             "git": record.get("git")})
+    return shared
 
 
 def main(argv: list[str]) -> int:
@@ -368,6 +430,10 @@ def main(argv: list[str]) -> int:
                                                "recipes/cma-linear.toml, recipes/ppo-nav.toml)")
     ap.add_argument("--out", type=Path, default=None, help="output folder (default: runs/RECIPE-NAME)")
     ap.add_argument("--resume", action="store_true", help="continue the run in --out where it stopped")
+    ap.add_argument("--reuse", type=Path, default=None, metavar="RUN",
+                    help="copy, instead of running again, the steps this recipe shares with the recipe run in RUN: "
+                         "the same name and definition, and everything they start from shared too (run.json "
+                         "records where each came from, with its cost)")
     args = ap.parse_args(argv)
     log = lambda s: print(s, file=sys.stderr, flush=True)  # noqa: E731
     out = args.out or Path("runs") / args.recipe.stem
@@ -375,7 +441,7 @@ def main(argv: list[str]) -> int:
         if args.workers < 1:
             raise ValueError("--workers must be at least 1")
         recipe = load(args.recipe)
-        runner = Runner(recipe, out, args.workers, args.resume, ["snake-train", "run", *argv], log)
+        runner = Runner(recipe, out, args.workers, args.resume, ["snake-train", "run", *argv], log, args.reuse)
         model = runner.run()
     except (ValueError, OSError, RuntimeError) as e:
         return fail("snake-train run", str(e))
