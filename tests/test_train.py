@@ -1,7 +1,10 @@
 """snake-train: deterministic serial or parallel, resumable, and the crossover fix changes nothing."""
 
 import json
+import os
+import signal
 import subprocess
+import time
 
 import neat
 import pytest
@@ -10,6 +13,7 @@ from conftest import BIN, ROOT, run_cli, terminate_when
 from snakeneat.neat_config import load_neat_config
 from snakeneat.train import protocol
 from snakeneat.train.neat_setup import PAPER_CONFIG, fast_crossover
+from snakeneat.train.trainer import SignalsAsInterrupt
 
 pytestmark = pytest.mark.slow  # over a few seconds: not in the fast tier (-m 'not slow')
 
@@ -71,6 +75,25 @@ def test_killed_and_resumed_equals_uninterrupted(small, tmp_path):
     assert r.returncode == 0, r.stderr
     assert "resumed" in r.stderr
     assert outcome(cut) == outcome(full)
+
+
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
+def test_a_stop_signal_leaves_a_run_as_an_interrupt_whatever_it_interrupted(signum):
+    """A signal that lands inside matplotlib's pybind11 argument conversion comes out as a
+    TypeError (seen once in this test's killed run above, while fitness.png was drawn); the
+    run was asked to stop, so it must still leave as KeyboardInterrupt, to be checkpointed."""
+    before = signal.getsignal(signum)
+    with pytest.raises(KeyboardInterrupt):
+        with SignalsAsInterrupt():
+            try:
+                os.kill(os.getpid(), signum)
+                time.sleep(5)  # the handler raises here, at once
+            except KeyboardInterrupt:
+                raise TypeError("incompatible function arguments") from None  # what pybind11 makes of it
+    assert signal.getsignal(signum) is before
+    with pytest.raises(TypeError):  # no signal: an error stays what it is
+        with SignalsAsInterrupt():
+            raise TypeError("a real bug")
 
 
 def test_crossover_fix_breeds_the_same_genomes():

@@ -40,7 +40,7 @@ from snakeneat.train.sim import arena as arena_mod
 from snakeneat.train.trainer import (
     GENERATIONS_DIR,
     Interrupted,
-    SigtermAsInterrupt,
+    SignalsAsInterrupt,
     provenance,
 )
 
@@ -130,7 +130,7 @@ def train_cma(opts: dict, *, out: Path, workers: int, resume: bool, command: lis
     executor = local_executor(arenas, task, neat_config, workers, rule)
     wall = sum(r["generation_s"] for r in stats)
     try:
-        with SigtermAsInterrupt():
+        with SignalsAsInterrupt():
             while len(stats) < opts["generations"]:
                 gen = len(stats)
                 t0 = time.perf_counter()

@@ -45,7 +45,7 @@ from snakeneat.train.mlp_genome import MLP_CONFIG, mlp_config, mlp_genome
 from snakeneat.train.policy_env import DeployedInputsEnv
 from snakeneat.train.sim import arena as arena_mod
 from snakeneat.train.sim.env import ENV_ID
-from snakeneat.train.trainer import GENERATIONS_DIR, Interrupted, SigtermAsInterrupt, provenance
+from snakeneat.train.trainer import GENERATIONS_DIR, Interrupted, SignalsAsInterrupt, provenance
 
 MODEL = "ppo-checkpoint.zip"
 STATE = "ppo-checkpoint.pkl"
@@ -184,7 +184,7 @@ def train_ppo(opts: dict, *, out: Path, resume: bool, command: list[str], run_in
                         policy_kwargs={"net_arch": {"pi": widths, "vf": widths}, "activation_fn": torch.nn.Tanh,
                                        "log_std_init": opts["log_std_init"]}, verbose=0)
         train_s = curve[-1]["train_s"] if curve else 0.0
-        with SigtermAsInterrupt():
+        with SignalsAsInterrupt():
             while len(curve) < chunks:
                 k = len(curve)
                 t0 = time.perf_counter()

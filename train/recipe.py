@@ -55,7 +55,7 @@ from snakeneat.cli_options import fail, parents
 from snakeneat.train import options, pick, protocol
 from snakeneat.train.controllers import split_spec
 from snakeneat.train.neat_setup import CONFIGS_DIR
-from snakeneat.train.trainer import GENERATIONS_DIR, Interrupted, SigtermAsInterrupt, provenance, train_neat
+from snakeneat.train.trainer import GENERATIONS_DIR, Interrupted, SignalsAsInterrupt, provenance, train_neat
 
 TOP_KEYS = {"description", "defaults", "stage", "selection", "store"}
 STAGE_KEYS = {"name", "learner"}
@@ -310,7 +310,7 @@ class Runner:
     def run(self) -> Path:
         """Every step not done yet, then the store; Interrupted on Ctrl-C or SIGTERM."""
         try:
-            with SigtermAsInterrupt():
+            with SignalsAsInterrupt():
                 return self._run()
         except KeyboardInterrupt:
             raise Interrupted from None

@@ -100,19 +100,31 @@ def load_checkpoint(out_dir: Path) -> RunState:
     return state
 
 
-class SigtermAsInterrupt:
-    """Turn SIGTERM into KeyboardInterrupt for the duration of a run."""
+class SignalsAsInterrupt:
+    """For the duration of a run, SIGTERM and SIGINT (Ctrl-C) raise KeyboardInterrupt, and any
+    exception that follows one of them leaves the block as KeyboardInterrupt. A signal's
+    handler runs wherever the interpreter is, and an extension can turn the exception it
+    raises into another: matplotlib's pybind11 argument conversion reports it as a TypeError
+    ("incompatible function arguments") when the signal lands while a figure is drawn. The
+    run was asked to stop all the same, so the caller's checkpointing sees an interrupt."""
+
+    SIGNALS = (signal.SIGTERM, signal.SIGINT)
 
     def __enter__(self):
-        self._old = signal.signal(signal.SIGTERM, self._raise)
+        self.signalled = False
+        self._old = {s: signal.signal(s, self._raise) for s in self.SIGNALS}
         return self
 
-    @staticmethod
-    def _raise(signum, frame):
+    def _raise(self, signum, frame):
+        self.signalled = True
         raise KeyboardInterrupt
 
-    def __exit__(self, *exc):
-        signal.signal(signal.SIGTERM, self._old)
+    def __exit__(self, exc_type, exc, tb):
+        for s, old in self._old.items():
+            signal.signal(s, old)
+        if self.signalled and exc_type is not None and not issubclass(exc_type, KeyboardInterrupt):
+            raise KeyboardInterrupt from exc
+        return False
 
 
 def _fmt_eta(s: float) -> str:
@@ -167,7 +179,7 @@ def train(*, neat_config: neat.Config, neat_config_text: str, task, arena_spec: 
 
     snapshot = None
     try:
-        with SigtermAsInterrupt(), fast_crossover(neat_config), hidden_activation(neat_config):
+        with SignalsAsInterrupt(), fast_crossover(neat_config), hidden_activation(neat_config):
             while pop.generation < generations:
                 state.random_state = random.getstate()
                 snapshot = _snapshot(state)
