@@ -34,7 +34,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--set", dest="condition_set", choices=list(protocol.CONDITION_SETS), default="robust",
                     help="robust: starts, range noise, layouts and frame loss (default); stress: the robot it will "
                          "meet (servo lag, latency, grip, drag, mass, torque, localisation error, dead rays, all of "
-                         "them at once), on the nominal starts")
+                         "them at once), on the nominal starts; all: both")
     ap.add_argument("--conditions", default=None, metavar="NAME,...",
                     help="only these conditions of the set (default: all; each episode's seed is the same either way)")
     ap.add_argument("--out", type=Path, default=Path("out/protocol"),

@@ -21,7 +21,7 @@ starts: the servo time constant x2 and x3, commands 1 and 2 control steps late, 
 x0.5 and x1.5, rolling drag x2.5, link mass x1.5, servo torque x0.6, a goal bearing bias of
 10 degrees, bearing noise of 5 degrees, 10% of the used rays dead, and all of them drawn per
 episode (``combined``; train/sim/perturb.py). Its conditions' seeds follow the six's in the
-same range.
+same range. ``--set all`` runs both sets; a recipe's selection names any of them.
 
 Every episode has its own seed (start pose, noise, losses), from ``seeds.REPORT_EPISODES``
 (``--seeds report``, the default) or ``seeds.SELECT_EPISODES`` (``--seeds select``, for
