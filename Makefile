@@ -26,8 +26,8 @@ $(VENV)/.extras-installed: $(STAMP)
 test: $(STAMP) $(VENV)/.extras-installed
 	$(VENV)/bin/python -m pytest -q tests
 
-# recipes/nav.toml from nothing (two stages, a selection, the store: 3.8 million control
-# steps, about 25-40 minutes on 2 cores), then a byte comparison with what it gave when it
+# recipes/nav.toml from nothing (three stages, a selection, the store: 4.2 million control
+# steps, about 30-45 minutes on 2 cores), then a byte comparison with what it gave when it
 # was committed (models/nav-recipe). Run it again to resume where it stopped.
 NAV_OUT ?= runs/reproduce-nav
 reproduce-nav: $(STAMP)
