@@ -426,8 +426,9 @@ def main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(prog="snake-train run", description=(__doc__ or "").replace("``", "`"),
                                  formatter_class=argparse.RawDescriptionHelpFormatter, parents=parents(workers=True),
                                  epilog="Every training option, as a recipe key and a flag: docs/training-options.md")
-    ap.add_argument("recipe", type=Path, help="the recipe file (recipes/quick.toml, recipes/nav.toml, recipes/paper.toml, "
-                                               "recipes/cma-linear.toml, recipes/ppo-nav.toml)")
+    ap.add_argument("recipe", type=Path, help="the recipe file (recipes/quick.toml, recipes/nav.toml, "
+                                               "recipes/nav-robust.toml, recipes/paper.toml, recipes/cma-linear.toml, "
+                                               "recipes/ppo-nav.toml)")
     ap.add_argument("--out", type=Path, default=None, help="output folder (default: runs/RECIPE-NAME)")
     ap.add_argument("--resume", action="store_true", help="continue the run in --out where it stopped")
     ap.add_argument("--reuse", type=Path, default=None, metavar="RUN",
