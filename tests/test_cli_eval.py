@@ -40,7 +40,8 @@ def test_bad_input_one_line_error(args, message):
     assert len(err) == 1 and message in err[0]
 
 
-@pytest.mark.parametrize("command", ["snake-eval", "snake-eval protocol", "snake-bench", "snake-bench mcu", "snake-train",
+@pytest.mark.parametrize("command", ["snake-eval", "snake-eval protocol", "snake-eval compare",
+                                     "snake-bench", "snake-bench mcu", "snake-train",
                                      "snake-train run", "snake-train cma", "snake-train ppo", "snake-train pick",
                                      "snake-train ablate", "snake-train curve", "snake-export", "snake-sil",
                                      "snake-sil loss-sweep"])

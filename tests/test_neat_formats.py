@@ -110,3 +110,12 @@ def test_a_numpy_value_that_is_not_a_number_is_refused(tmp_path):
     path.write_bytes(pickle.dumps(g))
     with pytest.raises(genome_io.GenomeFileError, match="refusing to unpickle a numpy object value"):
         genome_io.load_controller(path, XOR_CONFIG)
+
+
+def test_an_atomic_write_leaves_the_mode_a_plain_write_gives(tmp_path):
+    """mkstemp's temp file is 0600: renamed over as it is, every result would be its owner's only."""
+    plain = tmp_path / "plain"
+    plain.write_text("x")
+    genome_io.write_atomic(tmp_path / "atomic", "x")
+    assert (tmp_path / "atomic").stat().st_mode == plain.stat().st_mode
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["atomic", "plain"]  # no temp file left

@@ -24,7 +24,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="snake-eval", description=__doc__,
                                  parents=parents(arena="paper", task=None, jitter=True, seed=0, json=True),
                                  epilog="snake-eval protocol --help: the evaluation protocol (success rates with 95% "
-                                        "intervals over held-out starts, layouts, noise and frame loss)")
+                                        "intervals over held-out starts, layouts, noise and frame loss); snake-eval compare --help: "
+                                        "one side-by-side table of learners from their protocol, training and MCU "
+                                        "records")
     ap.add_argument("genome", nargs="?", help="a trained controller: best.pkl or best.json (or a bare genome pickle with --config)")
     ap.add_argument("--controller", help="a baseline (straight, reactive) or twin:PATH, an exported controller_twin.py")
     ap.add_argument("--config", help="NEAT config for a bare pickled genome")
@@ -46,6 +48,9 @@ def main(argv: list[str] | None = None) -> int:
     if argv[:1] == ["protocol"]:
         from snakeneat.train.cli_protocol import main as protocol_main
         return protocol_main(argv[1:])
+    if argv[:1] == ["compare"]:
+        from snakeneat.train.compare import main as compare_main
+        return compare_main(argv[1:])
     args = build_parser().parse_args(argv)
     if (args.genome is None) == (args.controller is None):
         return _fail("give either a genome file or --controller straight|reactive")
