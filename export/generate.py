@@ -127,23 +127,29 @@ def generate(plan: NetPlan, *, c_name: str, header_name: str, twin_name: str, pr
     float_net = not (folded or quantized)
     math_needed = _math_needed(plan, net_only) if float_net else ({"exp", "tanh", "sin"} if not net_only else set())
     # the C's connection slots: each node's connections, padded to a multiple of four with
-    # zero weights on a zero source (controller.c.j2, snake_dot)
+    # zero weights on a zero source (controller.c.j2, snake_dot); in the run form (every
+    # node's sources one ascending run of the value array, as a dense MLP's are) no source
+    # table and no padding: a node names its first source (snake_dot_run)
+    runs = float_net and all(a in ops.AGG_WEIGHTED_SUM for a in aggs) and bool(plan.connections) \
+        and all(list(n.sources) == list(range(n.sources[0], n.sources[0] + len(n.sources))) for n in plan.nodes if n.sources)
     nodes: list[dict] = []
     sources: list[str] = []
     weights: list[str] = []
     conn_first = 0
     for n in plan.nodes:
         quads = -(-len(n.sources) // 4)
-        pad = 4 * quads - len(n.sources)
+        pad = 0 if runs else 4 * quads - len(n.sources)
         nodes.append({
             "key": n.key, "activation": n.activation, "aggregation": n.aggregation,
             "act_index": acts.index(n.activation), "agg_index": aggs.index(n.aggregation),
             "bias": c_float(n.bias), "response": c_float(n.response),
             "bias_py": py_float(n.bias), "response_py": py_float(n.response),
-            "first": len(sources), "count": len(n.sources), "quads": quads, "conn_first": conn_first,
+            "first": len(weights), "count": len(n.sources), "quads": quads, "conn_first": conn_first,
+            "src": n.sources[0] if n.sources else 0,
         })
         conn_first += len(n.sources)
-        sources += [f"&snake_v[{s}]" for s in n.sources] + ["&snake_zero"] * pad
+        if not runs:
+            sources += [f"&snake_v[{s}]" for s in n.sources] + ["&snake_zero"] * pad
         weights += [c_float(w) for w in n.weights] + [c_float(0.0)] * pad
     guard = "SNAKE_" + "".join(ch if ch.isalnum() else "_" for ch in header_name.upper())
     ctx = {
@@ -153,7 +159,7 @@ def generate(plan: NetPlan, *, c_name: str, header_name: str, twin_name: str, pr
         "plan": plan, "nodes": nodes, "connections": plan.connections, "net_only": net_only, "folded": folded,
         "activations": acts, "aggregations": aggs, "math": math_needed,
         "act_code": ops.ACT_C, "agg_code": ops.AGG_C, "act_py": ops.ACT_PY, "agg_py": ops.AGG_PY,
-        "slots": len(sources), "sources": _rows(sources, 8), "weights": _rows(weights, 6),
+        "runs": runs, "slots": len(weights), "sources": _rows(sources, 8), "weights": _rows(weights, 6),
         "sources_py": _rows([str(s) for n in plan.nodes for s in n.sources], 16),
         "weights_py": _rows([py_float(w) for n in plan.nodes for w in n.weights], 8),
         "output_index": ", ".join(str(i) for i in plan.outputs),

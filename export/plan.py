@@ -1,7 +1,7 @@
 """From a neat-python genome to the evaluation plan the C and the twin both follow.
 
 The plan is exactly what neat-python's ``FeedForwardNetwork`` evaluates: the nodes it keeps,
-in its order, each with its links in genome order. Anything the exporter cannot reproduce
+layer by layer as it takes them (each layer in key order), each with its links in genome order. Anything the exporter cannot reproduce
 bit for bit is refused here, before any file is written, with a one-line ``ExportError``.
 """
 
@@ -126,9 +126,14 @@ def build_plan(genome, config: neat.Config) -> NetPlan:
     for node, gene in sorted(genome.nodes.items()):
         check_functions(node, gene.activation, gene.aggregation)
     net = neat.nn.FeedForwardNetwork.create(genome, config)
+    # neat-python evaluates layer by layer, each layer in a set's order; no node reads another
+    # of its own layer, so taking each layer in key order gives every value the same bits, and
+    # the hidden layers of a dense MLP (train/mlp_genome.py) contiguous runs of the value array
+    layers, _required = neat.graphs.feed_forward_layers(inputs, outputs, enabled)
+    layer_of = {node: depth for depth, layer in enumerate(layers) for node in layer}
     index = {k: i for i, k in enumerate(inputs)}
     nodes = []
-    for node, _act, _agg, bias, response, links in net.node_evals:
+    for node, _act, _agg, bias, response, links in sorted(net.node_evals, key=lambda e: (layer_of[e[0]], e[0])):
         gene = genome.nodes[node]
         nodes.append(NodePlan(
             key=node, activation=gene.activation, aggregation=gene.aggregation,

@@ -130,3 +130,43 @@ def test_every_activation_and_aggregation_on_the_target(tmp_path, target):
                            capture_output=True, text=True, timeout=120)
         assert r.returncode == 0 and "parity: 48 of 48 steps bit-exact" in r.stdout, (k, r.stdout[-400:])
     assert seen_acts == set(ACTIVATIONS) and seen_aggs == set(AGGREGATIONS)
+
+
+@pytest.mark.parametrize("target", targets())
+def test_a_dense_mlp_runs_in_runs_bit_exact_on_the_target(tmp_path, target):
+    """A dense MLP (a PPO policy's shape, train/mlp_genome.py) exports in the run form: no
+    source table, a node names its first source, and on the M4F the kernel takes four
+    values and four weights in two loads; counts that are not a multiple of four (27, 10)
+    take the C remainder loop. The twin's bits on every parity vector; on the M4F 4 bytes a
+    weight and the instruction count it had when the form came (hard bounds: both are
+    deterministic)."""
+    import numpy as np
+
+    from snakeneat import genome_io
+    from snakeneat import task as task_mod
+    from snakeneat.bench import mcu
+    from snakeneat.train.mlp_genome import MLP_CONFIG, mlp_config, mlp_genome
+    rng = np.random.default_rng(8)
+    widths = (27, 10, 16, 2)
+    layers = [(rng.normal(0, 1.5 / np.sqrt(a), (b, a)), rng.normal(0, 0.3, b)) for a, b in zip(widths, widths[1:])]
+    genome_io.save_controller(tmp_path, mlp_genome(layers, mlp_config(27)), MLP_CONFIG.read_text(),
+                              task_mod.load_preset("nav-brisk").to_dict(), "paper")
+    from exporting import export
+    code, c = export(tmp_path, tmp_path / "best.pkl")
+    assert code == 0
+    text = c.read_text()
+    assert "table-driven in runs" in text.split("*/", 1)[0] and "snake_source" not in text
+    if target != "m4f":
+        mcu.build(c.parent, tmp_path / "b", target)
+        r = subprocess.run([*mcu.qemu_command(target), "-kernel", str(tmp_path / "b" / target / "snake_mcu.elf")],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0 and "parity: 48 of 48 steps bit-exact" in r.stdout, r.stdout[-400:]
+        return
+    got = mcu.measure(tmp_path / "best.pkl", fold=False, log=lambda s: None)
+    assert got["parity_exit_code"] == 0 and got["parity"] == "parity: 48 of 48 steps bit-exact", got["parity"]
+    assert got["connections_evaluated"] == 27 * 10 + 10 * 16 + 16 * 2
+    nodes = widths[1] + widths[2] + widths[3]
+    # 4 bytes a weight, 16 a node record, and the kernel's code (the pointer form's 8 bytes a
+    # padded slot would be about 5,000 here)
+    assert got["by_part"]["network"]["flash"] <= 4 * got["connections_evaluated"] + 16 * nodes + 600, got["by_part"]
+    assert got["instructions"]["network"] <= 4100, got["instructions"]  # 3,978 at the run form's commit; deterministic
