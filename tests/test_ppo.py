@@ -213,3 +213,22 @@ def test_ppo_policy_runs_in_sil_as_it_ran_in_training(tmp_path, ppo_run):
     assert ev.returncode == 0, ev.stderr
     a, b = json.loads(sil.stdout), json.loads(ev.stdout)
     assert (a["steps"], a["collisions"], a["final_head_pose"]) == (b["steps"], b["collisions"], b["final_head_pose"])
+
+
+@pytest.mark.slow
+def test_a_ppo_row_counts_the_steps_that_scored_its_checkpoints(tmp_path, ppo_run):
+    """snake-eval compare: a PPO run's cost is its training and the episodes that chose its
+    checkpoint (NEAT's selections are steps of their recipe), read from its run.json."""
+    r = run_cli("snake-eval", "protocol", str(ppo_run / "best.pkl"), "--starts", "1", "--layouts", "1",
+                "--conditions", "nominal,layouts,loss-5%", "--out", str(tmp_path / "p"))
+    assert r.returncode == 0, r.stderr[-400:]
+    (tmp_path / "l.toml").write_text(f'[[learner]]\nname = "PPO"\ncontroller = "{ppo_run / "best.pkl"}"\n'
+                                     f'protocol = "{tmp_path / "p" / "protocol.json"}"\nrun = "{ppo_run / "run.json"}"\n')
+    r = run_cli("snake-eval", "compare", str(tmp_path / "l.toml"), "--out", str(tmp_path / "t.md"))
+    assert r.returncode == 0, r.stderr
+    run = json.loads((ppo_run / "run.json").read_text())
+    scoring = sum(row["episodes"] * row["steps_mean"] for row in run["curve"])
+    assert scoring > 0
+    row = json.loads((tmp_path / "t.json").read_text())["learners"][0]
+    assert row["control_steps"] == run["control_steps"] + round(scoring)
+    assert row["parameters"] == build_plan(*genome_io.load_controller(ppo_run / "best.pkl")[:2]).parameters

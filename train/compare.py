@@ -13,7 +13,8 @@ step on the Cortex-M4F from ``snake-bench mcu --json``. A learners file:
     controller = "models/nav/best.pkl"            # a genome file, or a baseline name (gap)
     protocol = "models/nav/protocol/protocol.json"  # or .json.gz
     in_protocol = "models/nav/best.pkl"           # its name there (default: controller)
-    run = "models/nav-recipe/run.json"            # control_steps and wall_s; or state them:
+    run = "models/nav-recipe/run.json"            # control_steps and wall_s (PPO: with the
+                                                  # steps that scored its checkpoints); or state them:
     control_steps = 6500000
     wall_s = 2830
     training = "models/nav/PROVENANCE.md"         # where stated figures come from
@@ -88,17 +89,29 @@ def _rows(entry: dict, where: str, base: Path) -> dict[str, dict]:
     return rows
 
 
+def scoring_steps(rec: dict) -> int:
+    """The control steps a PPO run spent scoring its checkpoints (its selection: NEAT's
+    selections are steps of their recipe), from the curve run.json records."""
+    return round(sum(row["episodes"] * row["steps_mean"] for row in rec.get("curve", [])))
+
+
 def _training(entry: dict, where: str, base: Path) -> tuple[int | None, float | None, str]:
-    if "run" in entry:
-        path = _path(entry["run"], base)
-        rec = _json(path)
-        if "control_steps" not in rec or "wall_s" not in rec:
-            raise ValueError(f"{where}: {path} records no control_steps and wall_s; state them with a training source")
-        return int(rec["control_steps"]), float(rec["wall_s"]), str(entry["run"])
-    steps, wall = entry.get("control_steps"), entry.get("wall_s")
-    if (steps is not None or wall is not None) and "training" not in entry:
+    stated_steps, stated_wall = entry.get("control_steps"), entry.get("wall_s")
+    if (stated_steps is not None or stated_wall is not None) and "training" not in entry:
         raise ValueError(f"{where}: stated control_steps or wall_s need a training key naming where they come from")
-    return steps, wall, entry.get("training", "")
+    if "run" not in entry:
+        return stated_steps, stated_wall, entry.get("training", "")
+    path = _path(entry["run"], base)
+    rec = _json(path)
+    if "control_steps" not in rec or "wall_s" not in rec:
+        raise ValueError(f"{where}: {path} records no control_steps and wall_s; state them with a training source")
+    steps, source = int(rec["control_steps"]), str(entry["run"])
+    if rec.get("learner") == "ppo":
+        steps += scoring_steps(rec)
+        source += f" ({rec['control_steps']:,} control steps of training and {scoring_steps(rec):,} scoring its checkpoints)"
+    if stated_wall is not None:  # a run's wall time that holds pauses: stated, with why
+        return steps, float(stated_wall), f"{source}; wall time: {entry['training']}"
+    return steps, float(rec["wall_s"]), source
 
 
 def _parameters(entry: dict, where: str, base: Path) -> int | None:
