@@ -38,14 +38,15 @@ from pathlib import Path
 from snakeneat import genome_io
 from snakeneat.cli_options import fail
 from snakeneat.export.plan import ExportError, build_plan
+from snakeneat.train.sim.results import PAPER_ROWS
 
 CONDITIONS = ("nominal", "layouts", "loss-5%")  # the table's success columns, in order
 KEYS = {"name", "controller", "protocol", "in_protocol", "run", "control_steps", "wall_s", "training", "mcu", "parameters"}
 PAPER_STEP_S = 0.010  # the paper's routing time is steps x 10 ms (docs/paper.md)
 
-# tab:quantitative of the paper: (method, routing time s, collisions, controller size KB, parameters)
-PAPER = (("NEAT (the paper's Table III)", 16.64, 3, 19.12, 4897),
-         ("CBRL (the paper's Table III, from Jia 2021)", 23.10, 2, 71.51, 18308))
+# the paper's Table III rows that state a size (train/sim/results.py holds the table)
+PAPER = tuple((f"{name.split(' (')[0]} (the paper's Table III)", *figures)
+              for name, *figures in PAPER_ROWS if figures[2] is not None)
 
 
 @dataclass(frozen=True)
