@@ -43,9 +43,15 @@ def image():
     return pil_image("m4f")
 
 
+# a parity run must not depend on the machine's load: past snake-sil's default deadline
+# (500 ms) the joints hold their last command, which on a loaded CI runner once changed an
+# M3 episode. Timing is snake-bench's to measure; here a step only has to come at all.
+PARITY_DEADLINE_MS = "10000"
+
+
 def sil(tmp_path, name: str, *args: str) -> dict:
-    r = run_cli("snake-sil", "--max-steps", str(STEPS), "--json", "--log", str(tmp_path / f"{name}.log"),
-                "--plot", str(tmp_path / f"{name}.png"), *args)
+    r = run_cli("snake-sil", "--max-steps", str(STEPS), "--json", "--deadline-ms", PARITY_DEADLINE_MS,
+                "--log", str(tmp_path / f"{name}.log"), "--plot", str(tmp_path / f"{name}.png"), *args)
     assert r.returncode == 0, r.stderr
     return json.loads(r.stdout)
 
@@ -67,9 +73,11 @@ def test_pil_steers_exactly_as_the_host_build_and_the_twin(tmp_path, board, star
     mcu = sil(tmp_path, "mcu", "--target", "mcu", "--board", board, "--image", pil_image(board), f"--start={start}")
     host = sil(tmp_path, "host", "--can", "socketpair", "--firmware", build("host"), f"--start={start}")
     twin = twin_episode(start)
+    for run in (mcu, host):  # a held command would change the episode: say so first
+        assert run["faults_harness"]["deadline_misses"] == 0, run["faults_harness"]
     for key in ("steps", "collisions", "reached_goal", "final_head_pose", "path_length_m"):
         assert mcu[key] == host[key] == twin[key], key  # to the bit
-    assert mcu["steps"] == STEPS and mcu["faults_harness"]["deadline_misses"] == 0
+    assert mcu["steps"] == STEPS
     p = mcu["pil"]
     assert p["self_check_1000_nops"] == 1001  # 1,000 nops and the SysTick read: the unit is exact
     # the instructions CTRL_STATUS carries are the image's own count of each step
