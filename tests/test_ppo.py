@@ -232,3 +232,28 @@ def test_a_ppo_row_counts_the_steps_that_scored_its_checkpoints(tmp_path, ppo_ru
     row = json.loads((tmp_path / "t.json").read_text())["learners"][0]
     assert row["control_steps"] == run["control_steps"] + round(scoring)
     assert row["parameters"] == build_plan(*genome_io.load_controller(ppo_run / "best.pkl")[:2]).parameters
+
+
+@pytest.mark.slow
+def test_a_recipe_counts_a_ppo_stages_checkpoint_scoring(tmp_path, ppo_run):
+    """A recipe's PPO stage costs its training and the episodes that scored its checkpoints
+    (its selection of the best one), as snake-eval compare counts a bare PPO run. The stage
+    is the fixture's run (the same options), resumed where it finished: nothing trains."""
+    import shutil
+    (tmp_path / "short.toml").write_text(SHORT_TASK)
+    (tmp_path / "r.toml").write_text(
+        f'[[stage]]\nname = "p"\nlearner = "ppo"\ntask = "{tmp_path / "short.toml"}"\nscore = "goal"\nstarts = 2\n'
+        'train_layouts = 1\njitter = [0.1, 10]\ncontrol_steps = 1536\ncheckpoint_steps = 512\nn_envs = 2\n'
+        'n_steps = 128\nbatch_size = 64\nn_epochs = 2\ncurve_starts = 1\nnet_arch = "16,16"\nseed = 3\n'
+        '[store]\nfrom = "p"\n')
+    shutil.copytree(ppo_run, tmp_path / "run" / "p")
+    r = run_cli("snake-train", "run", str(tmp_path / "r.toml"), "--out", str(tmp_path / "run"), "--workers", "1")
+    assert r.returncode == 0, r.stderr[-400:]
+    assert "resumed from" in r.stderr
+    stage_run = json.loads((tmp_path / "run" / "p" / "run.json").read_text())
+    scoring = round(sum(row["episodes"] * row["steps_mean"] for row in stage_run["curve"]))
+    assert scoring > 0 and stage_run["control_steps"] == 1536
+    record = json.loads((tmp_path / "run" / "run.json").read_text())
+    stage = record["steps"]["p"]
+    assert (stage["training_control_steps"], stage["scoring_control_steps"]) == (1536, scoring)
+    assert record["control_steps"] == stage["control_steps"] == 1536 + scoring

@@ -38,6 +38,7 @@ from pathlib import Path
 from snakeneat import genome_io
 from snakeneat.cli_options import fail
 from snakeneat.export.plan import ExportError, build_plan
+from snakeneat.train import curves
 from snakeneat.train.sim.results import PAPER_ROWS
 
 CONDITIONS = ("nominal", "layouts", "loss-5%")  # the table's success columns, in order
@@ -90,12 +91,6 @@ def _rows(entry: dict, where: str, base: Path) -> dict[str, dict]:
     return rows
 
 
-def scoring_steps(rec: dict) -> int:
-    """The control steps a PPO run spent scoring its checkpoints (its selection: NEAT's
-    selections are steps of their recipe), from the curve run.json records."""
-    return round(sum(row["episodes"] * row["steps_mean"] for row in rec.get("curve", [])))
-
-
 def _training(entry: dict, where: str, base: Path) -> tuple[int | None, float | None, str]:
     stated_steps, stated_wall = entry.get("control_steps"), entry.get("wall_s")
     if (stated_steps is not None or stated_wall is not None) and "training" not in entry:
@@ -108,8 +103,9 @@ def _training(entry: dict, where: str, base: Path) -> tuple[int | None, float | 
         raise ValueError(f"{where}: {path} records no control_steps and wall_s; state them with a training source")
     steps, source = int(rec["control_steps"]), str(entry["run"])
     if rec.get("learner") == "ppo":
-        steps += scoring_steps(rec)
-        source += f" ({rec['control_steps']:,} control steps of training and {scoring_steps(rec):,} scoring its checkpoints)"
+        scoring = curves.scoring_steps(rec["curve"])
+        steps += scoring
+        source += f" ({rec['control_steps']:,} control steps of training and {scoring:,} scoring its checkpoints)"
     if stated_wall is not None:  # a run's wall time that holds pauses: stated, with why
         return steps, float(stated_wall), f"{source}; wall time: {entry['training']}"
     return steps, float(rec["wall_s"]), source

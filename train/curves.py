@@ -42,6 +42,12 @@ def score(path: Path, starts: int) -> dict:
             "steps_mean": round(float(np.mean([r["steps"] for r in rs])), 1)}
 
 
+def scoring_steps(curve: list[dict]) -> int:
+    """The control steps spent scoring these curve points: a PPO run's selection of its best
+    checkpoint, counted in its cost as a recipe counts a NEAT selection's episodes."""
+    return round(sum(row["episodes"] * row["steps_mean"] for row in curve))
+
+
 def pipeline_points(stages: list[Path]) -> list[tuple[Path, int]]:
     """(generation best, control steps spent by then) for every generation of the stages, in order."""
     out, spent = [], 0

@@ -52,7 +52,7 @@ from pathlib import Path
 from snakeneat import genome_io
 from snakeneat import task as task_mod
 from snakeneat.cli_options import fail, parents
-from snakeneat.train import options, pick, protocol
+from snakeneat.train import curves, options, pick, protocol
 from snakeneat.train.controllers import split_spec
 from snakeneat.train.neat_setup import CONFIGS_DIR
 from snakeneat.train.trainer import GENERATIONS_DIR, Interrupted, SignalsAsInterrupt, provenance, train_neat
@@ -378,8 +378,13 @@ class Runner:
             learn = train_neat if stage.learner == options.NEAT else train_cma
             learn(opts, out=out, workers=self.workers, resume=True, command=command, run_info=run_info)
         run = json.loads((out / "run.json").read_text())
-        return {"kind": "stage", "learner": stage.learner, "out": str(out), "options": run["options"],
+        info = {"kind": "stage", "learner": stage.learner, "out": str(out), "options": run["options"],
                 "generations_run": run["generations_run"], "control_steps": run["control_steps"], "wall_s": run["wall_s"]}
+        if stage.learner == options.PPO:  # its checkpoints' scoring is its selection: a cost of the stage
+            scoring = curves.scoring_steps(run["curve"])
+            info.update(training_control_steps=run["control_steps"], scoring_control_steps=scoring,
+                        control_steps=run["control_steps"] + scoring)
+        return info
 
     def _select(self, sel: Selection) -> dict:
         stage = self.record["steps"][sel.source]
