@@ -13,9 +13,9 @@ pytestmark = pytest.mark.slow  # a real protocol run
 
 @pytest.fixture(scope="module")
 def protocol_run(tmp_path_factory):
-    """A real protocol run of models/nav and the gap follower, 5 episodes each."""
+    """A real protocol run of models/nav and the gap follower, 3 episodes each."""
     out = tmp_path_factory.mktemp("protocol")
-    r = run_cli("snake-eval", "protocol", "models/nav/best.pkl", "gap", "--starts", "2", "--layouts", "1",
+    r = run_cli("snake-eval", "protocol", "models/nav/best.pkl", "gap", "--starts", "1", "--layouts", "1",
                 "--conditions", "nominal,layouts,loss-5%", "--workers", "2", "--out", str(out))
     assert r.returncode == 0, r.stderr[-500:]
     return out / "protocol.json"

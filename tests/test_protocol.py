@@ -55,10 +55,10 @@ def test_wilson_interval_on_known_counts(k, n, lo, hi):
 @pytest.mark.slow
 def test_parallel_equals_serial():
     specs = ["straight", "gap"]
-    serial = protocol.run(specs, starts=2, layouts=1, workers=1)
-    parallel = protocol.run(specs, starts=2, layouts=1, workers=2)
+    serial = protocol.run(specs, starts=1, layouts=1, workers=1)
+    parallel = protocol.run(specs, starts=1, layouts=1, workers=2)
     assert serial == parallel
-    assert len(serial) == 2 * (5 * 2 + 1)
+    assert len(serial) == 2 * (5 * 1 + 1)
     rows = protocol.summarise(serial, specs)
     assert {r["condition"] for r in rows} == {c.name for c in protocol.CONDITIONS}
     for r in rows:

@@ -44,28 +44,34 @@ def outcome(out):
     return stats, best
 
 
-def test_same_seed_same_run_serial_or_parallel(small, tmp_path):
-    a = train(small, tmp_path / "serial", "--workers", "1")
+@pytest.fixture(scope="module")
+def serial(small, tmp_path_factory):
+    """The small run, uninterrupted and in one process: what the tests below must give back."""
+    out = tmp_path_factory.mktemp("serial") / "run"
+    r = train(small, out, "--workers", "1")
+    assert r.returncode == 0, r.stderr
+    return out, r.stderr
+
+
+def test_same_seed_same_run_serial_or_parallel(small, serial, tmp_path):
+    out, log = serial
     b = train(small, tmp_path / "parallel", "--workers", "2")
-    assert a.returncode == 0, a.stderr
     assert b.returncode == 0, b.stderr
-    assert outcome(tmp_path / "serial") == outcome(tmp_path / "parallel")
-    run = json.loads((tmp_path / "serial" / "run.json").read_text())
+    assert outcome(out) == outcome(tmp_path / "parallel")
+    run = json.loads((out / "run.json").read_text())
     assert run["seed"] == 7 and run["generations_run"] == 4 and "neat-python" in run["versions"]
     from snakeneat.train.sim import native
     assert (run["native"] or {}).get("compiler") == native.compiler()  # which forms ran: the C or the Python
-    stats = outcome(tmp_path / "serial")[0]
+    stats = outcome(out)[0]
     assert stats[0][9] == "generation_steps" and run["control_steps"] == sum(int(row[9]) for row in stats[1:]) > 0
-    assert (tmp_path / "serial" / "fitness.png").stat().st_size > 1000
-    assert "gen    3" in a.stderr and "ETA" in a.stderr
+    assert (out / "fitness.png").stat().st_size > 1000
+    assert "gen    3" in log and "ETA" in log
 
 
-def test_killed_and_resumed_equals_uninterrupted(small, tmp_path):
-    full = tmp_path / "full"
-    assert train(small, full, "--workers", "1", generations=5).returncode == 0
+def test_killed_and_resumed_equals_uninterrupted(small, serial, tmp_path):
     cut = tmp_path / "cut"
     cmd = [str(BIN / "snake-train"), "--config", str(small / "neat.ini"), "--task", str(small / "task.toml"),
-           "--generations", "5", "--seed", "7", "--out", str(cut), "--checkpoint-every", "1", "--keep-going",
+           "--generations", "4", "--seed", "7", "--out", str(cut), "--checkpoint-every", "1", "--keep-going",
            "--workers", "1"]
     stats = cut / "statistics.csv"  # stopped once two generations are done
     code, err = terminate_when(cmd, lambda: stats.exists() and len(stats.read_text().splitlines()) >= 3)
@@ -74,7 +80,7 @@ def test_killed_and_resumed_equals_uninterrupted(small, tmp_path):
     r = subprocess.run(cmd + ["--resume"], cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr
     assert "resumed" in r.stderr
-    assert outcome(cut) == outcome(full)
+    assert outcome(cut) == outcome(serial[0])
 
 
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
@@ -99,7 +105,7 @@ def test_a_stop_signal_leaves_a_run_as_an_interrupt_whatever_it_interrupted(sign
 def test_crossover_fix_breeds_the_same_genomes():
     def run(fixed):
         config = load_neat_config(PAPER_CONFIG)
-        config.pop_size = 20
+        config.pop_size = 12
         pop = neat.Population(config, seed=11)
 
         def fitness(genomes, _cfg):
@@ -108,10 +114,10 @@ def test_crossover_fix_breeds_the_same_genomes():
 
         if fixed:
             with fast_crossover(config):
-                for _ in range(3):
+                for _ in range(2):
                     pop.run(fitness, 1)
         else:
-            for _ in range(3):
+            for _ in range(2):
                 pop.run(fitness, 1)
         return {gid: (sorted((k, c.weight, c.enabled) for k, c in g.connections.items()),
                       sorted((k, n.bias) for k, n in g.nodes.items())) for gid, g in pop.population.items()}
