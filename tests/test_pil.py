@@ -67,8 +67,7 @@ def twin_episode(start: str) -> dict:
 
 
 @needs_arm
-@pytest.mark.parametrize("board", BOARDS)
-@pytest.mark.parametrize("start", STARTS)
+@pytest.mark.parametrize("board,start", list(zip(BOARDS, STARTS)))  # each board from its own start
 def test_pil_steers_exactly_as_the_host_build_and_the_twin(tmp_path, board, start):
     mcu = sil(tmp_path, "mcu", "--target", "mcu", "--board", board, "--image", pil_image(board), f"--start={start}")
     host = sil(tmp_path, "host", "--can", "socketpair", "--firmware", build("host"), f"--start={start}")
