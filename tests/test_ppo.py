@@ -257,3 +257,13 @@ def test_a_recipe_counts_a_ppo_stages_checkpoint_scoring(tmp_path, ppo_run):
     stage = record["steps"]["p"]
     assert (stage["training_control_steps"], stage["scoring_control_steps"]) == (1536, scoring)
     assert record["control_steps"] == stage["control_steps"] == 1536 + scoring
+    # reused by another run, the stage costs the same, also from a record that predates the
+    # scoring's count (its entry then said 1536)
+    old = tmp_path / "run" / "run.json"
+    record["steps"]["p"] = {k: v for k, v in stage.items() if "_control_steps" not in k} | {"control_steps": 1536}
+    old.write_text(json.dumps(record))
+    r = run_cli("snake-train", "run", str(tmp_path / "r.toml"), "--reuse", str(tmp_path / "run"),
+                "--out", str(tmp_path / "again"), "--workers", "1")
+    assert r.returncode == 0, r.stderr[-400:]
+    again = json.loads((tmp_path / "again" / "run.json").read_text())
+    assert again["steps"]["p"]["reused_from"] and again["control_steps"] == 1536 + scoring

@@ -341,13 +341,17 @@ class Runner:
 
     def _copy(self, name: str, prefix: str, entry: dict, source: dict) -> dict:
         """Step ``name`` of the run at ``prefix``: its folder copied here (to a temporary name,
-        then renamed) and its record with this run's paths; its cost stays the cost it had."""
+        then renamed) and its record with this run's paths. A stage's entry is made again from
+        its run.json, so its cost is counted as this code counts a stage's (a record written
+        before a PPO stage counted its checkpoints' scoring does not carry the old count on)."""
         dest, tmp = self.out / name, self.out / f".{name}.copying"
         shutil.rmtree(tmp, ignore_errors=True)
         shutil.copytree(Path(prefix) / name, tmp)
         shutil.rmtree(dest, ignore_errors=True)  # an interrupted attempt at the step
         tmp.rename(dest)
         self.log(f"snake-train run: {name}: the same step as in {prefix}; copied from there")
+        if entry.get("kind") == "stage":
+            entry = stage_info(entry.get("learner", options.NEAT), Path(prefix) / name)
         info = json.loads(json.dumps(entry).replace(json.dumps(prefix + "/")[1:-1], json.dumps(f"{self.out}/")[1:-1]))
         return {**info, "reused_from": source}
 
@@ -377,14 +381,7 @@ class Runner:
         else:
             learn = train_neat if stage.learner == options.NEAT else train_cma
             learn(opts, out=out, workers=self.workers, resume=True, command=command, run_info=run_info)
-        run = json.loads((out / "run.json").read_text())
-        info = {"kind": "stage", "learner": stage.learner, "out": str(out), "options": run["options"],
-                "generations_run": run["generations_run"], "control_steps": run["control_steps"], "wall_s": run["wall_s"]}
-        if stage.learner == options.PPO:  # its checkpoints' scoring is its selection: a cost of the stage
-            scoring = curves.scoring_steps(run["curve"])
-            info.update(training_control_steps=run["control_steps"], scoring_control_steps=scoring,
-                        control_steps=run["control_steps"] + scoring)
-        return info
+        return stage_info(stage.learner, out)
 
     def _select(self, sel: Selection) -> dict:
         stage = self.record["steps"][sel.source]
@@ -403,6 +400,19 @@ class Runner:
                 "layouts": sel.layouts, **({"conditions": list(sel.conditions)} if sel.conditions else {}),
                 "winner": ranking[0]["candidate"],
                 "control_steps": sum(r["control_steps"] for r in ranking), "wall_s": round(wall, 1)}
+
+
+def stage_info(learner: str, out: Path) -> dict:
+    """A finished stage's entry in the recipe's record, from its run.json in ``out``. A PPO
+    stage's cost includes the episodes that scored its checkpoints: its selection of one."""
+    run = json.loads((out / "run.json").read_text())
+    info = {"kind": "stage", "learner": learner, "out": str(out), "options": run["options"],
+            "generations_run": run["generations_run"], "control_steps": run["control_steps"], "wall_s": run["wall_s"]}
+    if learner == options.PPO:
+        scoring = curves.scoring_steps(run["curve"])
+        info.update(training_control_steps=run["control_steps"], scoring_control_steps=scoring,
+                    control_steps=run["control_steps"] + scoring)
+    return info
 
 
 def _shared_steps(recipe: Recipe, run: Path) -> dict[str, tuple[str, dict, dict]]:
