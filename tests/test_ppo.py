@@ -3,6 +3,7 @@ takes the export path to the bit, and a short run is deterministic and resumable
 
 import csv
 import json
+import shutil
 import subprocess
 
 import numpy as np
@@ -196,6 +197,13 @@ def test_learning_curves_of_a_ppo_run_and_a_neat_pipeline_in_one_figure(tmp_path
     assert len(rows) == 2 and 0 < int(rows[0]["control_steps"]) < int(rows[1]["control_steps"])
     again = run_cli("snake-train", *args)
     assert again.returncode == 0 and "1/2" not in again.stderr  # scored once
+    shutil.rmtree(neat_run)  # a scored curve is drawn again without its stage folders
+    redrawn = tmp_path / "redrawn.png"
+    r = run_cli("snake-train", "curve", "--ppo", f"ppo={ppo}", "--scored", f"neat={fig.parent / 'curve-neat.csv'}",
+                "--out", str(redrawn))
+    assert r.returncode == 0 and redrawn.read_bytes()[:4] == b"\x89PNG", r.stderr
+    bad = run_cli("snake-train", "curve", "--scored", f"x={ppo / 'run.json'}", "--out", str(redrawn))
+    assert bad.returncode == 2 and "not a scored curve" in bad.stderr.strip().splitlines()[-1]
     bad = run_cli("snake-train", "curve", "--pipeline", f"x={tmp_path / 'none'}", "--out", str(fig))
     assert bad.returncode == 2 and "statistics.csv" in bad.stderr.strip().splitlines()[-1]
 

@@ -8,7 +8,8 @@ trains (curve.csv, one a checkpoint). A NEAT or CMA-ES pipeline, one or more sta
 the order they ran (a recipe's OUT/stage1, OUT/stage2), is scored here: each generation's best
 (generations/NNNN.json) at the control steps the pipeline had spent by the end of that
 generation (statistics.csv's generation_steps, summed over the stages before). Scores are kept
-in OUT's folder (curve-LABEL.csv), so a second call scores only what is new.
+in OUT's folder (curve-LABEL.csv), so a second call scores only what is new, and such a file
+drawn again (``--scored``) needs no stage folders: models/nav-recipe/curve.csv is one.
 """
 
 from __future__ import annotations
@@ -84,6 +85,15 @@ def pipeline_curve(stages: list[Path], starts: int, cache: Path, log=print) -> l
     return [{k: (v if k == "point" else float(v)) for k, v in r.items()} for r in rows]
 
 
+def scored_curve(path: Path) -> list[dict]:
+    """A pipeline's points as ``pipeline_curve`` wrote them (curve-LABEL.csv)."""
+    with open(path) as fh:
+        rows = list(csv.DictReader(fh))
+    if not rows or set(FIELDS) - set(rows[0]):
+        raise ValueError(f"{path}: not a scored curve (a curve-LABEL.csv of snake-train curve: {', '.join(FIELDS)})")
+    return [{k: (r[k] if k == "point" else float(r[k])) for k in FIELDS} for r in rows]
+
+
 def ppo_curve(run: Path) -> list[dict]:
     with open(run / "curve.csv") as fh:
         return [{"point": r["checkpoint"], **{k: float(r[k]) for k in FIELDS[1:]}} for r in csv.DictReader(fh)]
@@ -121,6 +131,8 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--ppo", action="append", default=[], metavar="LABEL=DIR", help="a snake-train ppo run's folder")
     ap.add_argument("--pipeline", action="append", default=[], metavar="LABEL=DIR[,DIR...]",
                     help="NEAT or CMA-ES stage folders in the order they ran (a recipe's OUT/stage1,OUT/stage2)")
+    ap.add_argument("--scored", action="append", default=[], metavar="LABEL=CSV",
+                    help="a pipeline's curve scored before (a curve-LABEL.csv this command wrote)")
     ap.add_argument("--starts", type=int, default=20, help="nominal selection starts a pipeline point (default: 20, "
                                                            "as snake-train ppo's curve_starts)")
     ap.add_argument("--out", type=Path, required=True, help="the figure (PNG); curve-LABEL.csv go beside it")
@@ -128,11 +140,14 @@ def main(argv: list[str]) -> int:
     err = lambda s: print(s, file=sys.stderr, flush=True)  # noqa: E731
     curves: dict[str, list[dict]] = {}
     try:
-        if args.starts < 1 or not (args.ppo or args.pipeline):
-            raise ValueError("give at least one --ppo or --pipeline, and --starts of 1 or more")
+        if args.starts < 1 or not (args.ppo or args.pipeline or args.scored):
+            raise ValueError("give at least one --ppo, --pipeline or --scored, and --starts of 1 or more")
         for spec in args.ppo:
             label, _, folder = spec.partition("=")
             curves[label] = ppo_curve(Path(folder))
+        for spec in args.scored:
+            label, _, path = spec.partition("=")
+            curves[label] = scored_curve(Path(path))
         for spec in args.pipeline:
             label, _, folders = spec.partition("=")
             safe = "".join(ch if ch.isalnum() else "-" for ch in label)
