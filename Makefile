@@ -14,8 +14,11 @@ $(STAMP): pyproject.toml
 # The main job on the shipped defaults: the shipped controller exported, built for the host
 # (and the Cortex-M4F where its toolchain exists), run over CAN against the simulated snake,
 # and the paper's table with the measured figures (out/results.md, out/sil-trajectory.png).
+# MODEL=path runs another controller through the same chain (make demo
+# MODEL=models/ppo-nav/seed-3/best.json: the PPO policy, for a target with an FPU).
+MODEL ?=
 demo: $(STAMP)
-	$(VENV)/bin/python -m snakeneat.hil_sim.chain
+	$(VENV)/bin/python -m snakeneat.hil_sim.chain $(if $(MODEL),--model $(MODEL))
 
 # the tests also cover the optional Ray executor, against a local Ray instance, and the PPO
 # learner (stable-baselines3 on torch==2.13.0, the CPU build)

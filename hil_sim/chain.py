@@ -15,6 +15,7 @@ measured and run, all of it (the simulator runs the task it was exported with).
 from __future__ import annotations
 
 import argparse
+import gzip
 import json
 import sys
 from pathlib import Path
@@ -71,12 +72,12 @@ def run(model: Path, out: Path, log=print) -> dict:
     if sil is None or code:
         raise RuntimeError(f"snake-sil failed: {(sil or {}).get('error', 'see above')}")
     pil = run_pil(ctrl, binary.parents[1], out, log) if target is not None else None
-    table = render(sil, size, target, pil, "median protocol start" if start else "nominal start")
+    name = str(model.resolve().relative_to(ROOT)) if model.resolve().is_relative_to(ROOT) else str(model)
+    table = render(sil, size, target, pil, "median protocol start" if start else "nominal start", name)
     report = model.parent / "protocol" / "protocol.md"
     if report.is_file():  # the controller's evaluation protocol, committed beside it
         table += f"\nThe evaluation protocol of this controller ({report.relative_to(ROOT) if report.is_relative_to(ROOT) else report}, " \
-                 "held-out seeds; one episode above is one draw):\n\n" + _protocol_rows(
-                     report.read_text(), str(model.relative_to(ROOT)) if model.is_relative_to(ROOT) else str(model))
+                 "held-out seeds; one episode above is one draw):\n\n" + _protocol_rows(report.read_text(), name)
     write_atomic(out / "results.md", table)
     print(table)
     return {"sil": sil, "size": size, "target": target, "pil": pil}
@@ -107,7 +108,10 @@ def _protocol_rows(md: str, controller: str | None = None) -> str:
     end = next((i for i in range(first, len(lines)) if not lines[i].startswith("|")), len(lines))
     rows = lines[first:end]
     if controller is not None:
-        rows = rows[:2] + [r for r in rows[2:] if r.split("|")[1].strip() == controller]
+        names = [r.split("|")[1].strip() for r in rows[2:]]
+        if controller not in names:  # run under another path: the protocol's first controller is the model's
+            controller = names[0]
+        rows = rows[:2] + [r for r, n in zip(rows[2:], names) if n == controller]
     return "\n".join(rows) + "\n"
 
 
@@ -116,11 +120,16 @@ def representative_start(model: Path) -> tuple[int, tuple[float, float, float]] 
     in the protocol committed beside the controller (protocol/protocol.json), or None: the
     one episode the main job shows is then a typical one, not whatever the layout's own
     start happens to draw (a previous controller, models/nav v2, failed from it while 97.5%
-    of nominal starts succeeded)."""
+    of nominal starts succeeded). The model is the protocol's first controller; the file may
+    be stored gzipped (protocol.json.gz)."""
     path = model.parent / "protocol" / "protocol.json"
-    if not path.is_file():
+    if path.is_file():
+        doc = json.loads(path.read_text())
+    elif path.with_suffix(".json.gz").is_file():
+        doc = json.loads(gzip.decompress(path.with_suffix(".json.gz").read_bytes()))
+    else:
         return None
-    runs = [r for r in json.loads(path.read_text())["episodes"] if r["controller"] == 0 and r["condition"] == 0]
+    runs = [r for r in doc["episodes"] if r["controller"] == 0 and r["condition"] == 0]
     k = episode_mod.representative(runs).get("median success")
     if k is None:
         return None
@@ -128,14 +137,15 @@ def representative_start(model: Path) -> tuple[int, tuple[float, float, float]] 
     return seed, jittered_start(seed, START_JITTER)  # the nominal condition's jitter
 
 
-def render(sil: dict, size: dict, target: dict | None, pil: dict | None = None, start: str = "nominal start") -> str:
+def render(sil: dict, size: dict, target: dict | None, pil: dict | None = None, start: str = "nominal start",
+           name: str = SHIPPED_MODEL) -> str:
     t = target or {}
     flash = f"{t['flash_bytes'] / 1024:.1f}" if t else "-"
     instr = f"{t['instructions']['controller_step']}" if t else "-"
     lines = [
         "| method | routing time (s) | collisions | goal | size (KB) | parameters | M4F flash (KB) | M4F instructions / step |",
         "| --- | --- | --- | --- | --- | --- | --- | --- |",
-        f"| NEAT, this project: firmware over CAN, {sil['arena']}, {start} (measured) | "
+        f"| {name}, this project: firmware over CAN, {sil['arena']}, {start} (measured) | "
         f"{sil['routing_time_10ms_s']:.2f} | {sil['collisions']} | "
         f"{'reached' if sil['reached_goal'] else 'not reached'} | {size['size_kb']:.2f} | {size['parameters']} | {flash} | {instr} |",
     ]

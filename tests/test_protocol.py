@@ -166,6 +166,24 @@ def test_main_job_quotes_the_condition_table_of_the_committed_protocol():
     assert "Where the collisions" in md and not any("obstacles hit most" in r for r in rows)
 
 
+def test_main_job_reads_a_protocol_stored_gzipped_under_the_path_it_ran_from():
+    """make demo MODEL=models/ppo-nav/seed-3/best.json: its protocol is protocol.json.gz and
+    names the controller by the path it was evaluated at; the model is its first controller."""
+    import gzip
+
+    from snakeneat.hil_sim.chain import _protocol_rows, representative_start
+
+    model = Path(__file__).resolve().parents[1] / "models" / "ppo-nav" / "seed-3" / "best.json"
+    seed, _start = representative_start(model)
+    doc = json.loads(gzip.decompress((model.parent / "protocol" / "protocol.json.gz").read_bytes()))
+    nominal = [r for r in doc["episodes"] if r["controller"] == 0 and r["condition"] == 0]
+    steps = sorted(r["steps"] for r in nominal if r["reached_goal"])
+    assert next(r for r in nominal if r["seed"] == seed)["steps"] == steps[(len(steps) - 1) // 2]
+    rows = _protocol_rows((model.parent / "protocol" / "protocol.md").read_text(), "models/ppo-nav/seed-3/best.json")
+    names = {r.split("|")[1].strip() for r in rows.splitlines()[2:]}
+    assert len(rows.splitlines()) == 2 + len(protocol.CONDITIONS) and names == {doc["rows"][0]["controller"]}
+
+
 def test_a_subset_of_conditions_keeps_each_episodes_seed():
     from snakeneat.train import protocol
     whole = protocol.plan(1, 4, 3, "report")
