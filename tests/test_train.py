@@ -163,21 +163,24 @@ keep_going = true
 from = "one"
 """)
     cmd = ["ablate", str(r_toml), "--head-angles", "30,90", "--seeds", "2", "--starts", "2", "--layouts", "1",
-           "--workers", "1", "--out", str(tmp_path / "abl")]
-    r = run_cli("snake-train", *cmd)
+           "--workers", "1", "--out", "abl"]
+    (tmp_path / "checkout").mkdir()
+    r = run_cli("snake-train", *cmd, cwd=tmp_path / "checkout")
     assert r.returncode == 0, r.stderr
-    table = (tmp_path / "abl" / "ablation.md").read_text()
+    (tmp_path / "checkout").rename(tmp_path / "moved")  # the run moves with its checkout
+    abl = tmp_path / "moved" / "abl"
+    table = (abl / "ablation.md").read_text()
     assert "| 30 | 1 |" in table and "| 90 | 2 |" in table and "4 / 1523 / 2145.6" in table and "Pooled" in table
     for angle in (30, 90):
         for rep, seed in ((1, 7), (2, 107)):
-            run = json.loads((tmp_path / "abl" / f"head-{angle}" / f"seed-{rep}" / "run" / "run.json").read_text())
+            run = json.loads((abl / f"head-{angle}" / f"seed-{rep}" / "run" / "run.json").read_text())
             assert run["steps"]["one"]["options"]["seed"] == seed
-            stored = json.loads((tmp_path / "abl" / f"head-{angle}" / f"seed-{rep}" / "run" / "model" / "best.json").read_text())
+            stored = json.loads((abl / f"head-{angle}" / f"seed-{rep}" / "run" / "model" / "best.json").read_text())
             assert stored["task"]["head_angle"]["max_deg"] == angle
-    doc = json.loads((tmp_path / "abl" / "ablation.json").read_text())
+    doc = json.loads((abl / "ablation.json").read_text())
     assert {(row["condition"], row["episodes"]) for row in doc["rows"]} == {("nominal", 2), ("layouts", 1)}
-    again = run_cli("snake-train", *cmd)  # every run is done: only the protocol runs again
-    assert again.returncode == 0 and "done already" in again.stderr
+    again = run_cli("snake-train", *cmd, cwd=tmp_path / "moved")  # every run is done: only the protocol runs again
+    assert again.returncode == 0 and "done already" in again.stderr, again.stderr
     bad = run_cli("snake-train", "ablate", str(r_toml), "--head-angles", "0", "--out", str(tmp_path / "x"))
     assert bad.returncode == 2 and "--head-angles must be in (0, 180]" in bad.stderr
 

@@ -86,7 +86,10 @@ def write_variant(base: recipe.Recipe, angle: float, replicate: int, folder: Pat
     specs |= {base.store_task} if base.store_task else set()
     tasks = {}
     for k, spec in enumerate(sorted(specs)):
-        path = (folder / f"task-{k}-{Path(spec).stem}.toml").resolve()
+        # named as --out is (relative to the current folder by default), never resolved: the
+        # recipe's text, which a resume checks by its sha256, stays the same when the run's
+        # folder moves with its checkout
+        path = folder / f"task-{k}-{Path(spec).stem}.toml"
         write_atomic(path, task_toml(task_mod.load_task(spec).replace(head_angle={"max_deg": angle})))
         tasks[spec] = str(path)
     path = folder / "recipe.toml"
