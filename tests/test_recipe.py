@@ -190,10 +190,17 @@ def test_a_bad_recipe_gets_one_line_naming_file_and_key(tmp_path, text, message)
     assert not (tmp_path / "out").exists()
 
 
-@pytest.mark.parametrize("name", ["nav", "nav-robust", "quick", "paper", "cma-linear", "ppo-nav"])
+@pytest.mark.parametrize("name", sorted(p.stem for p in (ROOT / "recipes").glob("*.toml")))
 def test_the_shipped_recipes_load(name):
     r = recipe.load(ROOT / "recipes" / f"{name}.toml")
     assert r.steps() and r.store_from
+
+
+def test_the_contact_recipe_is_the_robust_ppo_recipe_at_a_higher_collision_penalty():
+    robust, contact = (recipe.load(ROOT / "recipes" / f"{n}.toml") for n in ("ppo-robust", "ppo-robust-contact"))
+    (a,), (b,) = robust.stages, contact.stages
+    assert a.opts["collision_penalty"] == 0.1 and b.opts["collision_penalty"] == 0.3
+    assert {**a.opts, "collision_penalty": 0.3} == b.opts and robust.selections == contact.selections
 
 
 def test_the_robust_recipe_shares_the_nav_recipes_first_stages():
