@@ -15,15 +15,13 @@ measured and run, all of it (the simulator runs the task it was exported with).
 from __future__ import annotations
 
 import argparse
-import gzip
-import json
 import sys
 from pathlib import Path
 
 from snakeneat import SHIPPED_MODEL
 from snakeneat.bench import mcu as bench_mcu
 from snakeneat.export.plan import build_plan
-from snakeneat.genome_io import controller_size, load_controller, write_atomic
+from snakeneat.genome_io import controller_size, load_controller, read_json, write_atomic
 from snakeneat.hil_sim import cli as sil_cli
 from snakeneat.hil_sim import pil
 from snakeneat.hil_sim.transport import build_host_firmware
@@ -122,13 +120,10 @@ def representative_start(model: Path) -> tuple[int, tuple[float, float, float]] 
     start happens to draw (a previous controller, models/nav v2, failed from it while 97.5%
     of nominal starts succeeded). The model is the protocol's first controller; the file may
     be stored gzipped (protocol.json.gz)."""
-    path = model.parent / "protocol" / "protocol.json"
-    if path.is_file():
-        doc = json.loads(path.read_text())
-    elif path.with_suffix(".json.gz").is_file():
-        doc = json.loads(gzip.decompress(path.with_suffix(".json.gz").read_bytes()))
-    else:
+    path = next((p for p in (model.parent / "protocol" / n for n in ("protocol.json", "protocol.json.gz")) if p.is_file()), None)
+    if path is None:
         return None
+    doc = read_json(path)
     runs = [r for r in doc["episodes"] if r["controller"] == 0 and r["condition"] == 0]
     k = episode_mod.representative(runs).get("median success")
     if k is None:

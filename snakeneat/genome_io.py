@@ -13,6 +13,7 @@ networks), which carries its config's shape in itself (``network_json_genome``).
 
 from __future__ import annotations
 
+import gzip
 import io
 import json
 import os
@@ -93,6 +94,18 @@ def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
+
+
+def read_json(path: Path) -> dict[str, Any]:
+    """A JSON file, plain or gzipped (``.gz``: how protocol records are committed); a file that
+    cannot be read as JSON is a ValueError naming it."""
+    opener = gzip.open if path.suffix == ".gz" else open
+    try:
+        with opener(path, "rt") as fh:
+            doc: dict[str, Any] = json.load(fh)
+    except (OSError, json.JSONDecodeError) as e:
+        raise ValueError(f"{path}: cannot read it as JSON ({e})") from None
+    return doc
 
 
 def write_atomic(path: str | Path, data: bytes | str) -> None:

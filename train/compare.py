@@ -28,7 +28,6 @@ labelled as the paper's.
 from __future__ import annotations
 
 import argparse
-import gzip
 import json
 import sys
 import tomllib
@@ -69,18 +68,9 @@ def _path(name: str, base: Path) -> Path:
     return p if p.exists() or p.is_absolute() else base / p
 
 
-def _json(path: Path) -> dict:
-    opener = gzip.open if path.suffix == ".gz" else open
-    try:
-        with opener(path, "rt") as fh:
-            return json.load(fh)
-    except (OSError, json.JSONDecodeError) as e:
-        raise ValueError(f"{path}: cannot read it as JSON ({e})") from None
-
-
 def _rows(entry: dict, where: str, base: Path) -> dict[str, dict]:
     path = _path(entry["protocol"], base)
-    doc = _json(path)
+    doc = genome_io.read_json(path)
     wanted = entry.get("in_protocol", entry["controller"])
     rows = {r["condition"]: r for r in doc.get("rows", []) if r["controller"] == wanted}
     missing = [c for c in CONDITIONS if c not in rows]
@@ -98,7 +88,7 @@ def _training(entry: dict, where: str, base: Path) -> tuple[int | None, float | 
     if "run" not in entry:
         return stated_steps, stated_wall, entry.get("training", "")
     path = _path(entry["run"], base)
-    rec = _json(path)
+    rec = genome_io.read_json(path)
     if "control_steps" not in rec or "wall_s" not in rec:
         raise ValueError(f"{where}: {path} records no control_steps and wall_s; state them with a training source")
     steps, source = int(rec["control_steps"]), str(entry["run"])
@@ -128,7 +118,7 @@ def _mcu(entry: dict, base: Path) -> tuple[int | None, int | None]:
     if "mcu" not in entry:
         return None, None
     path = _path(entry["mcu"], base)
-    table = _json(path).get("table")
+    table = genome_io.read_json(path).get("table")
     if not table:
         raise ValueError(f"{path}: no table-form measurement (make it with snake-bench mcu --model MODEL --json)")
     return int(table["flash_bytes"]), int(table["instructions"]["controller_step"])
