@@ -66,6 +66,7 @@ def _write_all(files: dict[Path, str]) -> None:
             path.parent.mkdir(parents=True, exist_ok=True)
             fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
             temps.append((tmp, path))
+            os.fchmod(fd, genome_io.plain_file_mode())
             with os.fdopen(fd, "w") as fh:
                 fh.write(text)
         for tmp, path in temps:

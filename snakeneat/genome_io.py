@@ -90,10 +90,12 @@ def safe_load_pickle(path: str | Path) -> Any:
         raise GenomeFileError(f"{path}: not a readable pickle ({type(e).__name__}: {e})") from None
 
 
-def _umask() -> int:
+def plain_file_mode() -> int:
+    """The mode a plain ``open`` gives a new file: 0666 less the umask. mkstemp's temp file
+    is 0600, which renamed over as it is would leave every result readable by its owner only."""
     mask = os.umask(0)
     os.umask(mask)
-    return mask
+    return 0o666 & ~mask
 
 
 def read_json(path: Path) -> dict[str, Any]:
@@ -111,14 +113,13 @@ def read_json(path: Path) -> dict[str, Any]:
 def write_atomic(path: str | Path, data: bytes | str) -> None:
     """Write to a temp file beside ``path`` and rename it over, so a failure leaves no half file.
 
-    The file gets the mode a plain ``open`` would give it (0666 less the umask; mkstemp's
-    temp file is 0600, which would leave every written result readable by its owner only).
+    The file gets the mode a plain ``open`` would give it (``plain_file_mode``).
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        os.fchmod(fd, 0o666 & ~_umask())
+        os.fchmod(fd, plain_file_mode())
         with os.fdopen(fd, "wb") as fh:
             fh.write(data.encode() if isinstance(data, str) else data)
         os.replace(tmp, path)

@@ -34,6 +34,9 @@ def test_same_input_same_bytes_and_it_compiles(tmp_path, paper_genome):
         assert code == 0
         outs.append({p.name: p.read_bytes() for p in c.parent.iterdir()})
     assert outs[0] == outs[1]
+    plain = tmp_path / "plain"
+    plain.write_text("x")
+    assert {p.name: p.stat().st_mode for p in c.parent.iterdir()} == dict.fromkeys(outs[0], plain.stat().st_mode)
     src = outs[0]["controller.c"].decode()
     assert "genome sha256" in src and "NEAT config sha256" in src and "snake-export 0." in src
     assert "static const float snake_weight" in src and "#include <math.h>" not in src
