@@ -275,3 +275,25 @@ def test_a_recipe_counts_a_ppo_stages_checkpoint_scoring(tmp_path, ppo_run):
     assert r.returncode == 0, r.stderr[-400:]
     again = json.loads((tmp_path / "again" / "run.json").read_text())
     assert again["steps"]["p"]["reused_from"] and again["control_steps"] == 1536 + scoring
+
+
+def test_progress_between_checkpoints_is_logged_without_touching_the_run():
+    """The callback logs how far a checkpoint has come; the policy it leaves is the one
+    learned without it (SB3 on CartPole: fast, and the callback is the same)."""
+    pytest.importorskip("stable_baselines3", reason="needs the rl extra: pip install -e '.[rl]'")
+    import gymnasium as gym
+    import torch
+    from stable_baselines3 import PPO
+
+    from snakeneat.train.ppo_learner import _progress_callback
+
+    def learn(callback):
+        model = PPO("MlpPolicy", gym.make("CartPole-v1"), n_steps=64, batch_size=32, n_epochs=1, seed=3, device="cpu")
+        model.learn(total_timesteps=128, callback=callback)
+        return torch.cat([p.detach().flatten() for p in model.policy.parameters()])
+
+    lines = []
+    with_log = learn(_progress_callback(lines.append, 0, 2, 256, every_s=0.0))
+    assert lines and all(s.startswith("ppo checkpoint 1 of 2: ") for s in lines)
+    assert "128 of 256 control steps" in lines[-1] and "a second" in lines[-1]
+    assert torch.equal(with_log, learn(None))

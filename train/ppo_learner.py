@@ -133,6 +133,31 @@ def _envs(arenas, task, rule, n_envs):
     return DummyVecEnv([make(w) for w in range(n_envs)])
 
 
+def _progress_callback(log, checkpoint: int, chunks: int, total_steps: int, every_s: float = 30.0):
+    """An SB3 callback that logs, at most every ``every_s`` seconds, how far the run is between
+    checkpoints (a checkpoint takes minutes). It only reads the model: the run's random
+    stream and so its result are the same with it."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class Progress(BaseCallback):
+        def _on_training_start(self) -> None:
+            self.t0 = self.last = time.perf_counter()
+            self.start_steps = self.num_timesteps
+
+        def _on_step(self) -> bool:
+            now = time.perf_counter()
+            if now - self.last >= every_s:
+                self.last = now
+                done = self.num_timesteps - self.start_steps
+                rate = done / (now - self.t0)
+                eta = (total_steps - self.num_timesteps) / rate if rate > 0 else float("inf")
+                log(f"ppo checkpoint {checkpoint + 1} of {chunks}: {self.num_timesteps:,} of {total_steps:,} "
+                    f"control steps, {rate:,.0f} a second, {eta / 60:.0f} min of training left")
+            return True
+
+    return Progress()
+
+
 def _random_state(torch) -> dict:
     return {"torch": torch.get_rng_state(), "numpy": np.random.get_state(), "python": random.getstate()}
 
@@ -190,7 +215,8 @@ def train_ppo(opts: dict, *, out: Path, resume: bool, command: list[str], run_in
                 t0 = time.perf_counter()
                 model._last_obs = None  # every environment starts a new episode at a checkpoint
                 model.learn(total_timesteps=min(chunk, opts["control_steps"] - model.num_timesteps),
-                            reset_num_timesteps=False)
+                            reset_num_timesteps=False,
+                            callback=_progress_callback(log, k, chunks, opts["control_steps"]))
                 train_s += time.perf_counter() - t0
                 genome = mlp_genome(policy_layers(model), neat_config, key=k + 1)
                 (out / GENERATIONS_DIR).mkdir(exist_ok=True)
