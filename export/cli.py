@@ -32,7 +32,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="the firmware's form: folded when every node is identity/sum, else table-driven")
     ap.add_argument("--quantize", choices=["int8"], default=None,
                     help="int8: the network in int8 with int32 sums (TensorFlow Lite's requantisation), for parts "
-                         "without an FPU; identity and relu nodes, sum aggregation (export/quantize.py)")
+                         "without an FPU; identity, relu and tanh hidden nodes, identity outputs, sum aggregation (export/quantize.py)")
     ap.add_argument("--report", action="store_true", help="print the network's size figures and write nothing")
     ap.add_argument("--json", action="store_true", help="with --report: one JSON object on stdout")
     return ap

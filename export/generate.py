@@ -23,7 +23,7 @@ from snakeneat.export.plan import (
     check_functions,
     fold_affine,
 )
-from snakeneat.export.quantize import INT8_MAX, input_ranges, quantize
+from snakeneat.export.quantize import INT8_MAX, TANH_TABLE, input_ranges, quantize
 
 
 def f32(x: float) -> float:
@@ -87,6 +87,12 @@ def _math_needed(plan: NetPlan, net_only: bool) -> set[str]:
     return need
 
 
+def _runs(nodes) -> bool:
+    """Every node's sources one ascending run of the value array, as a dense MLP's are
+    (train/mlp_genome.py): the C then names a node's first source and needs no source table."""
+    return all(list(n.sources) == list(range(n.sources[0], n.sources[0] + len(n.sources))) for n in nodes if n.sources)
+
+
 def _quant_context(plan: NetPlan, task: dict | None, net_only: bool) -> dict:
     """What the templates write of the int8 form of ``plan``."""
     resolved = task_mod.from_dict(task, "the export's task") if task is not None else None
@@ -96,14 +102,18 @@ def _quant_context(plan: NetPlan, task: dict | None, net_only: bool) -> dict:
     qp = quantize(plan, ranges)
     rows, first = [], 0
     for n in qp.nodes:
-        rows.append({"key": n.key, "first": first, "count": len(n.sources), "bias": n.bias, "multiplier": n.multiplier,
-                     "shift": n.shift, "low": 0 if n.relu else -INT8_MAX})
+        rows.append({"key": n.key, "first": first, "count": len(n.sources), "src": n.sources[0] if n.sources else 0,
+                     "bias": n.bias, "multiplier": n.multiplier, "shift": n.shift, "low": n.low,
+                     "tanh": int(n.activation == "tanh")})
         first += len(n.sources)
     sources = [str(s) for n in qp.nodes for s in n.sources]
     weights = [str(w) for n in qp.nodes for w in n.weights]
-    out = {"qnodes": rows, "qsources": _rows([f"{s}u" for s in sources], 16), "qweights": _rows(weights, 16),
+    out = {"qnodes": rows, "qruns": _runs(qp.nodes) and bool(sources),
+           "qsources": _rows([f"{s}u" for s in sources], 16), "qweights": _rows(weights, 16),
            "qsources_py": _rows(sources, 16), "qweights_py": _rows(weights, 16),
            "qsource_type": "uint8_t" if plan.num_inputs + len(plan.nodes) <= 256 else "uint16_t",
+           "tanh_table": _rows([str(v) for v in TANH_TABLE], 16) if any(n.activation == "tanh" for n in qp.nodes) else [],
+           "output_node": ", ".join(str(i - plan.num_inputs if i >= 0 else -1) for i in plan.outputs),
            "acc_scales": ", ".join(c_float(n.acc_scale) for n in qp.nodes),
            "acc_scales_py": ", ".join(py_float(n.acc_scale) for n in qp.nodes)}
     if not net_only and resolved is not None:
@@ -130,8 +140,7 @@ def generate(plan: NetPlan, *, c_name: str, header_name: str, twin_name: str, pr
     # zero weights on a zero source (controller.c.j2, snake_dot); in the run form (every
     # node's sources one ascending run of the value array, as a dense MLP's are) no source
     # table and no padding: a node names its first source (snake_dot_run)
-    runs = float_net and all(a in ops.AGG_WEIGHTED_SUM for a in aggs) and bool(plan.connections) \
-        and all(list(n.sources) == list(range(n.sources[0], n.sources[0] + len(n.sources))) for n in plan.nodes if n.sources)
+    runs = float_net and all(a in ops.AGG_WEIGHTED_SUM for a in aggs) and bool(plan.connections) and _runs(plan.nodes)
     nodes: list[dict] = []
     sources: list[str] = []
     weights: list[str] = []

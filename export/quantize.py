@@ -13,14 +13,20 @@ layers:
 - a hidden node's int32 sum is requantised to its int8 scale by a Q31 multiplier and a
   shift (TFLite's MultiplyByQuantizedMultiplier: gemmlowp's saturating rounding doubling
   high multiply, then a rounding right shift), then clamped ([0, 127] for relu, [-127, 127]
-  for identity); an output node's sum is turned back into a float32, sum x S, for the gait.
+  for identity); an output node's sum is turned back into a float32, sum x S, for the gait;
+- a tanh node (neat-python's tanh(2.5 z)) has its sum z requantised to one shared input
+  scale, 1.6/127 (its int8 value covers z in [-1.6, 1.6], where tanh(2.5 z) reaches 1 to
+  within int8's step), and looked up in one table of 255 int8 values, round(127 tanh(2.5 q
+  1.6/127)), at the output scale 1/127 (TFLite Micro's int8 tanh is a table of the same
+  kind). One table serves every tanh node: 255 bytes.
 
 The integer arithmetic itself is written once per language, in the C template and the twin
 template (the twin is the reference the C is held to, bit for bit).
 
 Scales come from interval bounds, not from a calibration set: a hidden node's scale covers
 every value its inputs' ranges allow, so nothing ever saturates and no data is needed.
-Only what integers can carry is accepted: identity and relu nodes, sum aggregation.
+Only what integers can carry is accepted: identity, relu and tanh hidden nodes, identity
+output nodes (an output's value is its sum), sum aggregation.
 """
 
 from __future__ import annotations
@@ -28,17 +34,21 @@ from __future__ import annotations
 import dataclasses
 import math
 
+from snakeneat.export.ops import NEAT_TANH_SCALE
 from snakeneat.export.plan import ExportError, NetPlan
 
 INT8_MAX = 127
-INT8_ACTIVATIONS = ("identity", "relu")
+INT8_ACTIVATIONS = ("identity", "relu", "tanh")
+TANH_INPUT_SCALE = 1.6 / INT8_MAX  # a tanh node's int8 input: z in [-1.6, 1.6], tanh(2.5 z) to +-0.9993
+TANH_TABLE = tuple(int(round(INT8_MAX * math.tanh(NEAT_TANH_SCALE * q * TANH_INPUT_SCALE)))
+                   for q in range(-INT8_MAX, INT8_MAX + 1))
 EXACT_FLOAT_INT = 2 ** 24  # |sum| below this converts to float32 exactly
 
 
 @dataclasses.dataclass(frozen=True)
 class QuantNode:
     key: int
-    relu: bool
+    activation: str  # identity, relu or tanh
     output: bool  # an output node: its sum is dequantised, not requantised
     sources: tuple[int, ...]
     weights: tuple[int, ...]  # int8
@@ -47,6 +57,11 @@ class QuantNode:
     multiplier: int  # Q31, hidden nodes: S / (the node's own scale) = multiplier 2^-31 2^shift
     shift: int
     scale: float  # the node's own int8 scale (hidden nodes)
+
+    @property
+    def low(self) -> int:
+        """The least int8 value of the node: 0 for relu, -127 otherwise."""
+        return 0 if self.activation == "relu" else -INT8_MAX
 
 
 @dataclasses.dataclass(frozen=True)
@@ -96,6 +111,10 @@ def quantize(plan: NetPlan, ranges: list[tuple[float, float]]) -> QuantPlan:
         if n.aggregation != "sum":
             raise ExportError(f"node {n.key}: aggregation {n.aggregation!r} has no int8 form (--quantize int8 takes sum)")
     output_index = set(plan.outputs)
+    for i, n in enumerate(plan.nodes):
+        if plan.num_inputs + i in output_index and n.activation != "identity":
+            raise ExportError(f"node {n.key}: an output's int8 form is its sum, so it takes identity, "
+                              f"not {n.activation!r} (--quantize int8)")
     input_scale = 1.0 / INT8_MAX
     scales = [input_scale] * plan.num_inputs  # by value-array index
     ranges = list(ranges)
@@ -114,14 +133,20 @@ def quantize(plan: NetPlan, ranges: list[tuple[float, float]]) -> QuantPlan:
             hi += max(w * a, w * b)
         if n.activation == "relu":
             lo, hi = max(lo, 0.0), max(hi, 0.0)
+        elif n.activation == "tanh":
+            lo, hi = math.tanh(NEAT_TANH_SCALE * lo), math.tanh(NEAT_TANH_SCALE * hi)
         bound = max(abs(lo), abs(hi))
         total = abs(bias) + sum(abs(w) * INT8_MAX for w in weights)
         if total >= EXACT_FLOAT_INT:
             raise ExportError(f"node {n.key}: its int32 sum can reach {total}, beyond 2^24 (float32's exact integers)")
         output = index in output_index
-        scale = (bound / INT8_MAX) if bound > 0 else input_scale
-        multiplier, shift = quantize_multiplier(acc_scale / scale)
-        nodes.append(QuantNode(n.key, n.activation == "relu", output, n.sources, weights, bias, acc_scale,
+        if n.activation == "tanh":  # requantised to the table's input, looked up at 1/127
+            scale = 1.0 / INT8_MAX
+            multiplier, shift = quantize_multiplier(acc_scale / TANH_INPUT_SCALE)
+        else:
+            scale = (bound / INT8_MAX) if bound > 0 else input_scale
+            multiplier, shift = quantize_multiplier(acc_scale / scale)
+        nodes.append(QuantNode(n.key, n.activation, output, n.sources, weights, bias, acc_scale,
                                multiplier, shift, scale))
         scales.append(scale)
         ranges.append((lo, hi))

@@ -1,6 +1,6 @@
 """Static analysis is part of the suite: ruff (lint, import order) and mypy over the Python
 (strict on snakeneat/'s shared modules; pyproject.toml), cppcheck over firmware/ and over the
-generated C in both of its forms (firmware/cppcheck.suppress). Zero findings."""
+generated C in each of its forms, float and int8 (firmware/cppcheck.suppress). Zero findings."""
 
 import shutil
 import subprocess
@@ -31,12 +31,14 @@ def test_mypy_finds_nothing():
 
 
 @pytest.mark.skipif(shutil.which("cppcheck") is None, reason="needs cppcheck (apt-get install cppcheck)")
-@pytest.mark.parametrize("form", ["shipped", "table", "folded"])
+@pytest.mark.parametrize("form", ["shipped", "table", "folded", "int8", "int8-mlp"])
 def test_cppcheck_finds_nothing(tmp_path, form):
     ctrl = "generated"
-    if form != "shipped":  # the folded form of an affine nav genome (models/nav's stage 2)
-        model = ROOT / "models" / "nav" / ("stage2/best.pkl" if form == "folded" else "best.pkl")
-        code, c = export(tmp_path, model, *(["--fold-affine"] if form == "folded" else []), out_dir=form)
+    if form != "shipped":  # the folded form of an affine nav genome (models/nav's stage 2); int8 of NEAT's and of a PPO MLP
+        model = ROOT / "models" / {"folded": "nav/stage2/best.pkl", "int8-mlp": "ppo-robust-contact/best.json"}.get(
+            form, "nav/best.pkl")
+        args = {"folded": ["--fold-affine"], "int8": ["--quantize", "int8"], "int8-mlp": ["--quantize", "int8"]}.get(form, [])
+        code, c = export(tmp_path, model, *args, out_dir=form)
         assert code == 0
         ctrl = str(c.parent)
     r = subprocess.run(["make", "-s", "-C", str(ROOT / "firmware"), "lint", f"CTRL={ctrl}"], capture_output=True,

@@ -18,10 +18,10 @@ import neat
 import numpy as np
 from neat.innovation import InnovationTracker
 
+from snakeneat.export.ops import NEAT_TANH_SCALE
 from snakeneat.neat_config import load_neat_config
 
 MLP_CONFIG = Path(__file__).resolve().parent / "configs" / "mlp.ini"
-NEAT_TANH_SCALE = 2.5  # neat-python's tanh_activation: tanh(2.5 z)
 
 
 def mlp_config(num_inputs: int) -> neat.Config:
