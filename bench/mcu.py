@@ -116,8 +116,10 @@ def marked_regions(elf: Path, workdir: Path, regions: int | None = None, target:
     nm = subprocess.run([tool(target, "nm"), str(elf)], capture_output=True, text=True, check=True).stdout
     mark = next(int(line.split()[0], 16) for line in nm.splitlines() if line.endswith(" snake_mark"))
     log = workdir / "exec.log"
+    # A PPO policy's 48 scans on a soft-float core log about 80 million instructions: minutes
+    # alone, several times that on a loaded machine. The count does not depend on the time.
     run = subprocess.run([*qemu_command(target), "-kernel", str(elf), "-singlestep", "-d", "exec,nochain", "-D", str(log)],
-                         capture_output=True, text=True, timeout=300, check=True)
+                         capture_output=True, text=True, timeout=1800, check=True)
     pat = re.compile(r"\[[0-9a-f]+/([0-9a-f]+)/")
     hits, n = [], 0
     with open(log) as fh:
