@@ -15,10 +15,15 @@ $(STAMP): pyproject.toml
 # (and the Cortex-M4F where its toolchain exists), run over CAN against the simulated snake,
 # and the paper's table with the measured figures (out/results.md, out/sil-trajectory.png).
 # MODEL=path runs another controller through the same chain (make demo
-# MODEL=models/ppo-nav/seed-3/best.json: the PPO policy, for a target with an FPU).
+# MODEL=models/ppo-robust-contact/best.json: the PPO policy, for a target with an FPU);
+# QUANTIZE=int8 exports its int8 form and BOARD=m3 measures and loops the Cortex-M3, the part
+# without an FPU (make demo MODEL=models/ppo-robust-contact/best.json QUANTIZE=int8 BOARD=m3).
 MODEL ?=
+QUANTIZE ?=
+BOARD ?=
 demo: $(STAMP)
-	$(VENV)/bin/python -m snakeneat.hil_sim.chain $(if $(MODEL),--model $(MODEL))
+	$(VENV)/bin/python -m snakeneat.hil_sim.chain $(if $(MODEL),--model $(MODEL)) \
+		$(if $(QUANTIZE),--quantize $(QUANTIZE)) $(if $(BOARD),--board $(BOARD))
 
 # the tests also cover the optional Ray executor, against a local Ray instance, and the PPO
 # learner (stable-baselines3 on torch==2.13.0, the CPU build)

@@ -104,6 +104,24 @@ def test_pil_steers_exactly_as_the_host_build_and_the_twin(tmp_path, board, star
 
 
 @needs_arm
+def test_the_int8_ppo_policy_steers_the_cortex_m3_as_the_host_build(tmp_path):
+    """make demo MODEL=models/ppo-robust-contact/best.json QUANTIZE=int8 BOARD=m3: the PPO
+    policy in int8, the form docs/porting.md ships on a part without an FPU, in the loop on
+    the Cortex-M3 image under QEMU, the same to the bit as its host build; the episode starts
+    from the int8 protocol's median run."""
+    from snakeneat.hil_sim.chain import export_and_build, representative_start, run_pil
+    model = ROOT / "models" / "ppo-robust-contact" / "best.json"
+    ctrl, binary = export_and_build(model, tmp_path / "fw", log=lambda s: None, quantize=True)
+    assert "int8" in (ctrl / "controller.c").read_text().split("*/")[0]  # the provenance says the form
+    got = run_pil(ctrl, binary.parents[1], tmp_path, log=lambda s: None, board="m3")
+    assert got["same_as_host"] and got["board"] == "m3"
+    # snake-bench mcu: 51,285 instructions a step for this form on the M3 (708,296 in soft float)
+    assert 40_000 < got["instructions_step"]["min"] <= got["instructions_step"]["max"] < 90_000
+    seed, _ = representative_start(model, model.parent / "int8")
+    assert seed != representative_start(model)[0]  # int8 form's own protocol, not the float one's
+
+
+@needs_arm
 @pytest.mark.parametrize("board", BOARDS)
 def test_pil_image_within_budget(board):
     from snakeneat.hil_sim.pil import image_size
