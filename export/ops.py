@@ -9,8 +9,6 @@ empty aggregations 0, median2 (mean of the middle pair; mean of all for two or f
 
 from __future__ import annotations
 
-NEAT_TANH_SCALE = 2.5  # neat-python's tanh_activation: tanh(2.5 z)
-
 
 def _clamp_c(var: str, lo: str, hi: str) -> list[str]:
     return [f"if ({var} < {lo}) {{", f"    {var} = {lo};", f"}} else if ({var} > {hi}) {{", f"    {var} = {hi};", "}"]

@@ -34,8 +34,8 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from snakeneat.export.ops import NEAT_TANH_SCALE
 from snakeneat.export.plan import ExportError, NetPlan
+from snakeneat.neat_config import NEAT_TANH_SCALE
 
 INT8_MAX = 127
 INT8_ACTIVATIONS = ("identity", "relu", "tanh")

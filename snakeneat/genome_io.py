@@ -24,7 +24,7 @@ from typing import Any
 
 import neat
 
-from snakeneat.neat_config import load_neat_config
+from snakeneat.neat_config import neat_config_from_text
 
 FORMAT = "snake-neat-controller/1"
 
@@ -238,6 +238,15 @@ survival_threshold = 0.2
 """
 
 
+def shape_config(num_inputs: int, num_outputs: int, activations: list[str], aggregations: list[str]) -> str:
+    """The NEAT config of a network read from outside (neat-python's network JSON, a dense-MLP
+    file): its shape and the functions its nodes use, nothing to evolve."""
+    acts = sorted(set(activations)) or ["identity"]
+    aggs = sorted(set(aggregations)) or ["sum"]
+    return _NETWORK_CONFIG.format(num_inputs=num_inputs, num_outputs=num_outputs, activations=" ".join(acts),
+                                  aggregations=" ".join(aggs), activation_default=acts[0], aggregation_default=aggs[0])
+
+
 def network_json_genome(path: Path, doc: dict[str, Any]) -> dict[str, Any]:
     """A controller record from neat-python's network JSON: the genome of its nodes and
     connections (each node's links in the file's order, which is neat-python's evaluation
@@ -261,11 +270,7 @@ def network_json_genome(path: Path, doc: dict[str, Any]) -> dict[str, Any]:
                 if n[kind].get("custom"):
                     raise GenomeFileError(f"{path}: node {n['id']} has the custom {kind} {n[kind]['name']!r}: only "
                                           f"neat-python's built-in {kind} functions can be exported")
-        acts = sorted({n["activation"]["name"] for n in nodes}) or ["identity"]
-        aggs = sorted({n["aggregation"]["name"] for n in nodes}) or ["sum"]
-        text = _NETWORK_CONFIG.format(num_inputs=n_in, num_outputs=n_out, activations=" ".join(acts),
-                                      aggregations=" ".join(aggs), activation_default=acts[0],
-                                      aggregation_default=aggs[0])
+        text = shape_config(n_in, n_out, [n["activation"]["name"] for n in nodes], [n["aggregation"]["name"] for n in nodes])
         meta = doc.get("metadata", {})
         genome = {"key": int(meta.get("genome_id", 0) or 0), "fitness": meta.get("fitness"),
                   "nodes": {str(int(n["id"])): {"bias": float(n["bias"]), "response": float(n["response"]),
@@ -283,14 +288,18 @@ def network_json_genome(path: Path, doc: dict[str, Any]) -> dict[str, Any]:
 
 
 def load_controller(path: str | Path, neat_config_path: str | Path | None = None) -> tuple[Any, neat.Config, str, Any, Any]:
-    """Read best.pkl, best.json, or a bare pickled genome plus ``neat_config_path``.
+    """Read best.pkl, best.json, neat-python's network JSON, a dense-MLP file (.npz,
+    snakeneat/mlp_file.py), or a bare pickled genome plus ``neat_config_path``.
 
     Returns (genome, neat.Config, neat config text, task dict or None, arena or None).
     """
     path = Path(path)
     if not path.is_file():
         raise GenomeFileError(f"{path}: no such file")
-    if path.suffix == ".json":
+    if path.suffix == ".npz":
+        from snakeneat import mlp_file  # it writes with this module's helpers
+        rec = mlp_file.record(path)
+    elif path.suffix == ".json":
         try:
             rec = json.loads(path.read_text())
         except (json.JSONDecodeError, UnicodeDecodeError) as e:
@@ -309,13 +318,7 @@ def load_controller(path: str | Path, neat_config_path: str | Path | None = None
         if not isinstance(rec, dict) or rec.get("format") != FORMAT or not isinstance(rec.get("genome"), neat.DefaultGenome):
             raise GenomeFileError(f"{path}: not a snake-neat controller file nor a neat-python genome")
     text = rec["neat_config"] if neat_config_path is None else Path(neat_config_path).read_text()
-    fd, tmp = tempfile.mkstemp(suffix=".ini")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        config = load_neat_config(tmp, controller_shape=False)
-    finally:
-        os.unlink(tmp)
+    config = neat_config_from_text(text, controller_shape=False)
     genome = rec["genome"]
     if isinstance(genome, dict):
         try:

@@ -16,12 +16,16 @@ from __future__ import annotations
 
 import configparser
 import functools
+import os
+import tempfile
 from collections.abc import Iterable
 from pathlib import Path
 
 import neat
 
 from snakeneat import contract
+
+NEAT_TANH_SCALE = 2.5  # neat-python's tanh_activation: tanh(2.5 z)
 
 
 class NeatConfigError(ValueError):
@@ -54,6 +58,18 @@ def load_neat_config(path: str | Path, controller_shape: bool = True, num_inputs
             f"{path}: num_inputs = {g.num_inputs}, num_outputs = {g.num_outputs}; the task's input set needs "
             f"{num_inputs} inputs and 2 outputs (omega, phi0)")
     return config
+
+
+def neat_config_from_text(text: str, controller_shape: bool = True,
+                          num_inputs: int = contract.LIDAR_USED_RAYS) -> neat.Config:
+    """``load_neat_config`` of a config held as text (as controller records hold theirs)."""
+    fd, tmp = tempfile.mkstemp(suffix=".ini")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        return load_neat_config(tmp, controller_shape, num_inputs)
+    finally:
+        os.unlink(tmp)
 
 
 PROJECT_SECTION = "SnakeNEAT"

@@ -297,3 +297,20 @@ def test_progress_between_checkpoints_is_logged_without_touching_the_run():
     assert lines and all(s.startswith("ppo checkpoint 1 of 2: ") for s in lines)
     assert "128 of 256 control steps" in lines[-1] and "a second" in lines[-1]
     assert torch.equal(with_log, learn(None))
+
+
+@pytest.mark.slow
+def test_an_sb3_policy_file_becomes_the_genome_the_learner_stores(tmp_path, ppo_run):
+    """python -m snakeneat.train.mlp_genome POLICY.zip OUT.npz: the run's last SB3 model, as a
+    dense-MLP file, is the genome of its last checkpoint (generations/0002.json), weight for weight."""
+    out = tmp_path / "policy.npz"
+    r = run_cli("python", "-m", "snakeneat.train.mlp_genome", str(ppo_run / "ppo-checkpoint.zip"), str(out))
+    assert r.returncode == 0, r.stderr
+    assert "27 -> 16 -> 16 -> 2, tanh hidden layers" in r.stderr
+    got = genome_io.genome_to_dict(genome_io.load_controller(out)[0])
+    want = json.loads((ppo_run / "generations" / "0002.json").read_text())["genome"]
+    assert {k: v for k, v in got.items() if k not in ("key", "fitness")} == \
+        {k: v for k, v in want.items() if k not in ("key", "fitness")}
+    bad = run_cli("python", "-m", "snakeneat.train.mlp_genome", str(ppo_run / "run.json"), str(tmp_path / "x.npz"))
+    assert bad.returncode == 2 and bad.stderr.strip().splitlines()[-1].startswith("python -m snakeneat.train.mlp_genome: error: ")
+    assert not (tmp_path / "x.npz").exists()

@@ -1,24 +1,25 @@
-"""A dense tanh MLP as a neat-python genome, so a gradient-trained policy takes the export path.
+"""A gradient-trained policy as a neat-python genome, so it takes the export path.
 
-The export, its C and twin, the firmware, snake-eval and snake-sil all take a neat-python
-genome; a fixed-topology network is a genome with fixed connections (as the CMA-ES learner's
-linear policy is). ``mlp_genome(layers)`` writes layers ``y = W x + b`` (torch's convention:
-W is outputs x inputs), every hidden layer tanh and the last identity, as hidden nodes
-2, 3, ... in layer order and connections in input order. neat-python's tanh is tanh(2.5 z)
-with z = bias + response * sum, so a hidden node carries response 0.4 and bias 0.4 b: the
-C computes tanh(2.5 (0.4 b + 0.4 sum)), torch tanh(b + sum), equal up to float32 rounding
-(and the order of the sum: torch's matmul does not add in input order).
+``mlp_genome(layers, config)`` is the genome of a dense MLP (snakeneat/mlp_file.py has the
+one definition of how layers become nodes and connections) under this learner's config,
+``configs/mlp.ini``, which every PPO record holds. ``mlp_forward`` is the MLP in float64, the
+reference the float32 deployed form is held to.
+
+``python -m snakeneat.train.mlp_genome POLICY.zip OUT.npz`` writes a stable-baselines3 PPO
+policy trained elsewhere as a dense-MLP file, which snake-export, snake-eval and snake-bench
+read (docs/porting.md, "Bring a policy").
 """
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import neat
 import numpy as np
-from neat.innovation import InnovationTracker
 
-from snakeneat.export.ops import NEAT_TANH_SCALE
+from snakeneat import genome_io, mlp_file
+from snakeneat import task as task_mod
 from snakeneat.neat_config import load_neat_config
 
 MLP_CONFIG = Path(__file__).resolve().parent / "configs" / "mlp.ini"
@@ -28,49 +29,77 @@ def mlp_config(num_inputs: int) -> neat.Config:
     return load_neat_config(str(MLP_CONFIG), num_inputs=num_inputs)
 
 
-def mlp_genome(layers: list[tuple[np.ndarray, np.ndarray]], config: neat.Config, key: int = 1):
-    """The genome of ``layers`` [(W, b), ...]: tanh between them, identity out."""
+def mlp_genome(layers: mlp_file.Layers, config: neat.Config, key: int = 1, hidden: str = "tanh"):
+    """The genome of ``layers`` [(W, b), ...]: ``hidden`` (tanh or relu) between them, identity out."""
     gc = config.genome_config
-    if gc.innovation_tracker is None:  # set by neat's reproduction; a fixed topology has none
-        gc.innovation_tracker = InnovationTracker()
     sizes = [layers[0][0].shape[1]] + [w.shape[0] for w, _b in layers]
     if sizes[0] != gc.num_inputs or sizes[-1] != gc.num_outputs:
         raise ValueError(f"an MLP of {sizes[0]} inputs and {sizes[-1]} outputs does not fit a config of "
                          f"{gc.num_inputs} and {gc.num_outputs}")
-    g = neat.DefaultGenome(key)
-    g.configure_new(gc)  # output nodes only: the config is unconnected, with no hidden nodes
-    previous = list(gc.input_keys)
-    next_key = max(gc.output_keys) + 1
-    for depth, (w, b) in enumerate(layers):
-        last = depth == len(layers) - 1
-        if last:
-            keys = list(gc.output_keys)
-        else:
-            keys = list(range(next_key, next_key + w.shape[0]))
-            next_key += w.shape[0]
-        for row, node_key in enumerate(keys):
-            node = g.nodes.get(node_key) or gc.node_gene_type(node_key)
-            node.aggregation = "sum"
-            if last:
-                node.activation, node.response, node.bias = "identity", 1.0, float(b[row])
-            else:
-                node.activation, node.response = "tanh", 1.0 / NEAT_TANH_SCALE
-                node.bias = float(b[row]) / NEAT_TANH_SCALE
-            g.nodes[node_key] = node
-            for col, src in enumerate(previous):
-                conn = gc.connection_gene_type((src, node_key), innovation=gc.innovation_tracker.get_innovation_number(
-                    src, node_key, "mlp"))
-                conn.weight, conn.enabled = float(w[row, col]), True
-                g.connections[(src, node_key)] = conn
-        previous = keys
-    return g
+    return genome_io.genome_from_dict(mlp_file.mlp_genome_dict(layers, hidden, key), gc)
 
 
-def mlp_forward(layers: list[tuple[np.ndarray, np.ndarray]], x: np.ndarray) -> np.ndarray:
+def mlp_forward(layers: mlp_file.Layers, x: np.ndarray, hidden: str = "tanh") -> np.ndarray:
     """The MLP in float64, as a reference for the float32 deployed form."""
     h = np.asarray(x, dtype=np.float64)
     for depth, (w, b) in enumerate(layers):
         h = w.astype(np.float64) @ h + b
         if depth < len(layers) - 1:
-            h = np.tanh(h)
+            h = np.tanh(h) if hidden == "tanh" else np.maximum(h, 0.0)
     return h
+
+
+def sb3_layers(path: Path) -> tuple[mlp_file.Layers, str]:
+    """A stable-baselines3 PPO policy's deterministic MLP and its hidden activation. Loading
+    an SB3 zip unpickles parts of it: load only a file you trust."""
+    import torch
+    from stable_baselines3 import PPO
+
+    from snakeneat.train.ppo_learner import policy_layers
+    try:
+        model = PPO.load(str(path), device="cpu")
+    except Exception as e:  # SB3 raises what its zip, pickle and torch readers raise
+        raise ValueError(f"{path}: not a stable-baselines3 PPO file ({type(e).__name__}: {e})") from None
+    act = model.policy.activation_fn
+    hidden = {torch.nn.Tanh: "tanh", torch.nn.ReLU: "relu"}.get(act)
+    if hidden is None:
+        raise ValueError(f"{path}: a policy of {act.__name__} layers; the export takes tanh or relu")
+    return policy_layers(model), hidden
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m snakeneat.train.mlp_genome POLICY.zip OUT.npz [--task PRESET]``: a
+    stable-baselines3 PPO policy (an MlpPolicy of tanh or relu layers on the nav inputs, as
+    snakeneat.train.policy_env gives them) as a dense-MLP file that snake-export, snake-eval
+    and snake-bench read. Needs the rl extra."""
+    import argparse
+
+    from snakeneat.cli_options import fail
+    from snakeneat.train.ppo_learner import require_sb3
+    prog = "python -m snakeneat.train.mlp_genome"
+    ap = argparse.ArgumentParser(prog=prog, description=(main.__doc__ or "").split("\n\n")[0].replace("``", ""))
+    ap.add_argument("policy", type=Path, help="a stable-baselines3 PPO .zip (PPO.save); convert only one you trust")
+    ap.add_argument("out", type=Path, help="the dense-MLP file to write (.npz)")
+    ap.add_argument("--task", choices=task_mod.preset_names(), help="the task preset it was trained on, stored with it")
+    args = ap.parse_args(argv)
+    if args.out.suffix != ".npz":
+        return fail(prog, f"{args.out}: the output is a .npz file")
+    try:
+        require_sb3()
+        layers, hidden = sb3_layers(args.policy)
+        tmp = args.out.with_name(f".{args.out.stem}.check.npz")
+        try:  # it must read back as a controller (the nav set's shape) before it takes the name
+            mlp_file.write(tmp, layers, hidden, args.task)
+            mlp_file.read_layers(tmp)
+            tmp.replace(args.out)
+        finally:
+            tmp.unlink(missing_ok=True)
+    except (ValueError, OSError) as e:
+        return fail(prog, str(e).splitlines()[0])
+    widths = " -> ".join(str(n) for n in [layers[0][0].shape[1]] + [w.shape[0] for w, _ in layers])
+    print(f"{prog}: wrote {args.out} ({widths}, {hidden} hidden layers)", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
