@@ -84,3 +84,31 @@ def test_anything_but_a_dense_mlp_is_refused_on_one_line(tmp_path, what, arrays,
     last = r.stderr.strip().splitlines()[-1]
     assert r.returncode == 2 and last.startswith(f"snake-export: error: {bad}: ") and message in last, (what, last)
     assert not (tmp_path / "out").exists()
+
+
+def test_any_learner_trains_in_the_registered_env_snake_train_ppo_trains_in():
+    """gymnasium.make of SnakeNeatDeployed-v1 with snake-train ppo's episode options is the
+    environment the PPO learner builds: the same episode stream, observation for observation."""
+    import gymnasium as gym
+
+    from snakeneat.train.evaluate import TrainRule
+    from snakeneat.train.policy_env import DeployedInputsEnv
+
+    made = gym.make("snakeneat.train.policy_env:SnakeNeatDeployed-v1", task="nav-brisk", starts=2, train_layouts=1,
+                    jitter=(0.1, 10), range_noise_mm=10)
+    rule = TrainRule(starts=2, resample=True, nominal=False, gate=False, jitter=(0.1, 10.0), score="goal", layouts=1,
+                     range_noise_mm=10.0)
+    direct = DeployedInputsEnv(["paper"], task_mod.load_preset("nav-brisk"), rule)
+    a, _ = made.reset(seed=0)
+    b, _ = direct.reset()
+    assert made.observation_space.contains(a) and a.shape == (27,)
+    rng = np.random.default_rng(2)
+    for _ in range(40):
+        action = rng.uniform(-3, 3, 2).astype(np.float32)
+        a, ra, *_ = made.step(action)
+        b, rb, *_ = direct.step(action)
+        assert bits(a) == bits(b) and ra == rb
+    with pytest.raises(ValueError, match="unknown option 'learning_rate'"):
+        gym.make("snakeneat.train.policy_env:SnakeNeatDeployed-v1", task="nav-brisk", learning_rate=1e-3)
+    with pytest.raises(ValueError, match="give task="):
+        gym.make("snakeneat.train.policy_env:SnakeNeatDeployed-v1")

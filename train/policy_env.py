@@ -15,6 +15,11 @@ firmware's network computes, and nothing around it:
   goal 2 (``goal``) or 1 + 1 / (1 + collisions) (``clean``) less 0.1 per 1,000 steps.
   Summed over an episode it is the episode score, but for the progress clamp at 0 and 1.
 
+Any learner can train in it: ``gymnasium.make("snakeneat.train.policy_env:SnakeNeatDeployed-v1",
+task="nav-brisk", ...)`` (``make_env``: snake-train ppo's episode options by their recipe
+names), and a policy it learns comes back through snake-export as a dense-MLP file
+(snakeneat/mlp_file.py; docs/porting.md, "Bring a policy").
+
 Episodes are drawn as NEAT's evaluation draws a generation's (``evaluate``): episode k of
 the run belongs to "generation" k // E, E = (arenas + train_layouts) x starts, and takes
 that generation's layout, jittered start (every start drawn, as ``resample_starts = all``)
@@ -27,10 +32,12 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
+from snakeneat import task as task_mod
 from snakeneat.export.runtime import layer_of
 from snakeneat.task import TaskConfig
-from snakeneat.train import seeds
+from snakeneat.train import options, seeds
 from snakeneat.train.evaluate import TrainRule, start_offsets, training_env
+from snakeneat.train.sim import arena as arena_mod
 from snakeneat.train.sim.arena import generate_random
 from snakeneat.train.sim.env import SnakeEnv
 
@@ -140,3 +147,35 @@ class DeployedInputsEnv(gym.Env):
         for env in [*self._fixed, *self._random.values()]:
             env.close()
 
+
+ENV_ID = "SnakeNeatDeployed-v1"  # SnakeNeat-v1, the simulator, as the deployed controller's network meets it
+EPISODE_OPTIONS = ("task", "arena", "starts", "train_layouts", "jitter", "range_noise_mm", "score",
+                   "collision_penalty", "episode_offset", "randomise")
+
+
+def train_rule(opts: dict) -> TrainRule:
+    """The episode stream's rule: every start jittered and drawn anew, every start run."""
+    return TrainRule(opts["starts"], resample=True, nominal=False, gate=False, jitter=opts["jitter"],
+                     score=opts["score"], layouts=opts["train_layouts"], range_noise_mm=opts["range_noise_mm"],
+                     collision_penalty=opts["collision_penalty"], episode_offset=opts["episode_offset"],
+                     randomise=opts["randomise"])
+
+
+def make_env(worker: int = 0, workers: int = 1, **given) -> DeployedInputsEnv:
+    """The environment snake-train ppo trains in, from its episode options (EPISODE_OPTIONS,
+    by their recipe names, with their defaults; docs/training-options.md), but ``score``
+    'goal' unless given: the reward is a per-step score, and NEAT's 'fitness' has none.
+    ``worker`` of ``workers`` plays every ``workers``-th episode of the stream, as one of
+    snake-train ppo's vectorised environments does. ValueError naming the option."""
+    unknown = sorted(set(given) - set(EPISODE_OPTIONS))
+    if unknown:
+        raise ValueError(f"{ENV_ID}: unknown option {unknown[0]!r}; it takes {', '.join(EPISODE_OPTIONS)}")
+    if "task" not in given:
+        raise ValueError(f"{ENV_ID}: give task=, a preset or task TOML of the nav input set (the shipped "
+                         "controllers': 'nav-brisk')")
+    opts = options.resolve({"score": "goal", **given}, options.PPO, where=ENV_ID)
+    return DeployedInputsEnv(arena_mod.parse_arena_list(opts["arena"]), task_mod.load_task(opts["task"]),
+                             train_rule(opts), worker=worker, workers=workers)
+
+
+gym.register(id=ENV_ID, entry_point="snakeneat.train.policy_env:make_env")

@@ -40,9 +40,8 @@ from snakeneat import __version__, genome_io
 from snakeneat import task as task_mod
 from snakeneat.cli_options import fail
 from snakeneat.train import curves, options, seeds
-from snakeneat.train.evaluate import TrainRule
 from snakeneat.train.mlp_genome import MLP_CONFIG, mlp_config, mlp_genome
-from snakeneat.train.policy_env import DeployedInputsEnv
+from snakeneat.train.policy_env import DeployedInputsEnv, train_rule
 from snakeneat.train.sim import arena as arena_mod
 from snakeneat.train.sim.env import ENV_ID
 from snakeneat.train.trainer import GENERATIONS_DIR, Interrupted, SignalsAsInterrupt, provenance
@@ -83,14 +82,6 @@ def checkpoint_steps(opts: dict) -> int:
 def checkpoints(opts: dict) -> int:
     """The checkpoints of a run, each a generations/NNNN.json: the last one ends the budget."""
     return -(-opts["control_steps"] // checkpoint_steps(opts))
-
-
-def train_rule(opts: dict) -> TrainRule:
-    """The episode stream's rule: every start jittered and drawn anew, every start run."""
-    return TrainRule(opts["starts"], resample=True, nominal=False, gate=False, jitter=opts["jitter"],
-                     score=opts["score"], layouts=opts["train_layouts"], range_noise_mm=opts["range_noise_mm"],
-                     collision_penalty=opts["collision_penalty"], episode_offset=opts["episode_offset"],
-                     randomise=opts["randomise"])
 
 
 def policy_layers(model) -> list[tuple[np.ndarray, np.ndarray]]:
