@@ -314,3 +314,25 @@ def test_an_sb3_policy_file_becomes_the_genome_the_learner_stores(tmp_path, ppo_
     bad = run_cli("python", "-m", "snakeneat.train.mlp_genome", str(ppo_run / "run.json"), str(tmp_path / "x.npz"))
     assert bad.returncode == 2 and bad.stderr.strip().splitlines()[-1].startswith("python -m snakeneat.train.mlp_genome: error: ")
     assert not (tmp_path / "x.npz").exists()
+
+
+@pytest.mark.slow
+def test_docs_bring_a_policy_block_trains_saves_and_exports_the_policy(tmp_path, monkeypatch):
+    """docs/porting.md's "Bring a policy" block, run as it stands: SB3 in the registered env,
+    its layers to policy.npz, then snake-export. The exported twin computes SB3's deterministic
+    action within float32 rounding."""
+    pytest.importorskip("stable_baselines3", reason="needs the rl extra: pip install -e '.[rl]'")
+    import re
+    doc = (ROOT / "docs" / "porting.md").read_text()
+    block = re.search(r"## Bring a policy\n.*?```python\n(.*?)```", doc, re.S).group(1)
+    monkeypatch.chdir(tmp_path)
+    ns: dict = {}
+    exec(compile(block, "docs/porting.md", "exec"), ns)
+    code, c = export(tmp_path, tmp_path / "policy.npz")
+    assert code == 0
+    twin = load_twin(c.with_name("controller_twin.py"))
+    obs, _ = ns["env"].reset()
+    for _ in range(30):
+        want, _ = ns["model"].predict(obs, deterministic=True)
+        assert np.allclose(twin.net_eval([float(v) for v in obs]), want, rtol=0, atol=1e-5)
+        obs, *_ = ns["env"].step(want)
