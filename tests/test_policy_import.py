@@ -2,6 +2,7 @@
 to the bit, runs in the simulator like best.json, and anything but such a file is refused on
 one line (train/mlp_genome.py, docs/porting.md "Bring a policy")."""
 
+import ctypes
 import hashlib
 import json
 
@@ -41,6 +42,25 @@ def test_a_dense_mlp_file_exports_as_the_mlp_it_holds(tmp_path, hidden):
     assert f"task config sha256 {task_sha}" in c.read_text()  # the file's task, baked in
     code, again = export(tmp_path, npz, out_dir="again")
     assert again.read_bytes().split(b"command ")[0] == c.read_bytes().split(b"command ")[0]
+
+
+@pytest.mark.parametrize("hidden", ["tanh", "relu"])
+def test_a_dense_mlp_file_has_an_int8_form_equal_to_its_twin(tmp_path, hidden):
+    """snake-export policy.npz --quantize int8, the form for a part without an FPU: the C's
+    int8 network computes its twin's integers (a relu MLP in the run form, a tanh one through
+    the table)."""
+    npz = tmp_path / "policy.npz"
+    mlp_file.write(npz, layers_of(6), hidden, task="nav-brisk")
+    code, c = export(tmp_path, npz, "--quantize", "int8")
+    assert code == 0 and "Evaluation is int8" in c.read_text() and "snake_qsource" not in c.read_text()
+    fn = build_shared(c).snake_net_eval
+    twin = load_twin(c.with_name("controller_twin.py"))
+    rng = np.random.default_rng(7)
+    for _ in range(300):
+        q = [int(v) for v in rng.integers(-127, 128, 27)]
+        out = (ctypes.c_float * 2)()
+        fn((ctypes.c_int8 * 27)(*q), out)
+        assert bits(list(out)) == bits(twin.net_eval(q))
 
 
 def test_a_dense_mlp_file_runs_an_episode_as_its_best_json(tmp_path):
