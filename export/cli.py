@@ -19,7 +19,8 @@ from snakeneat.export.plan import ExportError, build_plan, fold_affine
 
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="snake-export", description=__doc__)
-    ap.add_argument("genome", help="best.pkl or best.json from snake-train, or a pickled neat.DefaultGenome with --config")
+    ap.add_argument("genome", help="best.pkl or best.json from snake-train, a dense-MLP policy.npz (docs/porting.md), "
+                                   "neat-python's network JSON, or a pickled neat.DefaultGenome with --config")
     ap.add_argument("-o", "--output", type=Path, default=Path("firmware/controller.c"), help="C source (default: firmware/controller.c)")
     ap.add_argument("--header", type=Path, help="header path (default: beside the C file, .h)")
     ap.add_argument("--twin", type=Path, help="Python twin path (default: beside the C file, controller_twin.py)")

@@ -27,7 +27,8 @@ def build_parser() -> argparse.ArgumentParser:
                                         "intervals over held-out starts, layouts, noise and frame loss); snake-eval compare --help: "
                                         "one side-by-side table of learners from their protocol, training and MCU "
                                         "records")
-    ap.add_argument("genome", nargs="?", help="a trained controller: best.pkl or best.json (or a bare genome pickle with --config)")
+    ap.add_argument("genome", nargs="?", help="a trained controller: best.pkl, best.json or a dense-MLP policy.npz "
+                                              "(or a bare genome pickle with --config)")
     ap.add_argument("--controller", help="a baseline (straight, reactive) or twin:PATH, an exported controller_twin.py")
     ap.add_argument("--config", help="NEAT config for a bare pickled genome")
     ap.add_argument("--runs", type=int, default=1, help="episodes; with more than one, the start pose is jittered (default: 1)")

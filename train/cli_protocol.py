@@ -24,7 +24,7 @@ def build_parser() -> argparse.ArgumentParser:
                                  epilog="Conditions: " + "; ".join(f"{c.name}: {c.what}" for c in protocol.CONDITIONS)
                                  + ". The stress set: " + "; ".join(f"{c.name}: {c.what}" for c in protocol.STRESS))
     ap.add_argument("controllers", nargs="+",
-                    help="best.pkl / best.json, a baseline (straight, reactive, gap) or twin:PATH, each with @TASK "
+                    help="best.pkl / best.json / policy.npz, a baseline (straight, reactive, gap) or twin:PATH, each with @TASK "
                          "to run it with another task (best.pkl@nav-brisk); each runs every episode")
     ap.add_argument("--seeds", choices=["report", "select"], default="report",
                     help="report: the held-out range every published figure uses (default); select: the range for "

@@ -60,7 +60,7 @@ def main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(prog="snake-train pick", description=__doc__.splitlines()[0],
                                  parents=parents(workers=True, json=True))
     ap.add_argument("candidates", nargs="+",
-                    help="best.pkl / best.json files (or baselines, twin:PATH), each with @TASK to run it with another "
+                    help="best.pkl / best.json / policy.npz files (or baselines, twin:PATH), each with @TASK to run it with another "
                          "task (a preset or a TOML file: best.pkl@nav-brisk)")
     ap.add_argument("--starts", type=int, default=30, help="episodes per paper condition and candidate (default: 30)")
     ap.add_argument("--layouts", type=int, default=20, help="selection layouts, one episode each (default: 20)")
