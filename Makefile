@@ -16,8 +16,9 @@ $(STAMP): pyproject.toml
 # and the paper's table with the measured figures (out/results.md, out/sil-trajectory.png).
 # MODEL=path runs another controller through the same chain (make demo
 # MODEL=models/ppo-robust-contact/best.json: the PPO policy, for a target with an FPU);
-# QUANTIZE=int8 exports its int8 form and BOARD=m3 measures and loops the Cortex-M3, the part
-# without an FPU (make demo MODEL=models/ppo-robust-contact/best.json QUANTIZE=int8 BOARD=m3).
+# QUANTIZE=int8 exports its int8 form and BOARD=m3 (or rv32) measures and loops the Cortex-M3
+# (or the RV32IMAC), a part without an FPU (make demo MODEL=models/ppo-robust-contact/best.json
+# QUANTIZE=int8 BOARD=m3).
 MODEL ?=
 QUANTIZE ?=
 BOARD ?=

@@ -73,12 +73,16 @@ PACKAGES = {"arm": "gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm",
             "riscv": "gcc-riscv64-unknown-elf picolibc-riscv64-unknown-elf qemu-system-misc"}
 
 
+def packages(target: str = "m4f") -> str:
+    """The Debian packages of ``target``'s toolchain and emulator."""
+    return PACKAGES["riscv" if target.startswith("rv32") else "arm"]
+
+
 def require_tools(target: str = "m4f") -> None:
     tools = [tool(target, "gcc"), tool(target, "nm"), qemu_command(target)[0]]
     missing = [t for t in tools if shutil.which(t) is None]
     if missing:
-        raise ToolMissing(f"{', '.join(missing)} not found: "
-                          f"apt-get install {PACKAGES['riscv' if target.startswith('rv32') else 'arm']}")
+        raise ToolMissing(f"{', '.join(missing)} not found: apt-get install {packages(target)}")
 
 
 def build(ctrl_dir: Path, build_dir: Path, target: str = "m4f") -> None:

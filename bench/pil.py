@@ -37,7 +37,6 @@ def _episode(task, link, cost_unit: str) -> tuple[dict, float]:
 
 
 def run(steps: int = 300, clock_mhz: float = 168.0, log=print) -> dict:
-    pil.require_qemu()
     elf = pil.build_image()
     host_bin = build_host_firmware()
     task = task_mod.from_dict(twin_task(load_twin_module(CTRL / "controller_twin.py")), str(CTRL))

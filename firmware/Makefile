@@ -84,14 +84,17 @@ MCU_SRC := $(CORE) $($(TARGET)_START) port/mcu/semihost.c port/mcu/main_mcu.c po
 QEMU_MACHINE := $(wordlist 2,99,$(T_QEMU)) -display none -monitor none
 QEMU_RUN := $(QEMU_MACHINE) -serial none -chardev stdio,id=sh0 -semihosting-config enable=on,target=native,chardev=sh0
 QEMU := $(firstword $(T_QEMU))
-# PIL (m4f, m3: the CMSDK UART): QEMU's virtual clock advances 2^ICOUNT_SHIFT ns an instruction;
-# the image turns SysTick counts (25 MHz) back into instructions with the same shift.
-# snake-sil adds the serial socket (-serial tcp:...) and the chardev sh0 the semihosting
-# profile lines go to.
-PIL_TARGETS := m4f m3
+# PIL (m4f, m3: the MPS2's CMSDK UART and SysTick; rv32: the SiFive E's UART and mcycle):
+# QEMU's virtual clock advances 2^ICOUNT_SHIFT ns an instruction; the image turns its clock's
+# counts back into instructions with the same shift (port/mcu/pil_clock.h, by architecture). snake-sil adds
+# the serial socket (-serial tcp:...) and the chardev sh0 the semihosting profile lines go to.
+PIL_TARGETS := m4f m3 rv32
+m4f_PIL := port/mcu/uart_cmsdk.c
+m3_PIL := $(m4f_PIL)
+rv32_PIL := port/mcu/uart_sifive.c
 ICOUNT_SHIFT := 7
 QEMU_PIL := $(QEMU_MACHINE) -icount shift=$(ICOUNT_SHIFT) -semihosting-config enable=on,target=native,chardev=sh0
-PIL_SRC := $(CORE) port/mcu/startup_cortex_m.c port/mcu/semihost.c port/mcu/main_pil.c port/mcu/libc_min.c port/mcu/uart_cmsdk.c port/mcu/slcan.c
+PIL_SRC := $(CORE) $($(TARGET)_START) port/mcu/semihost.c port/mcu/main_pil.c port/mcu/libc_min.c port/mcu/slcan.c $($(TARGET)_PIL)
 
 .PHONY: all host asan check lint mcu mcu-test mcu-pil mcu-peer generate check-toolchain qemu-args qemu-pil-args mcu-cflags mcu-tool clean
 
@@ -167,8 +170,8 @@ mcu-peer: check-toolchain $(T_BUILD)/snake_peer.elf
 
 mcu-pil: check-toolchain $(T_BUILD)/snake_pil.elf
 
-$(T_BUILD)/snake_pil.elf: $(PIL_SRC) $($(TARGET)_LD) port/mcu/slcan.h port/mcu/uart_cmsdk.h core/snake_app.h
-	@test -n "$(filter $(TARGET),$(PIL_TARGETS))" || { echo "mcu-pil: TARGET=$(TARGET) has no PIL port (the CMSDK UART of $(PIL_TARGETS))"; exit 1; }
+$(T_BUILD)/snake_pil.elf: $(PIL_SRC) $($(TARGET)_LD) port/mcu/slcan.h port/mcu/uart.h port/mcu/pil_clock.h port/mcu/pil_clock_*.h core/snake_app.h
+	@test -n "$(filter $(TARGET),$(PIL_TARGETS))" || { echo "mcu-pil: TARGET=$(TARGET) has no PIL port (a UART and a clock: $(PIL_TARGETS))"; exit 1; }
 	@mkdir -p $(@D)
 	$(T_CC) $(MCU_CFLAGS) -DSNAKE_PIL_ICOUNT_SHIFT=$(ICOUNT_SHIFT) $(MCU_LDFLAGS) -Wl,-Map,$(T_BUILD)/snake_pil.map \
 		-o $@ $(PIL_SRC) -lgcc

@@ -2,7 +2,8 @@
 
 --target host (default) runs the host build of the firmware on a socketpair or SocketCAN;
 --target mcu runs a target's image itself under QEMU, on SLCAN over its UART: the Cortex-M4F
-(--board m4f, the default) or the Cortex-M3 without an FPU (--board m3).
+(--board m4f, the default), the Cortex-M3 without an FPU (--board m3) or the RV32IMAC without
+one (--board rv32).
 """
 
 from __future__ import annotations
@@ -50,8 +51,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="host: the host build (make -C firmware); mcu: the --board's image under QEMU, on SLCAN "
                          "(make -C firmware mcu-pil TARGET=BOARD)")
     ap.add_argument("--board", choices=pil.BOARDS, default="m4f",
-                    help="with --target mcu: m4f, the Cortex-M4F on mps2-an386, or m3, the Cortex-M3 (soft float) "
-                         "on mps2-an385 (default: %(default)s)")
+                    help="with --target mcu: m4f, the Cortex-M4F on mps2-an386; m3, the Cortex-M3 (soft float) "
+                         "on mps2-an385; rv32, the RV32IMAC (soft float) on sifive_e (default: %(default)s)")
     ap.add_argument("--image", type=Path, default=None,
                     help="with --target mcu: the PIL image (default: firmware/build/BOARD/snake_pil.elf)")
     ap.add_argument("--can", default="auto", help="auto (vcan0 if it exists, else socketpair), socketpair, or a SocketCAN interface")

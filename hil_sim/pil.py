@@ -1,5 +1,5 @@
 """Processor-in-the-loop: a target's image (make -C firmware mcu-pil TARGET=BOARD; the
-Cortex-M4F ``m4f``, or the Cortex-M3 without an FPU ``m3``) under QEMU, its
+Cortex-M4F ``m4f``, the Cortex-M3 without an FPU ``m3``, or the RV32IMAC ``rv32``) under QEMU, its
 UART0 on a local TCP socket speaking SLCAN, and python-can's own ``slcan`` interface on
 the other end (pyserial's ``socket://`` URL handler). QEMU runs with ``-icount``, so the
 instructions the image counts per control step are the same on every run.
@@ -22,10 +22,10 @@ from pathlib import Path
 
 import can
 
+from snakeneat.bench import mcu as bench_mcu
 from snakeneat.hil_sim.transport import Link, TransportError, firmware_value, make_firmware
 
-BOARDS = ("m4f", "m3")  # firmware/Makefile's PIL_TARGETS: the targets with the CMSDK UART the image drives
-PACKAGES = "apt-get install gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm"
+BOARDS = ("m4f", "m3", "rv32")  # firmware/Makefile's PIL_TARGETS: the targets with a UART and a clock the image drives
 SLCAN_VERSION = (10, 13)  # what the image answers to V (slcan.c)
 
 
@@ -45,15 +45,24 @@ def icount_shift(board: str = "m4f") -> int:
     return int(args[args.index("-icount") + 1].split("=")[1])
 
 
-def require_qemu() -> None:
-    if shutil.which("qemu-system-arm") is None:
-        raise TransportError(f"qemu-system-arm not found: {PACKAGES}")
+def require_qemu(board: str = "m4f") -> None:
+    """TransportError naming what to install unless ``board``'s QEMU is here (to run an image)."""
+    qemu = qemu_pil_command(board)[0]
+    if shutil.which(qemu) is None:
+        raise TransportError(f"{qemu} not found: apt-get install {bench_mcu.packages(board)}")
+
+
+def require_tools(board: str = "m4f") -> None:
+    """TransportError naming what to install unless ``board``'s compiler and QEMU are here (to build one)."""
+    try:
+        bench_mcu.require_tools(board)
+    except bench_mcu.ToolMissing as e:
+        raise TransportError(str(e)) from None
 
 
 def build_image(ctrl_dir: Path | None = None, build_dir: Path | None = None, board: str = "m4f") -> Path:
     """make -C firmware mcu-pil TARGET=BOARD (for another exported controller with ``ctrl_dir``); the ELF."""
-    if shutil.which("arm-none-eabi-gcc") is None:
-        raise TransportError(f"arm-none-eabi-gcc not found: {PACKAGES}")
+    require_tools(board)
     return make_firmware("mcu-pil", ctrl_dir, build_dir, board) / board / "snake_pil.elf"
 
 
@@ -111,7 +120,7 @@ class PilTarget:
         self.port: CountingPort | None = None
 
     def open(self, timeout_s: float = 20.0) -> Link:
-        require_qemu()
+        require_qemu(self.board)
         if not self.image.is_file():
             raise TransportError(f"PIL image {self.image} is not built: run make -C firmware mcu-pil TARGET={self.board}")
         port = _free_port()

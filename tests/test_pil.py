@@ -1,17 +1,18 @@
-"""Processor-in-the-loop: a target's image itself (the Cortex-M4F, and the Cortex-M3 in soft
-float), under QEMU, steers the simulated snake over SLCAN on its UART exactly as the host
+"""Processor-in-the-loop: a target's image itself (the Cortex-M4F, the Cortex-M3 in soft
+float and the RV32IMAC in soft float), under QEMU, steers the simulated snake over SLCAN on its UART exactly as the host
 build and the twin do; its instruction counts, SLCAN bytes and fault counters are what they
 must be; QEMU never outlives snake-sil."""
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import time
 
 import pytest
 
-from conftest import BIN, ROOT, needs_arm, run_cli
+from conftest import BIN, ROOT, needs_arm, run_cli, targets
 from firmware_harness import build
 from snakeneat import task as task_mod
 from snakeneat.export.twin_loader import TwinController, load_twin_module, twin_task
@@ -21,15 +22,16 @@ from snakeneat.train.sim.episode import run_episode
 pytestmark = pytest.mark.slow  # over a few seconds: not in the fast tier (-m 'not slow')
 
 STEPS = 150  # a short episode: PIL runs at about 15 control steps a second here
-STARTS = ["0.05,-0.03,4", "-0.08,0.06,-7"]  # jittered starts (m, m, deg)
+STARTS = ["0.05,-0.03,4", "-0.08,0.06,-7", "0.03,0.08,9"]  # jittered starts (m, m, deg)
 TWIN = ROOT / "firmware" / "generated" / "controller_twin.py"
 FIRMWARE = ROOT / "firmware"
 
 
-BOARDS = ["m4f", "m3"]
+BOARDS = ["m4f", "m3", "rv32"]
 # the image's own count of one control step, by board (deterministic under -icount): the M3
-# computes the same float32 bits in libgcc's soft float, about eight times the instructions
-STEP_INSTRUCTIONS = {"m4f": (1000, 20000), "m3": (8000, 80000)}
+# and the RV32IMAC compute the same float32 bits in libgcc's soft float, about eight and
+# fifteen times the instructions
+STEP_INSTRUCTIONS = {"m4f": (1000, 20000), "m3": (8000, 80000), "rv32": (15000, 150000)}
 
 
 def pil_image(board: str) -> str:
@@ -66,8 +68,8 @@ def twin_episode(start: str) -> dict:
     return m
 
 
-@needs_arm
-@pytest.mark.parametrize("board,start", list(zip(BOARDS, STARTS)))  # each board from its own start
+@pytest.mark.parametrize("board,start", [pytest.param(b.values[0], s, marks=b.marks, id=b.id)
+                                         for b, s in zip(targets(*BOARDS), STARTS)])  # each board from its own start
 def test_pil_steers_exactly_as_the_host_build_and_the_twin(tmp_path, board, start):
     mcu = sil(tmp_path, "mcu", "--target", "mcu", "--board", board, "--image", pil_image(board), f"--start={start}")
     host = sil(tmp_path, "host", "--can", "socketpair", "--firmware", build("host"), f"--start={start}")
@@ -78,7 +80,7 @@ def test_pil_steers_exactly_as_the_host_build_and_the_twin(tmp_path, board, star
         assert mcu[key] == host[key] == twin[key], key  # to the bit
     assert mcu["steps"] == STEPS
     p = mcu["pil"]
-    assert p["self_check_1000_nops"] == 1001  # 1,000 nops and the SysTick read: the unit is exact
+    assert p["self_check_1000_nops"] == 1001  # 1,000 nops and the clock's read (pil_clock.h): the unit is exact
     # the instructions CTRL_STATUS carries are the image's own count of each step
     assert mcu["compute_cost_instructions"]["max"] == p["instructions_step"]["max"]
     lo, hi = STEP_INSTRUCTIONS[board]
@@ -121,8 +123,7 @@ def test_the_int8_ppo_policy_steers_the_cortex_m3_as_the_host_build(tmp_path):
     assert seed != representative_start(model)[0]  # int8 form's own protocol, not the float one's
 
 
-@needs_arm
-@pytest.mark.parametrize("board", BOARDS)
+@pytest.mark.parametrize("board", targets(*BOARDS))
 def test_pil_image_within_budget(board):
     from snakeneat.hil_sim.pil import image_size
     budget = json.loads((FIRMWARE / "budgets.json").read_text())["pil" if board == "m4f" else f"pil_{board}"]
@@ -196,12 +197,16 @@ def test_qemu_killed_mid_run_is_a_clear_error(tmp_path, image):
     assert m["steps"] >= 100 and "error" in m
 
 
-@pytest.mark.parametrize("board", BOARDS)
-def test_missing_qemu_names_the_packages(tmp_path, board):
-    empty = tmp_path / "bin"
-    empty.mkdir()
+@pytest.mark.parametrize("board, qemu, packages", [
+    ("m4f", "qemu-system-arm", "gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm"),
+    ("rv32", "qemu-system-riscv32", "gcc-riscv64-unknown-elf picolibc-riscv64-unknown-elf qemu-system-misc")])
+def test_missing_qemu_names_the_packages(tmp_path, board, qemu, packages):
+    """Every tool but the emulator (make reads the board's QEMU command from firmware/Makefile)."""
+    tools = tmp_path / "bin"
+    tools.mkdir()
+    for name in ("make", "echo"):
+        (tools / name).symlink_to(shutil.which(name))
     r = subprocess.run([str(BIN / "snake-sil"), "--target", "mcu", "--board", board, "--json"], cwd=ROOT,
-                       capture_output=True, text=True, env={**os.environ, "PATH": str(empty)})
+                       capture_output=True, text=True, env={**os.environ, "PATH": str(tools)})
     assert r.returncode == 2
-    assert r.stderr.strip().splitlines()[-1] == (
-        "snake-sil: error: qemu-system-arm not found: apt-get install gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm")
+    assert r.stderr.strip().splitlines()[-1] == f"snake-sil: error: {qemu} not found: apt-get install {packages}"

@@ -1,55 +1,34 @@
 /*
- * Processor-in-the-loop: the Cortex-M4F image that steers the simulated snake. CAN frames
- * arrive and leave as SLCAN lines on UART0 (QEMU puts it on a TCP socket; python-can's
- * slcan interface is the other end); the application core handles them exactly as on the
- * host. The core's cost of each control step (snake_ctrl_step: inputs, network, gait) is
- * counted in instructions with SysTick under `-icount shift=SNAKE_PIL_ICOUNT_SHIFT`, where
- * QEMU's virtual clock advances 2^shift ns per instruction; it goes out in CTRL_STATUS.
- * Per scan, a semihosting line "pil SEQ ASSEMBLY STEP INPUTS NETWORK" gives the core's
- * instructions on the scan's other frames (decode and assembly), the step's, and, measured
- * apart right after the step on the same scan, those of its two pure parts: the network's
- * inputs (snake_ctrl_inputs) and the network (snake_net_eval). The rest of the step is the
- * gait (output mapping, slew limit, serpenoid, servo counts).
+ * Processor-in-the-loop: the target's image that steers the simulated snake (m4f, m3, rv32).
+ * CAN frames arrive and leave as SLCAN lines on UART0 (QEMU puts it on a TCP socket;
+ * python-can's slcan interface is the other end); the application core handles them exactly
+ * as on the host. The core's cost of each control step (snake_ctrl_step: inputs, network,
+ * gait) is counted in instructions by the board's clock under QEMU's -icount (pil_clock.h);
+ * it goes out in CTRL_STATUS. Per scan, a semihosting line "pil SEQ ASSEMBLY STEP INPUTS
+ * NETWORK" gives the core's instructions on the scan's other frames (decode and assembly),
+ * the step's, and, measured apart right after the step on the same scan, those of its two
+ * pure parts: the network's inputs (snake_ctrl_inputs) and the network (snake_net_eval). The
+ * rest of the step is the gait (output mapping, slew limit, serpenoid, servo counts).
  */
 #include <stdint.h>
 
+#include "pil_clock.h"
 #include "semihost.h"
 #include "slcan.h"
 #include "snake_app.h"
 #include "snake_bus.h"
-#include "uart_cmsdk.h"
-
-#ifndef SNAKE_PIL_ICOUNT_SHIFT
-#error "build with -DSNAKE_PIL_ICOUNT_SHIFT=N, the -icount shift QEMU runs the image with (make -C firmware mcu-pil)"
-#endif
-
-#define SNAKE_PIL_SYSCLK_HZ 25000000u /* the AN386's CPU clock, which SysTick counts */
-#define SNAKE_SYST_CSR (*(volatile uint32_t *)0xE000E010u)
-#define SNAKE_SYST_RVR (*(volatile uint32_t *)0xE000E014u)
-#define SNAKE_SYST_CVR (*(volatile uint32_t *)0xE000E018u)
-#define SNAKE_SYST_MASK 0x00FFFFFFu
-
-/* SysTick counts per instruction = SYSCLK * 2^shift ns; at shift 7 that is 3.2, so rounding
- * ticks back to instructions is exact (a count is off by at most one tick). */
-#define SNAKE_PIL_NS_PER_INSTR (1u << SNAKE_PIL_ICOUNT_SHIFT)
-#define SNAKE_PIL_TICK_NS (1000000000u / SNAKE_PIL_SYSCLK_HZ)
-
-static uint32_t snake_pil_instructions(uint32_t ticks)
-{
-    uint64_t ns = (uint64_t)ticks * SNAKE_PIL_TICK_NS;
-    return (uint32_t)((ns + SNAKE_PIL_NS_PER_INSTR / 2u) / SNAKE_PIL_NS_PER_INSTR);
-}
+#include "uart.h"
 
 static uint32_t snake_pil_now(void *ctx)
 {
     (void)ctx;
-    return SNAKE_SYST_CVR;
+    return snake_pil_clock_now();
 }
 
 static uint32_t snake_pil_cost(void *ctx, uint32_t begin)
 {
     (void)ctx;
-    return snake_pil_instructions((begin - SNAKE_SYST_CVR) & SNAKE_SYST_MASK); /* SysTick counts down */
+    return snake_pil_clock_instructions(begin);
 }
 
 typedef struct {
@@ -65,7 +44,7 @@ static void snake_pil_write(void *ctx, const char *bytes, uint32_t n)
     uint32_t k;
     (void)ctx;
     for (k = 0u; k < n; k++) {
-        snake_uart_put(SNAKE_UART0_BASE, (uint8_t)bytes[k]);
+        snake_uart_put((uint8_t)bytes[k]);
     }
 }
 
@@ -152,17 +131,15 @@ int main(void)
     static const snake_port_t port = { &snake_pil, snake_pil_send, snake_pil_now, snake_pil_cost };
     static const snake_slcan_io_t io = { &snake_pil, snake_pil_write, snake_pil_on_frame, snake_pil_on_malformed };
     uint8_t byte;
-    SNAKE_SYST_RVR = SNAKE_SYST_MASK;
-    SNAKE_SYST_CVR = 0u;
-    SNAKE_SYST_CSR = 0x5u; /* processor clock, no interrupt, enabled */
-    snake_uart_init(SNAKE_UART0_BASE, SNAKE_PIL_SYSCLK_HZ / 115200u);
+    snake_pil_clock_init();
+    snake_uart_init();
     snake_app_init(&snake_pil.app, &port);
     snake_slcan_init(&snake_pil.slcan, &io);
     snake_semihost_write("pil ready: 1000 nops measure ");
     snake_semihost_write_uint(snake_pil_calibrate());
     snake_semihost_write("\n");
     for (;;) {
-        if (snake_uart_get(SNAKE_UART0_BASE, &byte)) {
+        if (snake_uart_get(&byte)) {
             snake_slcan_feed(&snake_pil.slcan, byte);
         }
     }
