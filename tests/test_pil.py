@@ -1,5 +1,5 @@
-"""Processor-in-the-loop: a target's image itself (the Cortex-M4F, the Cortex-M3 in soft
-float and the RV32IMAC in soft float), under QEMU, steers the simulated snake over SLCAN on its UART exactly as the host
+"""Processor-in-the-loop: a target's image itself (the Cortex-M4F, the Cortex-M3 and the
+RV32IMAC in soft float, the RV32IMAFC), under QEMU, steers the simulated snake over SLCAN on its UART exactly as the host
 build and the twin do; its instruction counts, SLCAN bytes and fault counters are what they
 must be; QEMU never outlives snake-sil."""
 
@@ -22,16 +22,16 @@ from snakeneat.train.sim.episode import run_episode
 pytestmark = pytest.mark.slow  # over a few seconds: not in the fast tier (-m 'not slow')
 
 STEPS = 150  # a short episode: PIL runs at about 15 control steps a second here
-STARTS = ["0.05,-0.03,4", "-0.08,0.06,-7", "0.03,0.08,9"]  # jittered starts (m, m, deg)
+STARTS = ["0.05,-0.03,4", "-0.08,0.06,-7", "0.03,0.08,9", "-0.04,-0.07,-5"]  # jittered starts (m, m, deg)
 TWIN = ROOT / "firmware" / "generated" / "controller_twin.py"
 FIRMWARE = ROOT / "firmware"
 
 
-BOARDS = ["m4f", "m3", "rv32"]
+BOARDS = ["m4f", "m3", "rv32", "rv32f"]
 # the image's own count of one control step, by board (deterministic under -icount): the M3
 # and the RV32IMAC compute the same float32 bits in libgcc's soft float, about eight and
-# fifteen times the instructions
-STEP_INSTRUCTIONS = {"m4f": (1000, 20000), "m3": (8000, 80000), "rv32": (15000, 150000)}
+# fifteen times the M4F's instructions; the RV32IMAFC in hardware, about 1.3 times
+STEP_INSTRUCTIONS = {"m4f": (1000, 20000), "m3": (8000, 80000), "rv32": (15000, 150000), "rv32f": (1000, 20000)}
 
 
 def pil_image(board: str) -> str:
