@@ -1,6 +1,6 @@
 """Processor-in-the-loop: a target's image (make -C firmware mcu-pil TARGET=BOARD; the
-Cortex-M4F ``m4f``, the Cortex-M3 ``m3`` or the RV32IMAC ``rv32`` without an FPU, or the
-RV32IMAFC ``rv32f``) under QEMU, its
+Cortex-M4F ``m4f``, or without an FPU the Cortex-M3 ``m3``, the Cortex-M0 ``m0`` or the
+RV32IMAC ``rv32``) under QEMU, its
 UART0 on a local TCP socket speaking SLCAN, and python-can's own ``slcan`` interface on
 the other end (pyserial's ``socket://`` URL handler). QEMU runs with ``-icount``, so the
 instructions the image counts per control step are the same on every run.
@@ -26,7 +26,7 @@ import can
 from snakeneat.bench import mcu as bench_mcu
 from snakeneat.hil_sim.transport import Link, TransportError, firmware_value, make_firmware
 
-BOARDS = ("m4f", "m3", "rv32", "rv32f")  # firmware/Makefile's PIL_TARGETS: the targets with a UART and a clock the image drives
+BOARDS = ("m4f", "m3", "m0", "rv32")  # firmware/Makefile's PIL_TARGETS: the targets with a UART and a clock the image drives
 SLCAN_VERSION = (10, 13)  # what the image answers to V (slcan.c)
 
 

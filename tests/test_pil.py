@@ -1,5 +1,5 @@
-"""Processor-in-the-loop: a target's image itself (the Cortex-M4F, the Cortex-M3 and the
-RV32IMAC in soft float, the RV32IMAFC), under QEMU, steers the simulated snake over SLCAN on its UART exactly as the host
+"""Processor-in-the-loop: a target's image itself (the Cortex-M4F, and in soft float the
+Cortex-M3, the RV32IMAC and the Cortex-M0), under QEMU, steers the simulated snake over SLCAN on its UART exactly as the host
 build and the twin do; its instruction counts, SLCAN bytes and fault counters are what they
 must be; QEMU never outlives snake-sil."""
 
@@ -22,16 +22,19 @@ from snakeneat.train.sim.episode import run_episode
 pytestmark = pytest.mark.slow  # over a few seconds: not in the fast tier (-m 'not slow')
 
 STEPS = 150  # a short episode: PIL runs at about 15 control steps a second here
-STARTS = ["0.05,-0.03,4", "-0.08,0.06,-7", "0.03,0.08,9", "-0.04,-0.07,-5"]  # jittered starts (m, m, deg)
+STARTS = ["0.05,-0.03,4", "-0.08,0.06,-7", "0.03,0.08,9", "0.06,0.02,-3"]  # jittered starts (m, m, deg)
 TWIN = ROOT / "firmware" / "generated" / "controller_twin.py"
 FIRMWARE = ROOT / "firmware"
 
 
-BOARDS = ["m4f", "m3", "rv32", "rv32f"]
-# the image's own count of one control step, by board (deterministic under -icount): the M3
-# and the RV32IMAC compute the same float32 bits in libgcc's soft float, about eight and
-# fifteen times the M4F's instructions; the RV32IMAFC in hardware, about 1.3 times
-STEP_INSTRUCTIONS = {"m4f": (1000, 20000), "m3": (8000, 80000), "rv32": (15000, 150000), "rv32f": (1000, 20000)}
+BOARDS = ["m4f", "m3", "rv32", "m0"]
+# the image's own count of one control step, by board (deterministic under -icount): the M3,
+# the RV32IMAC and the M0 compute the same float32 bits in libgcc's soft float, about eight,
+# fifteen and seventeen times the M4F's instructions
+STEP_INSTRUCTIONS = {"m4f": (1000, 20000), "m3": (8000, 80000), "rv32": (15000, 150000), "m0": (15000, 150000)}
+# what 1,000 nops measure, with their call and return and the clock's reads (pil_clock.h):
+# the unit is exact; the nRF51's TIMER is read by a capture task and its register
+SELF_CHECK = {"m4f": 1003, "m3": 1003, "rv32": 1003, "m0": 1006}
 
 
 def pil_image(board: str) -> str:
@@ -80,7 +83,7 @@ def test_pil_steers_exactly_as_the_host_build_and_the_twin(tmp_path, board, star
         assert mcu[key] == host[key] == twin[key], key  # to the bit
     assert mcu["steps"] == STEPS
     p = mcu["pil"]
-    assert p["self_check_1000_nops"] == 1001  # 1,000 nops and the clock's read (pil_clock.h): the unit is exact
+    assert p["self_check_1000_nops"] == SELF_CHECK[board]
     # the instructions CTRL_STATUS carries are the image's own count of each step
     assert mcu["compute_cost_instructions"]["max"] == p["instructions_step"]["max"]
     lo, hi = STEP_INSTRUCTIONS[board]

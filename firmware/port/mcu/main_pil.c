@@ -118,11 +118,19 @@ static void snake_pil_on_malformed(void *ctx)
     snake_app_count_port_fault(&pil->app, SNAKE_PORT_BAD_LINE, 1u); /* a malformed SLCAN line */
 }
 
-/* 1,000 instructions measured the way a control step is: the image's self-check of its unit. */
+/* 1,000 nops in a function of their own: the compiler cannot size an asm block, and inline
+ * the nops would push the literals of the reads around them out of the Cortex-M0's reach. */
+__attribute__((noinline)) static void snake_pil_nops(void)
+{
+    __asm__ volatile(".rept 1000\n\tnop\n\t.endr");
+}
+
+/* 1,000 nops measured the way a control step is (with their call and return): the image's
+ * self-check of its unit. */
 static uint32_t snake_pil_calibrate(void)
 {
     uint32_t begin = snake_pil_now(0);
-    __asm__ volatile(".rept 1000\n\tnop\n\t.endr");
+    snake_pil_nops();
     return snake_pil_cost(0, begin);
 }
 

@@ -23,6 +23,8 @@
  *                                                      (spans under a few hundred million). */
 #if defined(__riscv)
 #include "pil_clock_rv32.h"
+#elif defined(__ARM_ARCH_6M__) /* the one v6-M board here: the micro:bit's nRF51822 */
+#include "pil_clock_nrf51.h"
 #elif defined(__ARM_ARCH)
 #include "pil_clock_cortex_m.h"
 #else
