@@ -179,8 +179,16 @@ from = "one"
             assert stored["task"]["head_angle"]["max_deg"] == angle
     doc = json.loads((abl / "ablation.json").read_text())
     assert {(row["condition"], row["episodes"]) for row in doc["rows"]} == {("nominal", 2), ("layouts", 1)}
-    again = run_cli("snake-train", *cmd, cwd=tmp_path / "moved")  # every run is done: only the protocol runs again
+    assert (abl / "ablation.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    kept = abl / "head-90" / "seed-2" / "protocol.json"
+    assert len(json.loads(kept.read_text())["episodes"]) == 3
+    kept.unlink()  # as if interrupted while this controller was judged: only it is judged again
+    again = run_cli("snake-train", *cmd, cwd=tmp_path / "moved")
     assert again.returncode == 0 and "done already" in again.stderr, again.stderr
+    judged = [line for line in again.stderr.splitlines() if "protocol, head angle" in line]
+    assert judged and all("head angle 90 deg, replicate 2" in line for line in judged), again.stderr
+    assert json.loads((abl / "ablation.json").read_text())["rows"] == doc["rows"]
+    assert (abl / "ablation.md").read_text() == table
     bad = run_cli("snake-train", "ablate", str(r_toml), "--head-angles", "0", "--out", str(tmp_path / "x"))
     assert bad.returncode == 2 and "--head-angles must be in (0, 180]" in bad.stderr
 

@@ -6,14 +6,17 @@ every stage's seed moved by ``SEED_STRIDE`` a replicate (replicate 1 is the reci
 seeds). Each variant is written as a recipe of its own (OUT/head-A/seed-S/recipe.toml, its
 tasks beside it) and run like ``snake-train run`` (resumable: run the ablation again to
 continue). Every stored controller is then judged by the protocol's nominal and layouts
-conditions on the report seeds, and the table gives each run and each angle's pooled rate
-with its Wilson 95% interval, the paper's row beside it (tab:head_angle_ablation: one start,
-collisions and steps).
+conditions on the report seeds, each controller's episodes kept beside its run
+(OUT/head-A/seed-S/protocol.json), so an interrupted ablation judges only the rest when run
+again. The table (OUT/ablation.md) gives each run and each angle's pooled rates with their
+Wilson 95% intervals, the paper's row beside it (tab:head_angle_ablation: one start,
+collisions and steps); OUT/ablation.png draws the pooled rates and every run's collisions.
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import sys
 from pathlib import Path
@@ -22,12 +25,14 @@ from snakeneat import task as task_mod
 from snakeneat.cli_options import fail, parents
 from snakeneat.genome_io import write_atomic
 from snakeneat.train import protocol, recipe
+from snakeneat.train.sim import plots
 from snakeneat.train.sim.results import wilson
-from snakeneat.train.trainer import Interrupted
+from snakeneat.train.trainer import Interrupted, SignalsAsInterrupt
 
 PAPER = {30: (4, 1523, 2145.6), 45: (0, 1781, 2181.1), 60: (3, 2203, 1872.7), 90: (2, 1927, 1812.2), 180: (4, 2046, 1730.7)}
 SEED_STRIDE = 100  # replicate r runs every stage at seed + 100 (r - 1)
 CONDITIONS = ("nominal", "layouts")
+PROTOCOL_FILE = "protocol.json"  # beside each run: its controller's protocol episodes
 
 
 def toml_value(v) -> str:
@@ -125,11 +130,14 @@ def main(argv: list[str]) -> int:
                 runner = recipe.Runner(variant, folder / "run", args.workers, True, ["snake-train", "ablate", *argv], log)
                 runs.append((angle, rep, runner.run(), runner.record))
         specs = [str(model / "best.pkl") for _, _, model, _ in runs]
-        results = protocol.run(specs, args.starts, args.layouts, "report", args.workers, conditions=CONDITIONS,
-                               progress=lambda d, t: log(f"  protocol: {d}/{t} episodes"))
+        with SignalsAsInterrupt():
+            results = [episode for k, (angle, rep, model, _) in enumerate(runs)
+                       for episode in judged(model / "best.pkl", args.out / f"head-{angle:g}" / f"seed-{rep}", k, args,
+                                             lambda d, t, a=angle, r=rep: log(f"  protocol, head angle {a:g} deg, "
+                                                                              f"replicate {r}: {d}/{t} episodes"))]
     except (ValueError, OSError, RuntimeError) as e:
         return fail("snake-train ablate", str(e))
-    except Interrupted:
+    except (Interrupted, KeyboardInterrupt):
         log(f"snake-train ablate: interrupted; run it again to continue ({args.out})")
         return 130
     rows = protocol.summarise(results, specs)
@@ -139,8 +147,42 @@ def main(argv: list[str]) -> int:
                                                                   for a, r, m, rec in runs], "rows": rows}, indent=1) + "\n")
     text = table(runs, rows, specs, argv)
     write_atomic(args.out / "ablation.md", text)
+    plots.head_angles(pooled(runs, rows, specs), PAPER, args.out / "ablation.png")
     print(text)
     return 0
+
+
+def judged(model: Path, folder: Path, index: int, args, progress) -> list[dict]:
+    """The protocol's episodes of one stored controller, as controller ``index`` of the
+    ablation. Read from FOLDER/protocol.json when that holds this model's (by its sha256) at
+    these counts; otherwise run and kept there. An episode's seed does not depend on the
+    controller's index (protocol.plan), so one controller at a time gives the same episodes
+    as all at once."""
+    key = {"model_sha256": hashlib.sha256(model.read_bytes()).hexdigest(), "starts": args.starts,
+           "layouts": args.layouts, "conditions": list(CONDITIONS)}
+    cache = folder / PROTOCOL_FILE
+    doc = json.loads(cache.read_text()) if cache.exists() else {}
+    if {k: doc.get(k) for k in key} != key:
+        doc = {**key, "episodes": protocol.run([str(model)], args.starts, args.layouts, "report", args.workers,
+                                               conditions=CONDITIONS, progress=progress)}
+        write_atomic(cache, json.dumps(doc) + "\n")
+    return [{**episode, "controller": index} for episode in doc["episodes"]]
+
+
+def pooled(runs, rows, specs) -> dict[float, dict]:
+    """Per angle: each condition's [successes, collision-free successes, episodes] summed
+    over the replicates, and every replicate's mean collisions a nominal success (None: it
+    never reached the goal)."""
+    by = {(r["controller"], r["condition"]): r for r in rows}
+    points: dict[float, dict] = {}
+    for (angle, _rep, _model, _rec), spec in zip(runs, specs):
+        point = points.setdefault(angle, {"collisions": [], **{c: [0, 0, 0] for c in CONDITIONS}})
+        for cond in CONDITIONS:
+            r = by[(spec, cond)]
+            point[cond] = [point[cond][0] + r["success"], point[cond][1] + r["collision_free"],
+                           point[cond][2] + r["episodes"]]
+        point["collisions"].append(by[(spec, "nominal")]["collisions_mean_success"])
+    return points
 
 
 def table(runs, rows, specs, argv) -> str:
@@ -150,7 +192,6 @@ def table(runs, rows, specs, argv) -> str:
              "seeds. Success with its Wilson 95% interval; collisions a success; collision-free runs.", "",
              "| max head angle (deg) | replicate | control steps | nominal | layouts | paper (one start): collisions / "
              "steps / fitness |", "| --- | --- | --- | --- | --- | --- |"]
-    pooled: dict[float, dict[str, list[int]]] = {}
     for (angle, rep, _model, rec), spec in zip(runs, specs):
         cells = []
         for cond in CONDITIONS:
@@ -159,18 +200,18 @@ def table(runs, rows, specs, argv) -> str:
             coll = r["collisions_mean_success"]
             cells.append(f"{r['success']}/{r['episodes']} ({100 * lo:.1f}-{100 * hi:.1f}%); "
                          f"{'-' if coll is None else format(coll, '.2f')}, {r['collision_free']} clean")
-            acc = pooled.setdefault(angle, {}).setdefault(cond, [0, 0])
-            acc[0] += r["success"]
-            acc[1] += r["episodes"]
         p = PAPER.get(int(angle)) if float(angle).is_integer() else None
         lines.append(f"| {angle:g} | {rep} | {rec['control_steps']:,} | {cells[0]} | {cells[1]} | "
                      f"{'%d / %d / %.1f' % p if p else '-'} |")
-    lines += ["", "Pooled over the replicates:", "", "| max head angle (deg) | nominal | layouts |", "| --- | --- | --- |"]
-    for angle, conds in pooled.items():
+    lines += ["", "Pooled over the replicates: goal reached, and reached without a collision:", "",
+              "| max head angle (deg) | nominal | nominal, collision-free | layouts | layouts, collision-free |",
+              "| --- | --- | --- | --- | --- |"]
+    for angle, conds in pooled(runs, rows, specs).items():
         cells = []
         for cond in CONDITIONS:
-            k, n = conds[cond]
-            lo, hi = wilson(k, n)
-            cells.append(f"{k}/{n} = {100 * k / n:.1f}% ({100 * lo:.1f}-{100 * hi:.1f}%)")
-        lines.append(f"| {angle:g} | {cells[0]} | {cells[1]} |")
+            ok, clean, n = conds[cond]
+            for k in (ok, clean):
+                lo, hi = wilson(k, n)
+                cells.append(f"{k}/{n} = {100 * k / n:.1f}% ({100 * lo:.1f}-{100 * hi:.1f}%)")
+        lines.append(f"| {angle:g} | {' | '.join(cells)} |")
     return "\n".join(lines) + "\n"

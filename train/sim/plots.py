@@ -192,3 +192,43 @@ def protocol_rates(rows: list[dict], path: Path) -> None:
         ax.set_title(f"{label}, % of episodes (95% interval)", fontsize=9)
     axes[0].legend(fontsize=7, loc="lower center", bbox_to_anchor=(0.5, 1.12), ncol=min(4, len(controllers)), frameon=False)
     save(fig, path)
+
+
+def head_angles(points: dict[float, dict], paper: dict[int, tuple], path: Path) -> None:
+    """The head-angle ablation (``ablation.pooled``'s points): per angle the goal reached
+    and the runs that reached it without a collision, pooled over the replicates with their
+    Wilson 95% intervals, and every replicate's collisions a nominal success beside the
+    paper's one-start count."""
+    from snakeneat.train.sim.results import wilson
+    angles = sorted(points)
+    xs = range(len(angles))
+    fig, axes = plt.subplots(1, 3, figsize=(12.0, 3.6))
+    for ax, which, title in ((axes[0], 0, "goal reached"), (axes[1], 1, "reached without a collision")):
+        for k, cond in enumerate(("nominal", "layouts")):
+            rates, lo, hi = [], [], []
+            for a in angles:
+                n = points[a][cond][2]
+                rate = points[a][cond][which] / n
+                w_lo, w_hi = wilson(points[a][cond][which], n)
+                rates.append(100 * rate)
+                lo.append(max(0.0, 100 * (rate - w_lo)))
+                hi.append(max(0.0, 100 * (w_hi - rate)))
+            ax.errorbar([x + 0.12 * (2 * k - 1) for x in xs], rates, yerr=[lo, hi], fmt="o", capsize=3,
+                        label=f"{cond} ({points[angles[0]][cond][2]} episodes an angle)")
+        ax.set_ylim(0, 105)
+        ax.set_title(f"{title}, % (95% interval)", fontsize=9)
+    axes[0].legend(fontsize=7, loc="lower right")
+    ax = axes[2]
+    runs = [(x, c) for x, a in zip(xs, angles) for c in points[a]["collisions"] if c is not None]
+    ax.plot([x for x, _ in runs], [c for _, c in runs], "o", color="C0", alpha=0.7, label="a replicate (mean of its successes)")
+    theirs = [(x, paper[int(a)][0]) for x, a in zip(xs, angles) if float(a).is_integer() and int(a) in paper]
+    ax.plot([x for x, _ in theirs], [c for _, c in theirs], "x", color="C3", markersize=9, clip_on=False,
+            label="the paper (one start)")
+    ax.set_ylim(bottom=0)
+    ax.set_title("collisions a nominal success", fontsize=9)
+    ax.legend(fontsize=7)
+    for ax in axes:
+        ax.set_xticks(list(xs), [f"{a:g}" for a in angles])
+        ax.set_xlabel("maximum head angle (deg)")
+        ax.grid(axis="y", alpha=0.3)
+    save(fig, path)
