@@ -27,7 +27,7 @@ from snakeneat.genome_io import write_atomic
 from snakeneat.train import protocol, recipe
 from snakeneat.train.sim import plots
 from snakeneat.train.sim.results import wilson
-from snakeneat.train.trainer import Interrupted, SignalsAsInterrupt
+from snakeneat.train.trainer import Interrupted, SignalsAsInterrupt, provenance
 
 PAPER = {30: (4, 1523, 2145.6), 45: (0, 1781, 2181.1), 60: (3, 2203, 1872.7), 90: (2, 1927, 1812.2), 180: (4, 2046, 1730.7)}
 SEED_STRIDE = 100  # replicate r runs every stage at seed + 100 (r - 1)
@@ -126,7 +126,8 @@ def main(argv: list[str]) -> int:
             for rep in range(1, args.seeds + 1):
                 folder = args.out / f"head-{angle:g}" / f"seed-{rep}"
                 variant = recipe.load(write_variant(base, angle, rep, folder))
-                log(f"snake-train ablate: head angle {angle:g} deg, replicate {rep} -> {folder}")
+                log(f"snake-train ablate: head angle {angle:g} deg, replicate {rep} -> {folder} "
+                    f"(pipeline {len(runs) + 1} of {len(angles) * args.seeds})")
                 runner = recipe.Runner(variant, folder / "run", args.workers, True, ["snake-train", "ablate", *argv], log)
                 runs.append((angle, rep, runner.run(), runner.record))
         specs = [str(model / "best.pkl") for _, _, model, _ in runs]
@@ -142,8 +143,10 @@ def main(argv: list[str]) -> int:
         return 130
     rows = protocol.summarise(results, specs)
     write_atomic(args.out / "ablation.json", json.dumps({"command": "snake-train ablate " + " ".join(argv),
+                                                         "judged_at": provenance()["git"],
                                                          "runs": [{"head_angle_deg": a, "replicate": r, "model": str(m),
-                                                                   "control_steps": rec["control_steps"]}
+                                                                   "control_steps": rec["control_steps"],
+                                                                   "trained_at": rec["git"]}
                                                                   for a, r, m, rec in runs], "rows": rows}, indent=1) + "\n")
     text = table(runs, rows, specs, argv)
     write_atomic(args.out / "ablation.md", text)
