@@ -109,7 +109,7 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(metrics))
     else:
         for k, v in metrics.items():
-            err(f"{k:22s} {v}")
+            print(f"{k:22s} {v}")  # the report on stdout, progress and errors on stderr
     if "error" in metrics:
         err(f"snake-sil: error: {metrics['error']}")
     return code

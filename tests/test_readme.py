@@ -27,3 +27,37 @@ def test_makefile_targets_build_their_own_venv():
     make = (ROOT / "Makefile").read_text()
     for target in ("demo:", "test:"):
         assert re.search(rf"^{target} \$\(STAMP\)", make, re.M)
+
+
+def test_get_started_runs_as_written(tmp_path):
+    """The README's "Get started" commands, run in their order as a newcomer would, in a
+    folder holding the checkout's firmware, configs and virtualenv: the one recipe cut to one
+    generation of one start and the SIL episode to 40 steps, nothing else changed. What one
+    step writes must be what the next reads."""
+    import shutil
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    section = (ROOT / "README.md").read_text().split("## Get started\n")[1].split("\n## ")[0]
+    commands = [line for lang, block in re.findall(r"^```(\w*)\n(.*?)^```$", section, re.S | re.M)
+                if not lang for line in block.splitlines() if line.strip()]  # not the ```c block
+    assert [c.split()[0] for c in commands] == [".venv/bin/snake-train", ".venv/bin/snake-export", "make",
+                                                ".venv/bin/snake-sil"], commands
+    shutil.copytree(ROOT / "firmware", tmp_path / "firmware", ignore=shutil.ignore_patterns("build"))
+    (tmp_path / ".venv").symlink_to(Path(sys.executable).parents[1])
+    (tmp_path / "train").symlink_to(ROOT / "train")
+    recipe = (ROOT / "recipes" / "quick.toml").read_text()
+    small = re.sub(r"^generations = \d+", "generations = 1", recipe, flags=re.M)
+    small = re.sub(r"^starts = 6$", "starts = 1", small, flags=re.M)
+    small = re.sub(r"^starts = 10$", "starts = 2", small, flags=re.M)
+    small = re.sub(r"^layouts = 5$", "layouts = 1", small, flags=re.M)
+    assert small.count("= 1\n") >= 4, small
+    (tmp_path / "recipes").mkdir()
+    (tmp_path / "recipes" / "quick.toml").write_text(small)
+    commands[-1] += " --max-steps 40"
+    for command in commands:
+        r = subprocess.run(command, shell=True, cwd=tmp_path, capture_output=True, text=True, timeout=600)
+        assert r.returncode == 0, f"{command}\n{r.stderr[-2000:]}"
+    report = dict(line.split(None, 1) for line in r.stdout.splitlines())  # snake-sil's report on stdout
+    assert report["steps"] == "40" and report["firmware_exit_code"] == "0", r.stdout
