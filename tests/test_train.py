@@ -170,7 +170,7 @@ from = "one"
     (tmp_path / "checkout").rename(tmp_path / "moved")  # the run moves with its checkout
     abl = tmp_path / "moved" / "abl"
     table = (abl / "ablation.md").read_text()
-    assert "| 30 | 1 |" in table and "| 90 | 2 |" in table and "4 / 1523 / 2145.6" in table and "Pooled" in table
+    assert "| 30 | 1 |" in table and "| 90 | 2 |" in table and "4 / 1523 / 2145.6" in table and "Pooled" in table and "replicates, nominal" in table
     for angle in (30, 90):
         for rep, seed in ((1, 7), (2, 107)):
             run = json.loads((abl / f"head-{angle}" / f"seed-{rep}" / "run" / "run.json").read_text())

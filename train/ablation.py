@@ -121,7 +121,7 @@ def main(argv: list[str]) -> int:
         if any(not 0 < a <= 180 for a in angles):
             raise ValueError("--head-angles must be in (0, 180] degrees")
         base = recipe.load(args.recipe)
-        runs = []
+        runs: list[tuple[float, int, Path, dict]] = []  # angle, replicate, stored model, run record
         for angle in angles:
             for rep in range(1, args.seeds + 1):
                 folder = args.out / f"head-{angle:g}" / f"seed-{rep}"
@@ -150,7 +150,7 @@ def main(argv: list[str]) -> int:
                                                                   for a, r, m, rec in runs], "rows": rows}, indent=1) + "\n")
     text = table(runs, rows, specs, argv)
     write_atomic(args.out / "ablation.md", text)
-    plots.head_angles(pooled(runs, rows, specs), PAPER, args.out / "ablation.png")
+    plots.head_angles(by_angle(runs, rows, specs), PAPER, args.out / "ablation.png")
     print(text)
     return 0
 
@@ -172,20 +172,25 @@ def judged(model: Path, folder: Path, index: int, args, progress) -> list[dict]:
     return [{**episode, "controller": index} for episode in doc["episodes"]]
 
 
-def pooled(runs, rows, specs) -> dict[float, dict]:
-    """Per angle: each condition's [successes, collision-free successes, episodes] summed
-    over the replicates, and every replicate's mean collisions a nominal success (None: it
-    never reached the goal)."""
+def by_angle(runs, rows, specs) -> dict[float, dict]:
+    """Per angle: each condition's (successes, collision-free successes, episodes) of every
+    replicate, and every replicate's mean collisions a nominal success (None: it never
+    reached the goal)."""
     by = {(r["controller"], r["condition"]): r for r in rows}
     points: dict[float, dict] = {}
     for (angle, _rep, _model, _rec), spec in zip(runs, specs):
-        point = points.setdefault(angle, {"collisions": [], **{c: [0, 0, 0] for c in CONDITIONS}})
+        point = points.setdefault(angle, {"collisions": [], **{c: [] for c in CONDITIONS}})
         for cond in CONDITIONS:
             r = by[(spec, cond)]
-            point[cond] = [point[cond][0] + r["success"], point[cond][1] + r["collision_free"],
-                           point[cond][2] + r["episodes"]]
+            point[cond].append((r["success"], r["collision_free"], r["episodes"]))
         point["collisions"].append(by[(spec, "nominal")]["collisions_mean_success"])
     return points
+
+
+def pooled(replicates: list[tuple[int, int, int]]) -> tuple[int, int, int]:
+    """(successes, collision-free successes, episodes) summed over the replicates."""
+    ok, clean, n = (sum(col) for col in zip(*replicates))
+    return ok, clean, n
 
 
 def table(runs, rows, specs, argv) -> str:
@@ -206,15 +211,17 @@ def table(runs, rows, specs, argv) -> str:
         p = PAPER.get(int(angle)) if float(angle).is_integer() else None
         lines.append(f"| {angle:g} | {rep} | {rec['control_steps']:,} | {cells[0]} | {cells[1]} | "
                      f"{'%d / %d / %.1f' % p if p else '-'} |")
-    lines += ["", "Pooled over the replicates: goal reached, and reached without a collision:", "",
-              "| max head angle (deg) | nominal | nominal, collision-free | layouts | layouts, collision-free |",
-              "| --- | --- | --- | --- | --- |"]
-    for angle, conds in pooled(runs, rows, specs).items():
+    lines += ["", "Pooled over the replicates: goal reached, and reached without a collision (the intervals are "
+              "over episodes; the replicates' own rates show how much the training seed moves them):", "",
+              "| max head angle (deg) | nominal | nominal, collision-free | layouts | layouts, collision-free | "
+              "replicates, nominal: reached / collision-free |", "| --- | --- | --- | --- | --- | --- |"]
+    for angle, point in by_angle(runs, rows, specs).items():
         cells = []
         for cond in CONDITIONS:
-            ok, clean, n = conds[cond]
+            ok, clean, n = pooled(point[cond])
             for k in (ok, clean):
                 lo, hi = wilson(k, n)
                 cells.append(f"{k}/{n} = {100 * k / n:.1f}% ({100 * lo:.1f}-{100 * hi:.1f}%)")
-        lines.append(f"| {angle:g} | {' | '.join(cells)} |")
+        spread = ", ".join(f"{100 * ok / n:.1f} / {100 * clean / n:.1f}%" for ok, clean, n in point["nominal"])
+        lines.append(f"| {angle:g} | {' | '.join(cells)} | {spread} |")
     return "\n".join(lines) + "\n"

@@ -195,9 +195,10 @@ def protocol_rates(rows: list[dict], path: Path) -> None:
 
 
 def head_angles(points: dict[float, dict], paper: dict[int, tuple], path: Path) -> None:
-    """The head-angle ablation (``ablation.pooled``'s points): per angle the goal reached
+    """The head-angle ablation (``ablation.by_angle``'s points): per angle the goal reached
     and the runs that reached it without a collision, pooled over the replicates with their
-    Wilson 95% intervals, and every replicate's collisions a nominal success beside the
+    Wilson 95% intervals (over episodes) and each replicate's own rate beside them (what the
+    training seed moves), and every replicate's collisions a nominal success beside the
     paper's one-start count."""
     from snakeneat.train.sim.results import wilson
     angles = sorted(points)
@@ -205,16 +206,21 @@ def head_angles(points: dict[float, dict], paper: dict[int, tuple], path: Path) 
     fig, axes = plt.subplots(1, 3, figsize=(12.0, 3.6))
     for ax, which, title in ((axes[0], 0, "goal reached"), (axes[1], 1, "reached without a collision")):
         for k, cond in enumerate(("nominal", "layouts")):
+            shift = 0.12 * (2 * k - 1)
             rates, lo, hi = [], [], []
             for a in angles:
-                n = points[a][cond][2]
-                rate = points[a][cond][which] / n
-                w_lo, w_hi = wilson(points[a][cond][which], n)
+                counts = [sum(col) for col in zip(*points[a][cond])]
+                rate = counts[which] / counts[2]
+                w_lo, w_hi = wilson(counts[which], counts[2])
                 rates.append(100 * rate)
                 lo.append(max(0.0, 100 * (rate - w_lo)))
                 hi.append(max(0.0, 100 * (w_hi - rate)))
-            ax.errorbar([x + 0.12 * (2 * k - 1) for x in xs], rates, yerr=[lo, hi], fmt="o", capsize=3,
-                        label=f"{cond} ({points[angles[0]][cond][2]} episodes an angle)")
+            episodes = sum(n for *_, n in points[angles[0]][cond])
+            ax.errorbar([x + shift for x in xs], rates, yerr=[lo, hi], fmt="o", capsize=3, color=f"C{k}",
+                        label=f"{cond}, pooled ({episodes} episodes an angle)")
+            reps = [(x + shift + 0.06, 100 * r[which] / r[2]) for x, a in zip(xs, angles) for r in points[a][cond]]
+            ax.plot([x for x, _ in reps], [y for _, y in reps], "_", color=f"C{k}", markersize=7, alpha=0.8,
+                    label=f"{cond}, a replicate")
         ax.set_ylim(0, 105)
         ax.set_title(f"{title}, % (95% interval)", fontsize=9)
     axes[0].legend(fontsize=7, loc="lower right")
