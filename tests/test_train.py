@@ -1,5 +1,6 @@
 """snake-train: deterministic serial or parallel, resumable, and the crossover fix changes nothing."""
 
+import gzip
 import json
 import os
 import signal
@@ -170,7 +171,8 @@ from = "one"
     (tmp_path / "checkout").rename(tmp_path / "moved")  # the run moves with its checkout
     abl = tmp_path / "moved" / "abl"
     table = (abl / "ablation.md").read_text()
-    assert "| 30 | 1 |" in table and "| 90 | 2 |" in table and "4 / 1523 / 2145.6" in table and "Pooled" in table and "replicates, nominal" in table
+    assert "| 30 | 1 |" in table and "| 90 | 2 |" in table and "4 / 1523 / 2145.6" in table
+    assert "Pooled" in table and "replicates, nominal" in table
     for angle in (30, 90):
         for rep, seed in ((1, 7), (2, 107)):
             run = json.loads((abl / f"head-{angle}" / f"seed-{rep}" / "run" / "run.json").read_text())
@@ -181,8 +183,8 @@ from = "one"
     assert {(row["condition"], row["episodes"]) for row in doc["rows"]} == {("nominal", 2), ("layouts", 1)}
     assert len(doc["judged_at"]["commit"]) == 40 and all(len(r["trained_at"]["commit"]) == 40 for r in doc["runs"])
     assert (abl / "ablation.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    kept = abl / "head-90" / "seed-2" / "protocol.json"
-    assert len(json.loads(kept.read_text())["episodes"]) == 3
+    kept = abl / "head-90" / "seed-2" / "protocol.json.gz"
+    assert len(json.loads(gzip.decompress(kept.read_bytes()))["episodes"]) == 3
     kept.unlink()  # as if interrupted while this controller was judged: only it is judged again
     again = run_cli("snake-train", *cmd, cwd=tmp_path / "moved")
     assert again.returncode == 0 and "done already" in again.stderr, again.stderr

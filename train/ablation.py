@@ -7,7 +7,7 @@ seeds). Each variant is written as a recipe of its own (OUT/head-A/seed-S/recipe
 tasks beside it) and run like ``snake-train run`` (resumable: run the ablation again to
 continue). Every stored controller is then judged by the protocol's nominal and layouts
 conditions on the report seeds, each controller's episodes kept beside its run
-(OUT/head-A/seed-S/protocol.json), so an interrupted ablation judges only the rest when run
+(OUT/head-A/seed-S/protocol.json.gz), so an interrupted ablation judges only the rest when run
 again. The table (OUT/ablation.md) gives each run and each angle's pooled rates with their
 Wilson 95% intervals, the paper's row beside it (tab:head_angle_ablation: one start,
 collisions and steps); OUT/ablation.png draws the pooled rates and every run's collisions.
@@ -16,6 +16,7 @@ collisions and steps); OUT/ablation.png draws the pooled rates and every run's c
 from __future__ import annotations
 
 import argparse
+import gzip
 import hashlib
 import json
 import sys
@@ -23,7 +24,7 @@ from pathlib import Path
 
 from snakeneat import task as task_mod
 from snakeneat.cli_options import fail, parents
-from snakeneat.genome_io import write_atomic
+from snakeneat.genome_io import read_json, write_atomic
 from snakeneat.train import protocol, recipe
 from snakeneat.train.sim import plots
 from snakeneat.train.sim.results import wilson
@@ -32,7 +33,7 @@ from snakeneat.train.trainer import Interrupted, SignalsAsInterrupt, provenance
 PAPER = {30: (4, 1523, 2145.6), 45: (0, 1781, 2181.1), 60: (3, 2203, 1872.7), 90: (2, 1927, 1812.2), 180: (4, 2046, 1730.7)}
 SEED_STRIDE = 100  # replicate r runs every stage at seed + 100 (r - 1)
 CONDITIONS = ("nominal", "layouts")
-PROTOCOL_FILE = "protocol.json"  # beside each run: its controller's protocol episodes
+PROTOCOL_FILE = "protocol.json.gz"  # beside each run: its controller's protocol episodes, gzipped as committed
 
 
 def toml_value(v) -> str:
@@ -157,18 +158,18 @@ def main(argv: list[str]) -> int:
 
 def judged(model: Path, folder: Path, index: int, args, progress) -> list[dict]:
     """The protocol's episodes of one stored controller, as controller ``index`` of the
-    ablation. Read from FOLDER/protocol.json when that holds this model's (by its sha256) at
+    ablation. Read from FOLDER/protocol.json.gz when that holds this model's (by its sha256) at
     these counts; otherwise run and kept there. An episode's seed does not depend on the
     controller's index (protocol.plan), so one controller at a time gives the same episodes
     as all at once."""
     key = {"model_sha256": hashlib.sha256(model.read_bytes()).hexdigest(), "starts": args.starts,
            "layouts": args.layouts, "conditions": list(CONDITIONS)}
     cache = folder / PROTOCOL_FILE
-    doc = json.loads(cache.read_text()) if cache.exists() else {}
+    doc = read_json(cache) if cache.exists() else {}
     if {k: doc.get(k) for k in key} != key:
         doc = {**key, "episodes": protocol.run([str(model)], args.starts, args.layouts, "report", args.workers,
                                                conditions=CONDITIONS, progress=progress)}
-        write_atomic(cache, json.dumps(doc) + "\n")
+        write_atomic(cache, gzip.compress((json.dumps(doc) + "\n").encode(), 9, mtime=0))
     return [{**episode, "controller": index} for episode in doc["episodes"]]
 
 
