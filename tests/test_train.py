@@ -181,7 +181,7 @@ from = "one"
             assert stored["task"]["head_angle"]["max_deg"] == angle
     doc = json.loads((abl / "ablation.json").read_text())
     assert {(row["condition"], row["episodes"]) for row in doc["rows"]} == {("nominal", 2), ("layouts", 1)}
-    assert len(doc["judged_at"]["commit"]) == 40 and all(len(r["trained_at"]["commit"]) == 40 for r in doc["runs"])
+    assert all(len(r["trained_at"]["commit"]) == len(r["judged_at"]["commit"]) == 40 for r in doc["runs"])
     assert (abl / "ablation.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     kept = abl / "head-90" / "seed-2" / "protocol.json.gz"
     assert len(json.loads(gzip.decompress(kept.read_bytes()))["episodes"]) == 3

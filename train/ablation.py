@@ -133,10 +133,11 @@ def main(argv: list[str]) -> int:
                 runs.append((angle, rep, runner.run(), runner.record))
         specs = [str(model / "best.pkl") for _, _, model, _ in runs]
         with SignalsAsInterrupt():
-            results = [episode for k, (angle, rep, model, _) in enumerate(runs)
-                       for episode in judged(model / "best.pkl", args.out / f"head-{angle:g}" / f"seed-{rep}", k, args,
-                                             lambda d, t, a=angle, r=rep: log(f"  protocol, head angle {a:g} deg, "
-                                                                              f"replicate {r}: {d}/{t} episodes"))]
+            judgements = [judged(model / "best.pkl", args.out / f"head-{angle:g}" / f"seed-{rep}", k, args,
+                                 lambda d, t, a=angle, r=rep: log(f"  protocol, head angle {a:g} deg, "
+                                                                  f"replicate {r}: {d}/{t} episodes"))
+                          for k, (angle, rep, model, _) in enumerate(runs)]
+        results = [episode for _, episodes in judgements for episode in episodes]
     except (ValueError, OSError, RuntimeError) as e:
         return fail("snake-train ablate", str(e))
     except (Interrupted, KeyboardInterrupt):
@@ -144,11 +145,11 @@ def main(argv: list[str]) -> int:
         return 130
     rows = protocol.summarise(results, specs)
     write_atomic(args.out / "ablation.json", json.dumps({"command": "snake-train ablate " + " ".join(argv),
-                                                         "judged_at": provenance()["git"],
                                                          "runs": [{"head_angle_deg": a, "replicate": r, "model": str(m),
                                                                    "control_steps": rec["control_steps"],
-                                                                   "trained_at": rec["git"]}
-                                                                  for a, r, m, rec in runs], "rows": rows}, indent=1) + "\n")
+                                                                   "trained_at": rec["git"], "judged_at": git}
+                                                                  for (a, r, m, rec), (git, _) in zip(runs, judgements)],
+                                                         "rows": rows}, indent=1) + "\n")
     text = table(runs, rows, specs, argv)
     write_atomic(args.out / "ablation.md", text)
     plots.head_angles(by_angle(runs, rows, specs), PAPER, args.out / "ablation.png")
@@ -156,9 +157,9 @@ def main(argv: list[str]) -> int:
     return 0
 
 
-def judged(model: Path, folder: Path, index: int, args, progress) -> list[dict]:
-    """The protocol's episodes of one stored controller, as controller ``index`` of the
-    ablation. Read from FOLDER/protocol.json.gz when that holds this model's (by its sha256) at
+def judged(model: Path, folder: Path, index: int, args, progress) -> tuple[dict, list[dict]]:
+    """The commit that judged one stored controller and its protocol episodes, as controller
+    ``index`` of the ablation. Read from FOLDER/protocol.json.gz when that holds this model's (by its sha256) at
     these counts; otherwise run and kept there. An episode's seed does not depend on the
     controller's index (protocol.plan), so one controller at a time gives the same episodes
     as all at once."""
@@ -167,10 +168,11 @@ def judged(model: Path, folder: Path, index: int, args, progress) -> list[dict]:
     cache = folder / PROTOCOL_FILE
     doc = read_json(cache) if cache.exists() else {}
     if {k: doc.get(k) for k in key} != key:
-        doc = {**key, "episodes": protocol.run([str(model)], args.starts, args.layouts, "report", args.workers,
-                                               conditions=CONDITIONS, progress=progress)}
+        doc = {**key, "git": provenance()["git"],
+               "episodes": protocol.run([str(model)], args.starts, args.layouts, "report", args.workers,
+                                        conditions=CONDITIONS, progress=progress)}
         write_atomic(cache, gzip.compress((json.dumps(doc) + "\n").encode(), 9, mtime=0))
-    return [{**episode, "controller": index} for episode in doc["episodes"]]
+    return doc["git"], [{**episode, "controller": index} for episode in doc["episodes"]]
 
 
 def by_angle(runs, rows, specs) -> dict[float, dict]:
