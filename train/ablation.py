@@ -27,7 +27,7 @@ from snakeneat.cli_options import fail, parents
 from snakeneat.genome_io import read_json, write_atomic
 from snakeneat.train import protocol, recipe
 from snakeneat.train.sim import plots
-from snakeneat.train.sim.results import wilson
+from snakeneat.train.sim.results import pooled, wilson
 from snakeneat.train.trainer import Interrupted, SignalsAsInterrupt, provenance
 
 PAPER = {30: (4, 1523, 2145.6), 45: (0, 1781, 2181.1), 60: (3, 2203, 1872.7), 90: (2, 1927, 1812.2), 180: (4, 2046, 1730.7)}
@@ -125,7 +125,7 @@ def main(argv: list[str]) -> int:
         runs: list[tuple[float, int, Path, dict]] = []  # angle, replicate, stored model, run record
         for angle in angles:
             for rep in range(1, args.seeds + 1):
-                folder = args.out / f"head-{angle:g}" / f"seed-{rep}"
+                folder = variant_folder(args.out, angle, rep)
                 variant = recipe.load(write_variant(base, angle, rep, folder))
                 log(f"snake-train ablate: head angle {angle:g} deg, replicate {rep} -> {folder} "
                     f"(pipeline {len(runs) + 1} of {len(angles) * args.seeds})")
@@ -133,7 +133,7 @@ def main(argv: list[str]) -> int:
                 runs.append((angle, rep, runner.run(), runner.record))
         specs = [str(model / "best.pkl") for _, _, model, _ in runs]
         with SignalsAsInterrupt():
-            judgements = [judged(model / "best.pkl", args.out / f"head-{angle:g}" / f"seed-{rep}", k, args,
+            judgements = [judged(model / "best.pkl", variant_folder(args.out, angle, rep), k, args,
                                  lambda d, t, a=angle, r=rep: log(f"  protocol, head angle {a:g} deg, "
                                                                   f"replicate {r}: {d}/{t} episodes"))
                           for k, (angle, rep, model, _) in enumerate(runs)]
@@ -155,6 +155,11 @@ def main(argv: list[str]) -> int:
     plots.head_angles(by_angle(runs, rows, specs), PAPER, args.out / "ablation.png")
     print(text)
     return 0
+
+
+def variant_folder(out: Path, angle: float, replicate: int) -> Path:
+    """OUT/head-A/seed-S: one variant's recipe, tasks, run and protocol episodes."""
+    return out / f"head-{angle:g}" / f"seed-{replicate}"
 
 
 def judged(model: Path, folder: Path, index: int, args, progress) -> tuple[dict, list[dict]]:
@@ -188,12 +193,6 @@ def by_angle(runs, rows, specs) -> dict[float, dict]:
             point[cond].append((r["success"], r["collision_free"], r["episodes"]))
         point["collisions"].append(by[(spec, "nominal")]["collisions_mean_success"])
     return points
-
-
-def pooled(replicates: list[tuple[int, int, int]]) -> tuple[int, int, int]:
-    """(successes, collision-free successes, episodes) summed over the replicates."""
-    ok, clean, n = (sum(col) for col in zip(*replicates))
-    return ok, clean, n
 
 
 def table(runs, rows, specs, argv) -> str:

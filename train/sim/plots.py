@@ -200,7 +200,7 @@ def head_angles(points: dict[float, dict], paper: dict[int, tuple], path: Path) 
     Wilson 95% intervals (over episodes) and each replicate's own rate beside them (what the
     training seed moves), and every replicate's collisions a nominal success beside the
     paper's one-start count."""
-    from snakeneat.train.sim.results import wilson
+    from snakeneat.train.sim.results import pooled, wilson
     angles = sorted(points)
     xs = range(len(angles))
     fig, axes = plt.subplots(1, 3, figsize=(12.0, 3.6))
@@ -209,13 +209,13 @@ def head_angles(points: dict[float, dict], paper: dict[int, tuple], path: Path) 
             shift = 0.12 * (2 * k - 1)
             rates, lo, hi = [], [], []
             for a in angles:
-                counts = [sum(col) for col in zip(*points[a][cond])]
+                counts = pooled(points[a][cond])
                 rate = counts[which] / counts[2]
                 w_lo, w_hi = wilson(counts[which], counts[2])
                 rates.append(100 * rate)
                 lo.append(max(0.0, 100 * (rate - w_lo)))
                 hi.append(max(0.0, 100 * (w_hi - rate)))
-            episodes = sum(n for *_, n in points[angles[0]][cond])
+            episodes = pooled(points[angles[0]][cond])[2]
             ax.errorbar([x + shift for x in xs], rates, yerr=[lo, hi], fmt="o", capsize=3, color=f"C{k}",
                         label=f"{cond}, pooled ({episodes} episodes an angle)")
             reps = [(x + shift + 0.06, 100 * r[which] / r[2]) for x, a in zip(xs, angles) for r in points[a][cond]]

@@ -8,6 +8,12 @@ import statistics
 Z95 = 1.959963984540054
 
 
+def pooled(replicates: list[tuple[int, ...]]) -> tuple[int, ...]:
+    """Counts of several runs summed field by field: (successes, clean ones, episodes) of
+    each replicate -> of all of them."""
+    return tuple(sum(col) for col in zip(*replicates))
+
+
 def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
     """The Wilson score interval of k successes in n trials."""
     if n == 0:
