@@ -85,15 +85,16 @@ QEMU_MACHINE := $(wordlist 2,99,$(T_QEMU)) -display none -monitor none
 QEMU_RUN := $(QEMU_MACHINE) -serial none -chardev stdio,id=sh0 -semihosting-config enable=on,target=native,chardev=sh0
 QEMU := $(firstword $(T_QEMU))
 # PIL (m4f, m3: the MPS2's CMSDK UART and SysTick; m0: the nRF51's UART and TIMER0; rv32:
-# the SiFive E's UART and mcycle; not rv32f, docs/embedded.md says why):
+# the SiFive E's UART and mcycle; rv32f: virt's NS16550A and mcycle):
 # QEMU's virtual clock advances 2^ICOUNT_SHIFT ns an instruction; the image turns its clock's
 # counts back into instructions with the same shift (port/mcu/pil_clock.h, by architecture). snake-sil adds
 # the serial socket (-serial tcp:...) and the chardev sh0 the semihosting profile lines go to.
-PIL_TARGETS := m4f m3 m0 rv32
+PIL_TARGETS := m4f m3 m0 rv32 rv32f
 m4f_PIL := port/mcu/uart_cmsdk.c
 m3_PIL := $(m4f_PIL)
 m0_PIL := port/mcu/uart_nrf51.c
 rv32_PIL := port/mcu/uart_sifive.c
+rv32f_PIL := port/mcu/uart_ns16550.c
 ICOUNT_SHIFT := 7
 QEMU_PIL := $(QEMU_MACHINE) -icount shift=$(ICOUNT_SHIFT) -semihosting-config enable=on,target=native,chardev=sh0
 PIL_SRC := $(CORE) $($(TARGET)_START) port/mcu/semihost.c port/mcu/main_pil.c port/mcu/libc_min.c port/mcu/slcan.c $($(TARGET)_PIL)

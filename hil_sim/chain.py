@@ -9,10 +9,10 @@ checked against the host build -> a Markdown table beside the paper's rows. Ever
 the one model given, in the one form; firmware/generated (the committed export) is not
 touched.
 
-``python -m snakeneat.hil_sim.chain [--model M] [--quantize int8] [--board m4f|m3|m0|rv32] [--out DIR]``:
+``python -m snakeneat.hil_sim.chain [--model M] [--quantize int8] [--board m4f|m3|m0|rv32|rv32f] [--out DIR]``:
 the model is exported, built, measured and run, all of it (the simulator runs the task it
-was exported with). The board is the Cortex-M4F, or the Cortex-M3, the Cortex-M0 or the
-RV32IMAC without an FPU, where a PPO policy goes in int8 (docs/porting.md, "Which
+was exported with). The board is the Cortex-M4F or the RV32IMAFC, or the Cortex-M3, the
+Cortex-M0 or the RV32IMAC without an FPU, where a PPO policy goes in int8 (docs/porting.md, "Which
 controller").
 """
 
@@ -189,8 +189,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quantize", choices=["int8"],
                     help="export the network in int8 (snake-export --quantize int8): the form for a part without an FPU")
     ap.add_argument("--board", choices=pil.BOARDS, default="m4f",
-                    help="the board measured and put in the loop: m4f (default, with an FPU); m3 (the Cortex-M3), "
-                         "m0 (the Cortex-M0) or rv32 (the RV32IMAC), without")
+                    help="the board measured and put in the loop: m4f (default) or rv32f (the RV32IMAFC), with an FPU; "
+                         "m3 (the Cortex-M3), m0 (the Cortex-M0) or rv32 (the RV32IMAC), without")
     ap.add_argument("--out", type=Path, default=Path("out"))
     args = ap.parse_args(argv)
     try:

@@ -2,8 +2,8 @@
 
 --target host (default) runs the host build of the firmware on a socketpair or SocketCAN;
 --target mcu runs a target's image itself under QEMU, on SLCAN over its UART: the Cortex-M4F
-(--board m4f, the default), or without an FPU the Cortex-M3 (--board m3), the Cortex-M0
-(--board m0) or the RV32IMAC (--board rv32).
+(--board m4f, the default) or the RV32IMAFC (--board rv32f), or without an FPU the Cortex-M3
+(--board m3), the Cortex-M0 (--board m0) or the RV32IMAC (--board rv32).
 """
 
 from __future__ import annotations
@@ -52,8 +52,8 @@ def build_parser() -> argparse.ArgumentParser:
                          "(make -C firmware mcu-pil TARGET=BOARD)")
     ap.add_argument("--board", choices=pil.BOARDS, default="m4f",
                     help="with --target mcu: m4f, the Cortex-M4F on mps2-an386; m3, the Cortex-M3 (soft float) "
-                         "on mps2-an385; m0, the Cortex-M0 (soft float) on microbit; rv32, the RV32IMAC (soft float) on sifive_e "
-                         "(default: %(default)s)")
+                         "on mps2-an385; m0, the Cortex-M0 (soft float) on microbit; rv32, the RV32IMAC (soft float) on sifive_e; "
+                         "rv32f, the RV32IMAFC on virt (default: %(default)s)")
     ap.add_argument("--image", type=Path, default=None,
                     help="with --target mcu: the PIL image (default: firmware/build/BOARD/snake_pil.elf)")
     ap.add_argument("--can", default="auto", help="auto (vcan0 if it exists, else socketpair), socketpair, or a SocketCAN interface")

@@ -26,7 +26,7 @@ import can
 from snakeneat.bench import mcu as bench_mcu
 from snakeneat.hil_sim.transport import Link, TransportError, firmware_value, make_firmware
 
-BOARDS = ("m4f", "m3", "m0", "rv32")  # firmware/Makefile's PIL_TARGETS: the targets with a UART and a clock the image drives
+BOARDS = ("m4f", "m3", "m0", "rv32", "rv32f")  # firmware/Makefile's PIL_TARGETS: the targets with a UART and a clock the image drives
 SLCAN_VERSION = (10, 13)  # what the image answers to V (slcan.c)
 
 
@@ -137,7 +137,21 @@ class PilTarget:
         machine = qemu_pil_command(self.board)[2]  # qemu-system-arm -M MACHINE ...
         return Link(proc, bus, f"slcan socket://127.0.0.1:{port} (QEMU {machine}, {self.board})", stop=_stop_qemu)
 
+    def _wait_ready(self, proc: subprocess.Popen, end: float) -> None:
+        """Until the image has set up its UART (it logs "pil ready" after): a byte that comes
+        before is lost. A 16550 clears its FIFOs when they are turned on, so on the RV32IMAFC
+        the "O" python-can sends on connecting was dropped whenever QEMU took it first, and the
+        image refused every frame of a channel never opened. A board booting before its host
+        opens the port is what a bench does too."""
+        while not self.profile_path.exists() or "pil ready" not in self.profile_path.read_text(errors="replace"):
+            if proc.poll() is not None:
+                raise TransportError(f"QEMU exited with code {proc.returncode}: {self.qemu_stderr()}")
+            if time.monotonic() > end:
+                raise TransportError(f"{self.image} did not start (no \"pil ready\" on its semihosting chardev)")
+            time.sleep(0.01)
+
     def _connect(self, proc: subprocess.Popen, port: int, end: float) -> can.BusABC:
+        self._wait_ready(proc, end)
         while True:
             if proc.poll() is not None:
                 raise TransportError(f"QEMU exited with code {proc.returncode}: {self.qemu_stderr()}")

@@ -22,19 +22,20 @@ from snakeneat.train.sim.episode import run_episode
 pytestmark = pytest.mark.slow  # over a few seconds: not in the fast tier (-m 'not slow')
 
 STEPS = 150  # a short episode: PIL runs at about 15 control steps a second here
-STARTS = ["0.05,-0.03,4", "-0.08,0.06,-7", "0.03,0.08,9", "0.06,0.02,-3"]  # jittered starts (m, m, deg)
+STARTS = ["0.05,-0.03,4", "-0.08,0.06,-7", "0.03,0.08,9", "0.06,0.02,-3", "-0.04,-0.07,-5"]  # jittered starts (m, m, deg)
 TWIN = ROOT / "firmware" / "generated" / "controller_twin.py"
 FIRMWARE = ROOT / "firmware"
 
 
-BOARDS = ["m4f", "m3", "rv32", "m0"]
+BOARDS = ["m4f", "m3", "rv32", "m0", "rv32f"]
 # the image's own count of one control step, by board (deterministic under -icount): the M3,
 # the RV32IMAC and the M0 compute the same float32 bits in libgcc's soft float, about eight,
-# fifteen and seventeen times the M4F's instructions
-STEP_INSTRUCTIONS = {"m4f": (1000, 20000), "m3": (8000, 80000), "rv32": (15000, 150000), "m0": (15000, 150000)}
+# fifteen and seventeen times the M4F's instructions; the RV32IMAFC in its FPU, about 1.3 times
+STEP_INSTRUCTIONS = {"m4f": (1000, 20000), "m3": (8000, 80000), "rv32": (15000, 150000), "m0": (15000, 150000),
+                     "rv32f": (1000, 20000)}
 # what 1,000 nops measure, with their call and return and the clock's reads (pil_clock.h):
 # the unit is exact; the nRF51's TIMER is read by a capture task and its register
-SELF_CHECK = {"m4f": 1003, "m3": 1003, "rv32": 1003, "m0": 1006}
+SELF_CHECK = {"m4f": 1003, "m3": 1003, "rv32": 1003, "m0": 1006, "rv32f": 1003}
 
 
 def pil_image(board: str) -> str:
