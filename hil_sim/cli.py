@@ -72,8 +72,7 @@ def build_parser() -> argparse.ArgumentParser:
                          "arrives after the next scan (a stale tick to the firmware)")
     ap.add_argument("--delay-rate", type=float, default=1.0, help="fraction of scans whose tick is delayed (default: 1, every one)")
     ap.add_argument("--start", default="0,0,0", metavar="DX,DY,DYAW",
-                    help="start pose offset from the layout's start: metres, metres, degrees (default: 0,0,0; "
-                         "--start=-0.1,0,0 for a negative first value)")
+                    help="start pose offset from the layout's start: metres, metres, degrees (default: 0,0,0)")
     ap.add_argument("--range-noise-mm", type=float, default=0.0, help="Gaussian LiDAR range noise in the simulator (mm)")
     ap.add_argument("--perturb", choices=list(perturb.NAMED), default=None, metavar="NAME",
                     help="the robot the firmware meets, drawn from --seed (snake-eval protocol --set stress): "
@@ -90,8 +89,20 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+def _join_start(argv: list[str]) -> list[str]:
+    """``--start -0.1,0,0`` as ``--start=-0.1,0,0``: argparse takes a word that begins with "-"
+    and is not one number for an option, and would say --start "expected one argument"."""
+    out: list[str] = []
+    for word in argv:
+        if out and out[-1] == "--start" and word.startswith("-") and "," in word:
+            out[-1] = f"--start={word}"
+        else:
+            out.append(word)
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
-    argv = sys.argv[1:] if argv is None else argv
+    argv = _join_start(sys.argv[1:] if argv is None else argv)
     if argv[:1] == ["loss-sweep"]:
         from snakeneat.hil_sim.loss_sweep import main as sweep
         return sweep(argv[1:])

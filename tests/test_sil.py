@@ -202,6 +202,17 @@ def test_main_job_builds_and_runs_the_model_it_is_given(tmp_path):
     assert {p.name: p.read_bytes() for p in (ROOT / "firmware" / "generated").iterdir()} == before
 
 
+def test_a_negative_start_is_taken_as_written(tmp_path, firmware):
+    """--start -0.05,0.02,-3 (argparse alone reads the value as an option) is the episode of
+    --start=-0.05,0.02,-3, and not the nominal one."""
+    runs = [run_cli("snake-sil", "--can", "socketpair", "--firmware", firmware, "--max-steps", "40", "--json",
+                    "--log", str(tmp_path / f"{k}.log"), "--plot", str(tmp_path / f"{k}.png"), *start)
+            for k, start in (("spaced", ["--start", "-0.05,0.02,-3"]), ("joined", ["--start=-0.05,0.02,-3"]), ("nominal", []))]
+    assert all(r.returncode == 0 for r in runs), [r.stderr for r in runs]
+    spaced, joined, nominal = (json.loads(r.stdout)["final_head_pose"] for r in runs)
+    assert spaced == joined != nominal
+
+
 def test_pin_cpu_runs_the_same_episode_and_refuses_a_cpu_it_cannot_use(tmp_path, firmware):
     import os
     cpu = max(os.sched_getaffinity(0))
