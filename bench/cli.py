@@ -37,10 +37,14 @@ def main(argv: list[str] | None = None) -> int:
     sil.add_argument("--steps", type=int, default=300, help="control steps of each run (default: 300)")
     sil.add_argument("--repeats", type=int, default=3, help="alternating runs of each; the fastest counts (default: 3)")
     sil.add_argument("--pin-cpu", type=int, default=None, help="CPU of the pinned runs (default: the last one)")
-    pil = sub.add_parser("pil", parents=common, help="the Cortex-M4F image in the loop under QEMU against the host build")
+    from snakeneat.hil_sim.pil import BOARDS as PIL_BOARDS
+    pil = sub.add_parser("pil", parents=common, help="a board's image in the loop under QEMU against the host build")
+    pil.add_argument("--board", default="m4f", choices=PIL_BOARDS,
+                     help="the board whose PIL image runs (snake-sil --board; default: m4f)")
     pil.add_argument("--steps", type=int, default=300, help="control steps of each run (default: 300)")
-    pil.add_argument("--clock-mhz", type=float, default=168.0,
-                     help="M4F clock the worst scan is timed at, one instruction a cycle (default: 168, an STM32F407)")
+    pil.add_argument("--clock-mhz", type=float, default=None,
+                     help="clock the worst scan is timed at, one instruction a cycle (default: the board's in snake-bench mcu: "
+                          "168 MHz for the M4F, an STM32F407)")
     breed = sub.add_parser("breed", parents=common, help="breeding with neat-python's crossover against the fixed one: time and equality")
     breed.add_argument("--generations", type=int, default=3, help="generations bred by each (default: 3)")
     breed.add_argument("--seed", type=int, default=1, help="seed of both populations (default: 1)")
@@ -65,12 +69,12 @@ def main(argv: list[str] | None = None) -> int:
         except (RuntimeError, ValueError, OSError) as e:
             return fail("snake-bench", f"{e} (build the firmware: make -C firmware)")
     elif args.what == "pil":
-        if args.steps < 1 or args.clock_mhz <= 0:
+        if args.steps < 1 or (args.clock_mhz is not None and args.clock_mhz <= 0):
             return fail("snake-bench", "--steps must be at least 1 and --clock-mhz positive")
         from snakeneat.bench import pil as bench_pil
         from snakeneat.hil_sim.transport import TransportError
         try:
-            result = bench_pil.run(steps=args.steps, clock_mhz=args.clock_mhz, log=log)
+            result = bench_pil.run(steps=args.steps, clock_mhz=args.clock_mhz, log=log, board=args.board)
         except (TransportError, RuntimeError, ValueError, OSError) as e:
             return fail("snake-bench", f"{e}")
     elif args.what == "fold":

@@ -1,4 +1,5 @@
-"""``snake-bench pil``: the Cortex-M4F image in the loop, against the host build, in one run.
+"""``snake-bench pil [--board B]``: a board's image in the loop (the Cortex-M4F by default),
+against the host build, in one run.
 
 The same episode (the shipped export, firmware/generated, in the paper arena, limited to
 ``steps``) runs on the host build over the socketpair and on the PIL image under QEMU over
@@ -6,7 +7,8 @@ SLCAN. Reported: the image's instructions per control step during the episode (t
 scan assembly and the controller step, and the step's inputs, network and gait: the image
 measures the two pure parts again on each scan it computed), the worst scan's time at a stated clock against
 the control period (instructions are not cycles: an M4F takes 1 to 14 cycles an
-instruction, so this is a lower bound of the real time), the image's flash and RAM, control
+instruction, so this is a lower bound of the real time; the clock is the board's of
+snake-bench mcu unless given), the image's flash and RAM, control
 steps per second of each target and their ratio, and the SLCAN bytes per step.
 """
 
@@ -16,6 +18,7 @@ import time
 
 from snakeneat import task as task_mod
 from snakeneat.bench import ROOT
+from snakeneat.bench import mcu as bench_mcu
 from snakeneat.export.twin_loader import load_twin_module, twin_task
 from snakeneat.hil_sim import pil
 from snakeneat.hil_sim.harness import Faults, Harness
@@ -36,8 +39,9 @@ def _episode(task, link, cost_unit: str) -> tuple[dict, float]:
     return m, time.perf_counter() - t0
 
 
-def run(steps: int = 300, clock_mhz: float = 168.0, log=print) -> dict:
-    elf = pil.build_image()
+def run(steps: int = 300, clock_mhz: float | None = None, log=print, board: str = "m4f") -> dict:
+    clock_mhz = clock_mhz or bench_mcu.TARGET_CLOCKS_MHZ[board][0]
+    elf = pil.build_image(board=board)
     host_bin = build_host_firmware()
     task = task_mod.from_dict(twin_task(load_twin_module(CTRL / "controller_twin.py")), str(CTRL))
     task = task.replace(episode={"max_steps": steps})
@@ -46,7 +50,7 @@ def run(steps: int = 300, clock_mhz: float = 168.0, log=print) -> dict:
         m_host, host_s = _episode(task, link, "us")
     finally:
         link.close()
-    target = pil.PilTarget(elf)
+    target = pil.PilTarget(elf, board)
     try:
         link = target.open()
         try:
@@ -58,7 +62,8 @@ def run(steps: int = 300, clock_mhz: float = 168.0, log=print) -> dict:
         target.cleanup()
     period_ms = 1e3 * task.physics.control_period_s
     worst = figures["instructions_total"]["max"]
-    out = {"benchmark": "pil", "steps": m_pil["steps"], "unit": "instructions (QEMU -icount, counted by the image), not cycles",
+    out = {"benchmark": "pil", "board": board, "part": bench_mcu.TARGET_PARTS[board], "steps": m_pil["steps"],
+           "unit": "instructions (QEMU -icount, counted by the image), not cycles",
            "instructions_step": figures["instructions_step"], "instructions_scan_assembly": figures["instructions_scan_assembly"],
            "instructions_total": figures["instructions_total"], "self_check_1000_nops": figures["self_check_1000_nops"],
            "instructions_step_split": {part: figures[f"instructions_step_{part}"] for part in ("inputs", "network", "gait")},
@@ -75,7 +80,7 @@ def run(steps: int = 300, clock_mhz: float = 168.0, log=print) -> dict:
            "same_episode": (m_pil["steps"], m_pil["collisions"], m_pil["final_head_pose"])
            == (m_host["steps"], m_host["collisions"], m_host["final_head_pose"])}
     split = ", ".join(f"{part} {v['median']:.0f}" for part, v in out["instructions_step_split"].items())
-    log(f"  PIL: {out['steps']} steps, instructions per scan {figures['instructions_total']} (step "
+    log(f"  PIL ({board}): {out['steps']} steps, instructions per scan {figures['instructions_total']} (step "
         f"{figures['instructions_step']['median']}: {split}; assembly {figures['instructions_scan_assembly']['median']}); worst "
         f"{100 * out['worst_scan_at_clock']['share_of_period']:.3f}% of the {period_ms:.1f} ms period at {clock_mhz:g} MHz "
         f"(one instruction a cycle); image {out['image']}; {out['steps_per_s']['pil']:.1f} steps/s against "

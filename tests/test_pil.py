@@ -135,6 +135,23 @@ def test_pil_image_within_budget(board):
     assert 4000 < size["flash_bytes"] <= budget["flash_bytes"] and 0 < size["ram_bytes"] <= budget["ram_bytes"], size
 
 
+@pytest.mark.parametrize("board", targets("m4f", "rv32f"))
+def test_snake_bench_pil_measures_the_board_it_is_given(board):
+    """snake-bench pil --board B: the same episode on B's image and the host build, B's own
+    image and clock in the report."""
+    from snakeneat.bench.mcu import TARGET_CLOCKS_MHZ
+    from snakeneat.hil_sim.pil import image_size
+    r = run_cli("snake-bench", "pil", "--board", board, "--steps", "20", "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["board"] == board and out["steps"] == 20 and out["same_episode"] is True
+    assert out["self_check_1000_nops"] == SELF_CHECK[board]
+    assert out["image"] == image_size(pil_image(board))
+    lo, hi = STEP_INSTRUCTIONS[board]
+    assert lo < out["instructions_step"]["median"] < hi
+    assert out["worst_scan_at_clock"]["clock_mhz"] == TARGET_CLOCKS_MHZ[board][0]
+
+
 @needs_arm
 def test_faults_are_counted_alike_on_the_target(tmp_path, image):
     faults = ("--drop-rate", "0.05", "--corrupt-rate", "0.02", "--seed", "3")
