@@ -23,7 +23,7 @@
 #define SNAKE_UART_FCR_CLEAR_TX 0x04u
 #define SNAKE_UART_FCR_TRIGGER_14 0xC0u /* receive trigger level: 14 bytes */
 #define SNAKE_UART_LCR_8N1 0x03u
-#define SNAKE_UART_LCR_DLAB 0x80u
+#define SNAKE_UART_LCR_DLAB (1u << 7) /* the divisor latch at offsets 0 and 1 */
 #define SNAKE_UART_LSR_DR 0x01u   /* a received byte waits in RBR */
 #define SNAKE_UART_LSR_THRE 0x20u /* THR can take a byte */
 #define SNAKE_UART_CLK_HZ 3686400u /* virt's UART clock; QEMU does not time the line */
