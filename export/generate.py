@@ -169,6 +169,7 @@ def generate(plan: NetPlan, *, c_name: str, header_name: str, twin_name: str, pr
         "activations": acts, "aggregations": aggs, "math": math_needed,
         "act_code": ops.ACT_C, "agg_code": ops.AGG_C, "act_py": ops.ACT_PY, "agg_py": ops.AGG_PY,
         "runs": runs, "slots": len(weights), "sources": _rows(sources, 8), "weights": _rows(weights, 6),
+        "zero_source": "&snake_zero" in sources,  # some node's slots padded (none if all fill their quads)
         "sources_py": _rows([str(s) for n in plan.nodes for s in n.sources], 16),
         "weights_py": _rows([py_float(w) for n in plan.nodes for w in n.weights], 8),
         "output_index": ", ".join(str(i) for i in plan.outputs),

@@ -44,6 +44,22 @@ def test_same_input_same_bytes_and_it_compiles(tmp_path, paper_genome):
         subprocess.run(["gcc", *CFLAGS, opt, "-c", str(c), "-o", str(tmp_path / f"c{opt}.o")], check=True)
 
 
+def test_a_table_without_padding_compiles(tmp_path, paper_genome):
+    """Every node's connections a multiple of four fill its slots: no padding, so no zero
+    source to declare (an unused static const is an error under -Werror; a nav-relu genome
+    of an ablation run met it in training)."""
+    g, cfg, ini = paper_genome
+    g.connections.clear()
+    for out in (0, 1):
+        for i in range(4):
+            g.add_connection(cfg.genome_config, -(1 + 2 * i + out), out, 0.5 + i, True)  # not one run of inputs
+    code, c = export(tmp_path, save(tmp_path, g, ini))
+    assert code == 0
+    src = c.read_text()
+    assert "snake_source" in src and "snake_zero" not in src
+    subprocess.run(["gcc", *CFLAGS, "-O2", "-c", str(c), "-o", str(tmp_path / "c.o")], check=True)
+
+
 def test_bare_genome_with_config_and_json_give_the_same_c(tmp_path, paper_genome):
     g, cfg, ini = paper_genome
     code, c1 = export(tmp_path, save(tmp_path, g, ini, task=None), out_dir="a")
