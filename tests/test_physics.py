@@ -59,3 +59,27 @@ def test_joint_limits_hold(open_ground, task):
     _, _, angles = drive(open_ground, t, 2.5, 1.0, 120)  # alpha + phi0 far beyond 45 degrees
     assert np.abs(angles).max() <= contract.JOINT_LIMIT_RAD + math.radians(5.0)
     assert np.abs(angles).max() > contract.JOINT_LIMIT_RAD - math.radians(2.0)  # it did reach the limit
+
+
+def test_close_interrupted_in_the_disconnect_does_not_fail_again(open_ground, task, monkeypatch):
+    """A SIGTERM during PyBullet's disconnect surfaces just after it, as KeyboardInterrupt
+    (SignalsAsInterrupt); the cleanup that follows closes the same World again. That second
+    close must neither raise ("Not connected to physics server") nor disconnect a client
+    PyBullet has since handed to another World (CI met this in tests/test_ppo.py)."""
+    import pybullet
+
+    world = World(open_ground, task)
+    real = pybullet.disconnect
+
+    def interrupted(*args, **kwargs):
+        real(*args, **kwargs)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(pybullet, "disconnect", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        world.close()
+    monkeypatch.setattr(pybullet, "disconnect", real)
+    other = World(open_ground, task)  # may be given the client number just freed
+    world.close()
+    assert pybullet.isConnected(physicsClientId=other.client)
+    other.close()

@@ -78,9 +78,13 @@ class World:
         self.reset()
 
     def close(self) -> None:
-        if self.client >= 0:
-            p.disconnect(physicsClientId=self.client)
-            self.client = -1
+        """Disconnect, once. The client is forgotten before it is disconnected: a signal turned
+        into an exception (SignalsAsInterrupt) runs its handler just after the C call returns,
+        and a second close() would then disconnect a client that is gone, or that PyBullet has
+        since given to another World."""
+        client, self.client = self.client, -1
+        if client >= 0:
+            p.disconnect(physicsClientId=client)
 
     def __del__(self) -> None:  # a World dropped without close() must not leak its client
         try:
