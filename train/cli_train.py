@@ -11,16 +11,25 @@ from snakeneat.train import options
 from snakeneat.train.trainer import Interrupted, train_neat
 
 
+COMMANDS = {  # name: (module, what it does)
+    "run": ("snakeneat.train.recipe", "a whole pipeline from a recipe file (recipes/): stages, selection, store"),
+    "pick": ("snakeneat.train.pick", "rank trained controllers on held-out starts"),
+    "cma": ("snakeneat.train.cma_learner", "CMA-ES on a fixed linear topology"),
+    "ppo": ("snakeneat.train.ppo_learner", "PPO (stable-baselines3) on the same task and inputs"),
+    "curve": ("snakeneat.train.curves", "learning curves of runs side by side, in one figure"),
+    "ablate": ("snakeneat.train.ablation", "the head-angle ablation of a recipe, judged by the protocol"),
+}
+
+DESCRIPTION = (__doc__.strip() + "\n\ncommands (each has its own --help):\n"
+               + "".join(f"  {name:<8}{text}\n" for name, (_, text) in COMMANDS.items())
+               + "\nwithout a command: one NEAT run, with the options below.")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="snake-train", description=__doc__,
+    ap = argparse.ArgumentParser(prog="snake-train", usage="snake-train [COMMAND] [options]",
+                                 description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter,
                                  parents=parents(workers=True),
-                                 epilog="snake-train run --help: a whole pipeline from a recipe file (recipes/); "
-                                        "snake-train pick --help: rank trained controllers on held-out starts; "
-                                        "snake-train cma --help: CMA-ES on a fixed linear topology; "
-                                        "snake-train ppo --help: PPO (stable-baselines3) on the same inputs; "
-                                        "snake-train curve --help: learning curves of runs side by side; "
-                                        "snake-train ablate --help: the head-angle ablation. "
-                                        "docs/training-options.md: every option, with its recipe key")
+                                 epilog="docs/training-options.md: every option, with its recipe key")
     options.add_flags(ap, options.NEAT)
     options.add_run_flags(ap)
     return ap
@@ -28,11 +37,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
-    sub = {"run": "snakeneat.train.recipe", "ablate": "snakeneat.train.ablation", "cma": "snakeneat.train.cma_learner",
-           "pick": "snakeneat.train.pick", "ppo": "snakeneat.train.ppo_learner",
-           "curve": "snakeneat.train.curves"}
-    if argv[:1] and argv[0] in sub:
-        return importlib.import_module(sub[argv[0]]).main(argv[1:])
+    if argv[:1] and argv[0] in COMMANDS:
+        return importlib.import_module(COMMANDS[argv[0]][0]).main(argv[1:])
+    if argv[:1] and not argv[0].startswith("-"):
+        return fail("snake-train", f"no command {argv[0]!r}; the commands are {', '.join(COMMANDS)} "
+                                   "(snake-train --help)")
     args = build_parser().parse_args(argv)
     try:
         if args.workers < 1:
