@@ -10,7 +10,6 @@ from snakeneat.cli_options import fail, parents
 from snakeneat.train import options
 from snakeneat.train.trainer import Interrupted, train_neat
 
-
 COMMANDS = {  # name: (module, what it does)
     "run": ("snakeneat.train.recipe", "a whole pipeline from a recipe file (recipes/): stages, selection, store"),
     "pick": ("snakeneat.train.pick", "rank trained controllers on held-out starts"),
