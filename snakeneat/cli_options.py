@@ -49,6 +49,11 @@ def parents(*, json: bool = False, seed: int | None = None, workers: bool = Fals
     return out
 
 
+def summary(doc: str | None) -> str:
+    """A module docstring's first paragraph as one line of --help (reST's ``x`` as `x`)."""
+    return " ".join((doc or "").split("\n\n")[0].split()).replace("``", "`")
+
+
 def parse_jitter(text: str) -> tuple[float, float]:
     """``M,DEG`` to (metres, degrees), both >= 0; ValueError otherwise."""
     try:

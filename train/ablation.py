@@ -23,7 +23,7 @@ import sys
 from pathlib import Path
 
 from snakeneat import task as task_mod
-from snakeneat.cli_options import fail, parents
+from snakeneat.cli_options import fail, parents, summary
 from snakeneat.genome_io import read_json, write_atomic
 from snakeneat.train import protocol, recipe
 from snakeneat.train.sim import plots
@@ -104,7 +104,7 @@ def write_variant(base: recipe.Recipe, angle: float, replicate: int, folder: Pat
 
 
 def main(argv: list[str]) -> int:
-    ap = argparse.ArgumentParser(prog="snake-train ablate", description=__doc__.splitlines()[0],
+    ap = argparse.ArgumentParser(prog="snake-train ablate", description=summary(__doc__),
                                  parents=parents(workers=True))
     ap.add_argument("recipe", type=Path, help="the pipeline to ablate (recipes/nav.toml)")
     ap.add_argument("--head-angles", default="30,45,60,90,180", help="maximum head angles in degrees (default: the paper's)")

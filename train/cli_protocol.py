@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 
 from snakeneat import genome_io
-from snakeneat.cli_options import fail, parents
+from snakeneat.cli_options import fail, parents, summary
 from snakeneat.train import protocol
 from snakeneat.train.controllers import load, split_spec
 from snakeneat.train.sim import arena as arena_mod
@@ -19,7 +19,7 @@ from snakeneat.train.sim.episode import jittered_start, run_episode
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="snake-eval protocol", description=protocol.__doc__.split("\n\n")[0],
+    ap = argparse.ArgumentParser(prog="snake-eval protocol", description=summary(protocol.__doc__),
                                  parents=parents(workers=True, json=True),
                                  epilog="Conditions: " + "; ".join(f"{c.name}: {c.what}" for c in protocol.CONDITIONS)
                                  + ". The stress set: " + "; ".join(f"{c.name}: {c.what}" for c in protocol.STRESS))

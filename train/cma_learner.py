@@ -31,7 +31,7 @@ from neat.innovation import InnovationTracker
 
 from snakeneat import __version__, genome_io
 from snakeneat import task as task_mod
-from snakeneat.cli_options import fail, parents
+from snakeneat.cli_options import fail, parents, summary
 from snakeneat.export.plan import build_plan, fold_affine
 from snakeneat.neat_config import load_neat_config
 from snakeneat.train import neat_setup, options
@@ -81,7 +81,7 @@ def initial_mean(path: Path, neat_config: neat.Config) -> tuple[np.ndarray, dict
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="snake-train cma", description=__doc__.splitlines()[0],
+    ap = argparse.ArgumentParser(prog="snake-train cma", description=summary(__doc__),
                                  parents=parents(workers=True),
                                  epilog="docs/training-options.md: every option, with its recipe key")
     options.add_flags(ap, options.CMA)

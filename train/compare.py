@@ -35,7 +35,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from snakeneat import genome_io
-from snakeneat.cli_options import fail
+from snakeneat.cli_options import fail, summary
 from snakeneat.export.plan import ExportError, build_plan
 from snakeneat.train import curves
 from snakeneat.train.sim.results import PAPER_ROWS
@@ -196,7 +196,7 @@ def as_json(learners: list[Learner], command: str) -> dict:
 
 
 def main(argv: list[str]) -> int:
-    ap = argparse.ArgumentParser(prog="snake-eval compare", description=__doc__.splitlines()[0],
+    ap = argparse.ArgumentParser(prog="snake-eval compare", description=summary(__doc__),
                                  epilog="models/learners.toml: the project's learners")
     ap.add_argument("learners", type=Path, help="a learners file (models/learners.toml)")
     ap.add_argument("--out", type=Path, default=Path("out/learners.md"),

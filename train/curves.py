@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from snakeneat import genome_io
-from snakeneat.cli_options import fail
+from snakeneat.cli_options import fail, summary
 from snakeneat.train import protocol
 from snakeneat.train.sim.results import wilson
 from snakeneat.train.trainer import GENERATIONS_DIR
@@ -127,7 +127,7 @@ def figure(curves: dict[str, list[dict]], path: Path, starts: int) -> None:
 
 
 def main(argv: list[str]) -> int:
-    ap = argparse.ArgumentParser(prog="snake-train curve", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="snake-train curve", description=summary(__doc__))
     ap.add_argument("--ppo", action="append", default=[], metavar="LABEL=DIR", help="a snake-train ppo run's folder")
     ap.add_argument("--pipeline", action="append", default=[], metavar="LABEL=DIR[,DIR...]",
                     help="NEAT or CMA-ES stage folders in the order they ran (a recipe's OUT/stage1,OUT/stage2)")

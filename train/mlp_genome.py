@@ -74,10 +74,10 @@ def main(argv: list[str] | None = None) -> int:
     and snake-bench read. Needs the rl extra."""
     import argparse
 
-    from snakeneat.cli_options import fail
+    from snakeneat.cli_options import fail, summary
     from snakeneat.train.ppo_learner import require_sb3
     prog = "python -m snakeneat.train.mlp_genome"
-    ap = argparse.ArgumentParser(prog=prog, description=(main.__doc__ or "").split("\n\n")[0].replace("``", ""))
+    ap = argparse.ArgumentParser(prog=prog, description=summary(main.__doc__))
     ap.add_argument("policy", type=Path, help="a stable-baselines3 PPO .zip (PPO.save); convert only one you trust")
     ap.add_argument("out", type=Path, help="the dense-MLP file to write (.npz)")
     ap.add_argument("--task", choices=task_mod.preset_names(), help="the task preset it was trained on, stored with it")

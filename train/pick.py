@@ -24,7 +24,7 @@ import sys
 from pathlib import Path
 
 from snakeneat import genome_io
-from snakeneat.cli_options import fail, parents
+from snakeneat.cli_options import fail, parents, summary
 from snakeneat.train import protocol, seeds
 from snakeneat.train.sim.results import wilson
 
@@ -57,7 +57,7 @@ def rank(candidates: list[str], starts: int, layouts: int, workers: int, skip: i
 
 
 def main(argv: list[str]) -> int:
-    ap = argparse.ArgumentParser(prog="snake-train pick", description=__doc__.splitlines()[0],
+    ap = argparse.ArgumentParser(prog="snake-train pick", description=summary(__doc__),
                                  parents=parents(workers=True, json=True))
     ap.add_argument("candidates", nargs="+",
                     help="best.pkl / best.json / policy.npz files (or baselines, twin:PATH), each with @TASK to run it with another "

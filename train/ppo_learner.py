@@ -38,7 +38,7 @@ import numpy as np
 
 from snakeneat import __version__, genome_io
 from snakeneat import task as task_mod
-from snakeneat.cli_options import fail
+from snakeneat.cli_options import fail, summary
 from snakeneat.train import curves, options, seeds
 from snakeneat.train.mlp_genome import MLP_CONFIG, mlp_config, mlp_genome
 from snakeneat.train.policy_env import DeployedInputsEnv, train_rule
@@ -93,7 +93,7 @@ def policy_layers(model) -> list[tuple[np.ndarray, np.ndarray]]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="snake-train ppo", description=__doc__.splitlines()[0],
+    ap = argparse.ArgumentParser(prog="snake-train ppo", description=summary(__doc__),
                                  epilog="docs/training-options.md: every option, with its recipe key")
     options.add_flags(ap, options.PPO)
     options.add_run_flags(ap, ray=False)
