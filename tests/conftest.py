@@ -52,12 +52,12 @@ def run_cli(name: str, *args: str, timeout: float = 600, cwd: Path | None = None
                           timeout=timeout, cwd=cwd or ROOT)
 
 
-def terminate_when(cmd: list[str], ready, timeout: float = 300) -> tuple[int, str]:
+def terminate_when(cmd: list[str], ready, timeout: float = 300, cwd: Path | None = None) -> tuple[int, str]:
     """Start ``cmd``, send it SIGTERM once ``ready()`` is true (or it has ended, or ``timeout``
     seconds have passed), and return its exit code and stderr: a run killed mid-way."""
     import signal
     import time
-    proc = subprocess.Popen(cmd, cwd=ROOT, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(cmd, cwd=cwd or ROOT, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + timeout
     while time.time() < deadline and proc.poll() is None and not ready():
         time.sleep(0.02)

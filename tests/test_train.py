@@ -3,6 +3,7 @@
 import gzip
 import json
 import os
+import re
 import signal
 import subprocess
 import time
@@ -166,11 +167,19 @@ from = "one"
     cmd = ["ablate", str(r_toml), "--head-angles", "30,90", "--seeds", "2", "--starts", "2", "--layouts", "1",
            "--workers", "1", "--out", "abl"]
     (tmp_path / "checkout").mkdir()
+    partial = tmp_path / "checkout" / "abl" / "ablation.md"
+    code, err = terminate_when([str(BIN / "snake-train"), *cmd], partial.exists, cwd=tmp_path / "checkout")
+    assert code == 130 and "interrupted; run it again" in err, err
+    # the table of what is in so far: each pipeline is judged and reported as soon as it is trained
+    so_far = partial.read_text()
+    assert re.search(r"So far: [123] of the 4 pipelines", so_far) and "| 30 | 1 |" in so_far, so_far
+    assert "| 90 | 2 |" not in so_far
     r = run_cli("snake-train", *cmd, cwd=tmp_path / "checkout")
     assert r.returncode == 0, r.stderr
     (tmp_path / "checkout").rename(tmp_path / "moved")  # the run moves with its checkout
     abl = tmp_path / "moved" / "abl"
     table = (abl / "ablation.md").read_text()
+    assert "So far" not in table
     assert "| 30 | 1 |" in table and "| 90 | 2 |" in table and "4 / 1523 / 2145.6" in table
     assert "Pooled" in table and "replicates, nominal" in table
     for angle in (30, 90):

@@ -5,12 +5,14 @@ recipe with every stage's task (and every selection's and the store's) at that a
 every stage's seed moved by ``SEED_STRIDE`` a replicate (replicate 1 is the recipe's own
 seeds). Each variant is written as a recipe of its own (OUT/head-A/seed-S/recipe.toml, its
 tasks beside it) and run like ``snake-train run`` (resumable: run the ablation again to
-continue). Every stored controller is then judged by the protocol's nominal and layouts
-conditions on the report seeds, each controller's episodes kept beside its run
+continue). Each stored controller is judged as soon as it is trained, by the protocol's
+nominal and layouts conditions on the report seeds, its episodes kept beside its run
 (OUT/head-A/seed-S/protocol.json.gz), so an interrupted ablation judges only the rest when run
 again. The table (OUT/ablation.md) gives each run and each angle's pooled rates with their
 Wilson 95% intervals, the paper's row beside it (tab:head_angle_ablation: one start,
 collisions and steps); OUT/ablation.png draws the pooled rates and every run's collisions.
+Both are written again after every pipeline, saying how many of them are in, so a long
+ablation shows what it has found so far.
 """
 
 from __future__ import annotations
@@ -122,39 +124,49 @@ def main(argv: list[str]) -> int:
         if any(not 0 < a <= 180 for a in angles):
             raise ValueError("--head-angles must be in (0, 180] degrees")
         base = recipe.load(args.recipe)
+        total = len(angles) * args.seeds
         runs: list[tuple[float, int, Path, dict]] = []  # angle, replicate, stored model, run record
-        for angle in angles:
-            for rep in range(1, args.seeds + 1):
-                folder = variant_folder(args.out, angle, rep)
-                variant = recipe.load(write_variant(base, angle, rep, folder))
-                log(f"snake-train ablate: head angle {angle:g} deg, replicate {rep} -> {folder} "
-                    f"(pipeline {len(runs) + 1} of {len(angles) * args.seeds})")
-                runner = recipe.Runner(variant, folder / "run", args.workers, True, ["snake-train", "ablate", *argv], log)
-                runs.append((angle, rep, runner.run(), runner.record))
-        specs = [str(model / "best.pkl") for _, _, model, _ in runs]
+        judgements: list[tuple[dict, list[dict]]] = []  # the commit that judged each, its episodes
         with SignalsAsInterrupt():
-            judgements = [judged(model / "best.pkl", variant_folder(args.out, angle, rep), k, args,
-                                 lambda d, t, a=angle, r=rep: log(f"  protocol, head angle {a:g} deg, "
-                                                                  f"replicate {r}: {d}/{t} episodes"))
-                          for k, (angle, rep, model, _) in enumerate(runs)]
-        results = [episode for _, episodes in judgements for episode in episodes]
+            for angle in angles:
+                for rep in range(1, args.seeds + 1):
+                    folder = variant_folder(args.out, angle, rep)
+                    variant = recipe.load(write_variant(base, angle, rep, folder))
+                    log(f"snake-train ablate: head angle {angle:g} deg, replicate {rep} -> {folder} "
+                        f"(pipeline {len(runs) + 1} of {total})")
+                    runner = recipe.Runner(variant, folder / "run", args.workers, True,
+                                           ["snake-train", "ablate", *argv], log)
+                    model = runner.run()
+                    judgements.append(judged(model / "best.pkl", folder, len(runs), args,
+                                             lambda d, t, a=angle, r=rep: log(f"  protocol, head angle {a:g} deg, "
+                                                                              f"replicate {r}: {d}/{t} episodes")))
+                    runs.append((angle, rep, model, runner.record))
+                    text = report(args.out, runs, judgements, total, argv)
     except (ValueError, OSError, RuntimeError) as e:
         return fail("snake-train ablate", str(e))
     except (Interrupted, KeyboardInterrupt):
         log(f"snake-train ablate: interrupted; run it again to continue ({args.out})")
         return 130
-    rows = protocol.summarise(results, specs)
-    write_atomic(args.out / "ablation.json", json.dumps({"command": "snake-train ablate " + " ".join(argv),
-                                                         "runs": [{"head_angle_deg": a, "replicate": r, "model": str(m),
-                                                                   "control_steps": rec["control_steps"],
-                                                                   "trained_at": rec["git"], "judged_at": git}
-                                                                  for (a, r, m, rec), (git, _) in zip(runs, judgements)],
-                                                         "rows": rows}, indent=1) + "\n")
-    text = table(runs, rows, specs, argv)
-    write_atomic(args.out / "ablation.md", text)
-    plots.head_angles(by_angle(runs, rows, specs), PAPER, args.out / "ablation.png")
     print(text)
     return 0
+
+
+def report(out: Path, runs, judgements, total: int, argv: list[str]) -> str:
+    """OUT/ablation.json, ablation.md and ablation.png of the pipelines judged so far (of
+    ``total``); the table's text."""
+    specs = [str(model / "best.pkl") for _, _, model, _ in runs]
+    rows = protocol.summarise([episode for _, episodes in judgements for episode in episodes], specs)
+    write_atomic(out / "ablation.json", json.dumps({"command": "snake-train ablate " + " ".join(argv),
+                                                    "pipelines": total,
+                                                    "runs": [{"head_angle_deg": a, "replicate": r, "model": str(m),
+                                                              "control_steps": rec["control_steps"],
+                                                              "trained_at": rec["git"], "judged_at": git}
+                                                             for (a, r, m, rec), (git, _) in zip(runs, judgements)],
+                                                    "rows": rows}, indent=1) + "\n")
+    text = table(runs, rows, specs, argv, total)
+    write_atomic(out / "ablation.md", text)
+    plots.head_angles(by_angle(runs, rows, specs), PAPER, out / "ablation.png")
+    return text
 
 
 def variant_folder(out: Path, angle: float, replicate: int) -> Path:
@@ -195,13 +207,16 @@ def by_angle(runs, rows, specs) -> dict[float, dict]:
     return points
 
 
-def table(runs, rows, specs, argv) -> str:
+def table(runs, rows, specs, argv, total: int) -> str:
     by = {(r["controller"], r["condition"]): r for r in rows}
     lines = [f"# Head-angle ablation of `{argv[0]}`", "",
              f"Made by `snake-train ablate {' '.join(argv)}`; each controller judged by the protocol on the report "
-             "seeds. Success with its Wilson 95% interval; collisions a success; collision-free runs.", "",
-             "| max head angle (deg) | replicate | control steps | nominal | layouts | paper (one start): collisions / "
-             "steps / fitness |", "| --- | --- | --- | --- | --- | --- |"]
+             "seeds. Success with its Wilson 95% interval; collisions a success; collision-free runs.", ""]
+    if len(runs) < total:
+        lines += [f"**So far: {len(runs)} of the {total} pipelines** trained and judged; the same command "
+                  "continues the rest.", ""]
+    lines += ["| max head angle (deg) | replicate | control steps | nominal | layouts | paper (one start): collisions / "
+              "steps / fitness |", "| --- | --- | --- | --- | --- | --- |"]
     for (angle, rep, _model, rec), spec in zip(runs, specs):
         cells = []
         for cond in CONDITIONS:
