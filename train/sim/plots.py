@@ -215,9 +215,9 @@ def head_angles(points: dict[float, dict], paper: dict[int, tuple], path: Path) 
                 rates.append(100 * rate)
                 lo.append(max(0.0, 100 * (rate - w_lo)))
                 hi.append(max(0.0, 100 * (w_hi - rate)))
-            episodes = pooled(points[angles[0]][cond])[2]
+            per_run = points[angles[0]][cond][0][2]  # every run's protocol has the same episodes
             ax.errorbar([x + shift for x in xs], rates, yerr=[lo, hi], fmt="o", capsize=3, color=f"C{k}",
-                        label=f"{cond}, pooled ({episodes} episodes an angle)")
+                        label=f"{cond}, pooled ({per_run} episodes a run)")
             reps = [(x + shift + 0.06, 100 * r[which] / r[2]) for x, a in zip(xs, angles) for r in points[a][cond]]
             ax.plot([x for x, _ in reps], [y for _, y in reps], "_", color=f"C{k}", markersize=7, alpha=0.8,
                     label=f"{cond}, a replicate")
@@ -234,7 +234,9 @@ def head_angles(points: dict[float, dict], paper: dict[int, tuple], path: Path) 
     ax.set_title("collisions a nominal success", fontsize=9)
     ax.legend(fontsize=7)
     for ax in axes:
-        ax.set_xticks(list(xs), [f"{a:g}" for a in angles])
+        # the runs an angle pools: an ablation under way has fewer at its later angles
+        ax.set_xticks(list(xs), [f"{a:g}\n{len(points[a]['collisions'])} run" + "s" * (len(points[a]["collisions"]) > 1)
+                                 for a in angles])
         ax.set_xlabel("maximum head angle (deg)")
         ax.grid(axis="y", alpha=0.3)
     save(fig, path)
