@@ -102,6 +102,16 @@ def test_a_stop_signal_leaves_a_run_as_an_interrupt_whatever_it_interrupted(sign
     with pytest.raises(TypeError):  # no signal: an error stays what it is
         with SignalsAsInterrupt():
             raise TypeError("a real bug")
+    done = []
+    with pytest.raises(KeyboardInterrupt):
+        with SignalsAsInterrupt() as signals:
+            with signals.held():  # a checkpoint of two files: the signal waits for the second
+                os.kill(os.getpid(), signum)
+                time.sleep(0.2)
+                done.append("second file")
+            done.append("after the checkpoint")
+    assert done == ["second file"]
+    assert signal.getsignal(signum) is before
 
 
 def test_crossover_fix_breeds_the_same_genomes():

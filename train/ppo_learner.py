@@ -200,7 +200,7 @@ def train_ppo(opts: dict, *, out: Path, resume: bool, command: list[str], run_in
                         policy_kwargs={"net_arch": {"pi": widths, "vf": widths}, "activation_fn": torch.nn.Tanh,
                                        "log_std_init": opts["log_std_init"]}, verbose=0)
         train_s = curve[-1]["train_s"] if curve else 0.0
-        with SignalsAsInterrupt():
+        with SignalsAsInterrupt() as signals:
             while len(curve) < chunks:
                 k = len(curve)
                 t0 = time.perf_counter()
@@ -215,9 +215,10 @@ def train_ppo(opts: dict, *, out: Path, resume: bool, command: list[str], run_in
                 genome_io.save_controller_json(path, genome, neat_text, task.to_dict(), opts["arena"])
                 row = {"checkpoint": k, "control_steps": int(model.num_timesteps), "train_s": round(train_s, 1),
                        **curves.score(path, opts["curve_starts"])}
-                curve.append(row)
-                _save_checkpoint(out, model, venv, torch, curve)
-                _write_outputs(out, curve, opts, command, run_info, neat_text, task)
+                with signals.held():  # the model, its state and the outputs of one checkpoint: all or none
+                    curve.append(row)
+                    _save_checkpoint(out, model, venv, torch, curve)
+                    _write_outputs(out, curve, opts, command, run_info, neat_text, task)
                 log(f"ppo checkpoint {k:3d}  {row['control_steps']:,} control steps  "
                     + (f"curve {row['reached']}/{row['episodes']} reached, {row['collisions_mean']:.2f} collisions  "
                        if row["episodes"] else "") + f"{train_s:.0f} s")

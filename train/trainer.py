@@ -15,6 +15,7 @@ many as the run has had), not the luckiest single evaluation.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import dataclasses
 import functools
@@ -111,13 +112,26 @@ class SignalsAsInterrupt:
     SIGNALS = (signal.SIGTERM, signal.SIGINT)
 
     def __enter__(self):
-        self.signalled = False
+        self.signalled = self._holding = False
         self._old = {s: signal.signal(s, self._raise) for s in self.SIGNALS}
         return self
 
     def _raise(self, signum, frame):
         self.signalled = True
-        raise KeyboardInterrupt
+        if not self._holding:
+            raise KeyboardInterrupt
+
+    @contextlib.contextmanager
+    def held(self):
+        """A signal that lands in this block is raised when the block has run: for writes
+        that make one checkpoint only together (PPO's model and its state, two files)."""
+        self._holding = True
+        try:
+            yield
+        finally:
+            self._holding = False
+        if self.signalled:
+            raise KeyboardInterrupt
 
     def __exit__(self, exc_type, exc, tb):
         for s, old in self._old.items():
