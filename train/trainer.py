@@ -112,13 +112,15 @@ class SignalsAsInterrupt:
     SIGNALS = (signal.SIGTERM, signal.SIGINT)
 
     def __enter__(self):
-        self.signalled = self._holding = False
+        self.signalled = self._holding = self._held_signal = False
         self._old = {s: signal.signal(s, self._raise) for s in self.SIGNALS}
         return self
 
     def _raise(self, signum, frame):
         self.signalled = True
-        if not self._holding:
+        if self._holding:
+            self._held_signal = True
+        else:
             raise KeyboardInterrupt
 
     @contextlib.contextmanager
@@ -130,7 +132,8 @@ class SignalsAsInterrupt:
             yield
         finally:
             self._holding = False
-        if self.signalled:
+        if self._held_signal:  # only one that landed in the block: an earlier one was raised already
+            self._held_signal = False
             raise KeyboardInterrupt
 
     def __exit__(self, exc_type, exc, tb):

@@ -233,10 +233,10 @@ def head_angles(points: dict[float, dict], paper: dict[int, tuple], path: Path) 
     ax.set_ylim(bottom=0)
     ax.set_title("collisions a nominal success", fontsize=9)
     ax.legend(fontsize=7)
+    # the runs an angle pools under its tick: an ablation under way has fewer at its later angles
+    ticks = [f"{a:g}\n{n} run{'s' * (n > 1)}" for a, n in ((a, len(points[a]["collisions"])) for a in angles)]
     for ax in axes:
-        # the runs an angle pools: an ablation under way has fewer at its later angles
-        ax.set_xticks(list(xs), [f"{a:g}\n{len(points[a]['collisions'])} run" + "s" * (len(points[a]["collisions"]) > 1)
-                                 for a in angles])
+        ax.set_xticks(list(xs), ticks)
         ax.set_xlabel("maximum head angle (deg)")
         ax.grid(axis="y", alpha=0.3)
     save(fig, path)
