@@ -186,6 +186,10 @@ from = "one"
     assert "| 90 | 2 |" not in so_far
     r = run_cli("snake-train", *cmd, cwd=tmp_path / "checkout")
     assert r.returncode == 0, r.stderr
+    # how long the rest will take, at the pace of the pipelines done (training and protocol)
+    assert re.search(r"3 of 4 pipelines judged; about \d+m\d\ds left at \d+m\d\ds a pipeline "
+                     r"\(the training and protocol time", r.stderr), r.stderr
+    assert "4 of 4 pipelines judged" not in r.stderr
     (tmp_path / "checkout").rename(tmp_path / "moved")  # the run moves with its checkout
     abl = tmp_path / "moved" / "abl"
     table = (abl / "ablation.md").read_text()

@@ -21,7 +21,9 @@ import argparse
 import gzip
 import hashlib
 import json
+import statistics
 import sys
+import time
 from pathlib import Path
 
 from snakeneat import task as task_mod
@@ -30,7 +32,7 @@ from snakeneat.genome_io import read_json, write_atomic
 from snakeneat.train import protocol, recipe
 from snakeneat.train.sim import plots
 from snakeneat.train.sim.results import pooled, wilson
-from snakeneat.train.trainer import Interrupted, SignalsAsInterrupt, provenance
+from snakeneat.train.trainer import Interrupted, SignalsAsInterrupt, format_duration, provenance
 
 PAPER = {30: (4, 1523, 2145.6), 45: (0, 1781, 2181.1), 60: (3, 2203, 1872.7), 90: (2, 1927, 1812.2), 180: (4, 2046, 1730.7)}
 SEED_STRIDE = 100  # replicate r runs every stage at seed + 100 (r - 1)
@@ -127,6 +129,7 @@ def main(argv: list[str]) -> int:
         total = len(angles) * args.seeds
         runs: list[tuple[float, int, Path, dict]] = []  # angle, replicate, stored model, run record
         judgements: list[tuple[dict, list[dict]]] = []  # the commit that judged each, its episodes
+        costs: list[tuple[float, float | None]] = []  # seconds of each pipeline's training, of its protocol
         with SignalsAsInterrupt():
             for angle in angles:
                 for rep in range(1, args.seeds + 1):
@@ -137,11 +140,15 @@ def main(argv: list[str]) -> int:
                     runner = recipe.Runner(variant, folder / "run", args.workers, True,
                                            ["snake-train", "ablate", *argv], log)
                     model = runner.run()
-                    judgements.append(judged(model / "best.pkl", folder, len(runs), args,
-                                             lambda d, t, a=angle, r=rep: log(f"  protocol, head angle {a:g} deg, "
-                                                                              f"replicate {r}: {d}/{t} episodes")))
+                    git, episodes, protocol_s = judged(
+                        model / "best.pkl", folder, len(runs), args,
+                        lambda d, t, a=angle, r=rep: log(f"  protocol, head angle {a:g} deg, replicate {r}: {d}/{t} episodes"))
+                    judgements.append((git, episodes))
+                    costs.append((runner.record["wall_s"], protocol_s))
                     runs.append((angle, rep, model, runner.record))
                     text = report(args.out, runs, judgements, total, argv)
+                    if len(runs) < total:
+                        log(f"snake-train ablate: {len(runs)} of {total} pipelines judged; {time_left(costs, total - len(runs))}")
     except (ValueError, OSError, RuntimeError) as e:
         return fail("snake-train ablate", str(e))
     except (Interrupted, KeyboardInterrupt):
@@ -174,10 +181,20 @@ def variant_folder(out: Path, angle: float, replicate: int) -> Path:
     return out / f"head-{angle:g}" / f"seed-{replicate}"
 
 
-def judged(model: Path, folder: Path, index: int, args, progress) -> tuple[dict, list[dict]]:
-    """The commit that judged one stored controller and its protocol episodes, as controller
-    ``index`` of the ablation. Read from FOLDER/protocol.json.gz when that holds this model's (by its sha256) at
-    these counts; otherwise run and kept there. An episode's seed does not depend on the
+def time_left(costs: list[tuple[float, float | None]], left: int) -> str:
+    """The time the ``left`` pipelines will take at the pace of those done: their training's
+    wall time (run.json, resumed stretches included) and their protocol's where it was timed."""
+    timed = [s for _, s in costs if s is not None]
+    pace = statistics.fmean(t for t, _ in costs) + (statistics.fmean(timed) if timed else 0.0)
+    return (f"about {format_duration(pace * left)} left at {format_duration(pace)} a pipeline "
+            f"(the training{' and protocol' if timed else ''} time of those done)")
+
+
+def judged(model: Path, folder: Path, index: int, args, progress) -> tuple[dict, list[dict], float | None]:
+    """The commit that judged one stored controller, its protocol episodes, as controller
+    ``index`` of the ablation, and the seconds they took (None where not recorded). Read
+    from FOLDER/protocol.json.gz when that holds this model's (by its sha256) at these
+    counts; otherwise run and kept there. An episode's seed does not depend on the
     controller's index (protocol.plan), so one controller at a time gives the same episodes
     as all at once."""
     key = {"model_sha256": hashlib.sha256(model.read_bytes()).hexdigest(), "starts": args.starts,
@@ -185,11 +202,12 @@ def judged(model: Path, folder: Path, index: int, args, progress) -> tuple[dict,
     cache = folder / PROTOCOL_FILE
     doc = read_json(cache) if cache.exists() else {}
     if {k: doc.get(k) for k in key} != key:
-        doc = {**key, "git": provenance()["git"],
-               "episodes": protocol.run([str(model)], args.starts, args.layouts, "report", args.workers,
-                                        conditions=CONDITIONS, progress=progress)}
+        started = time.monotonic()
+        episodes = protocol.run([str(model)], args.starts, args.layouts, "report", args.workers,
+                                conditions=CONDITIONS, progress=progress)
+        doc = {**key, "git": provenance()["git"], "wall_s": round(time.monotonic() - started, 1), "episodes": episodes}
         write_atomic(cache, gzip.compress((json.dumps(doc) + "\n").encode(), 9, mtime=0))
-    return doc["git"], [{**episode, "controller": index} for episode in doc["episodes"]]
+    return doc["git"], [{**episode, "controller": index} for episode in doc["episodes"]], doc.get("wall_s")
 
 
 def by_angle(runs, rows, specs) -> dict[float, dict]:

@@ -144,7 +144,8 @@ class SignalsAsInterrupt:
         return False
 
 
-def _fmt_eta(s: float) -> str:
+def format_duration(s: float) -> str:
+    """Seconds as 1h05m or 4m09s, for progress lines."""
     if not math.isfinite(s):
         return "?"
     h, rem = divmod(int(s), 3600)
@@ -238,7 +239,7 @@ def train(*, neat_config: neat.Config, neat_config_text: str, task, arena_spec: 
                 eta = (generations - gen - 1) * state.wall_s / len(state.stats)
                 log(f"gen {gen:4d}  best {best.fitness:9.3f}  mean {mean:8.3f}  species {row['species']:2d}  "
                     f"best: {best.steps} steps {best.collisions} coll {'GOAL' if best.reached else ''}  "
-                    f"{dt:5.1f} s/gen ({row['generation_steps'] / 1e3:.0f}k steps)  ETA {_fmt_eta(eta)}"
+                    f"{dt:5.1f} s/gen ({row['generation_steps'] / 1e3:.0f}k steps)  ETA {format_duration(eta)}"
                     + (f"  champion {state.best_result['fitness']:.1f} over {state.best_result['generations_evaluated']} "
                        f"generations" if accumulate else ""))
                 _write_outputs(state, neat_config_text, task, arena_spec, seed, command, out_dir, generations, run_info)
