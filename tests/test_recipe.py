@@ -185,7 +185,7 @@ def test_a_bad_recipe_gets_one_line_naming_file_and_key(tmp_path, text, message)
     path.write_text(text)
     r = run_cli("snake-train", "run", str(path), "--out", str(tmp_path / "out"))
     assert r.returncode == 2
-    lines = [line for line in r.stderr.splitlines() if "pybullet build time" not in line]
+    lines = r.stderr.splitlines()  # one line: not even pybullet's banner (train/sim/bullet.py)
     assert len(lines) == 1 and str(path) in lines[0] and message in lines[0], r.stderr
     assert not (tmp_path / "out").exists()
 

@@ -18,11 +18,11 @@ from functools import cache
 from pathlib import Path
 
 import numpy as np
-import pybullet as p
 
 from snakeneat import contract
 from snakeneat.train.sim import native
 from snakeneat.train.sim.arena import Layout
+from snakeneat.train.sim.bullet import pybullet as p
 
 ALL_RAYS = np.arange(contract.LIDAR_RAYS)
 USED_RAYS = ALL_RAYS[:: contract.LIDAR_USED_STRIDE]

@@ -17,13 +17,13 @@ import math
 import re
 
 import numpy as np
-import pybullet as p
-import pybullet_data
 
 from snakeneat import contract
 from snakeneat.task import Robot, TaskConfig
 from snakeneat.train.sim import robot as robot_mod
 from snakeneat.train.sim.arena import Layout
+from snakeneat.train.sim.bullet import pybullet as p
+from snakeneat.train.sim.bullet import pybullet_data
 
 
 @dataclasses.dataclass(frozen=True)
