@@ -161,7 +161,7 @@ def _episode(args, err, layout, task, link, target, start) -> tuple[dict, int]:
                    perturbations=perturb.NAMED[args.perturb][1] if args.perturb else None)
     harness = Harness(env, link.bus, link.proc, Faults(args.drop_rate, args.corrupt_rate, args.delay_ms, args.seed, args.delay_rate),
                       args.deadline_ms / 1000, logger,
-                      progress=lambda steps, d, coll: err(f"  step {steps}: {d:.2f} m to the goal, {coll} collisions"),
+                      progress=lambda steps, d, coll: err(f"  step {steps}: {d:.2f} m to the goal, collisions so far: {coll}"),
                       channel="slcan0" if target else link.name.split()[-1], goal_vector=task.inputs.set == "nav",
                       cost_unit="instructions" if target else "us")
     err(f"snake-sil: {target.image if target else args.firmware} on {link.name}, arena {layout.name}")
