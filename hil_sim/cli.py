@@ -9,6 +9,7 @@
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import signal
 import sys
@@ -17,7 +18,7 @@ from pathlib import Path
 import can
 
 from snakeneat import task as task_mod
-from snakeneat.cli_options import fail, parents
+from snakeneat.cli_options import fail, no_command, parents, with_commands
 from snakeneat.export.twin_loader import load_twin_module, twin_task
 from snakeneat.hil_sim import pil
 from snakeneat.hil_sim.harness import Faults, FirmwareLost, Harness
@@ -44,9 +45,18 @@ def exported_task(controller_dir: Path, given: str | None) -> task_mod.TaskConfi
     return exported
 
 
+COMMANDS = {  # name: (module, what it does)
+    "loss-sweep": ("snakeneat.hil_sim.loss_sweep", "success rate under LiDAR frame loss, over seeds"),
+}
+
+
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="snake-sil", description=__doc__, parents=parents(arena="paper", seed=0, json=True),
-                                 epilog="snake-sil loss-sweep --help: success rate under LiDAR frame loss over seeds")
+    ap = argparse.ArgumentParser(prog="snake-sil", usage="snake-sil [COMMAND] [options]",
+                                 description=with_commands(__doc__, COMMANDS,
+                                                           "without a command: one episode over the bus, with the "
+                                                           "options below."),
+                                 formatter_class=argparse.RawDescriptionHelpFormatter,
+                                 parents=parents(arena="paper", seed=0, json=True))
     ap.add_argument("--target", choices=["host", "mcu"], default="host",
                     help="host: the host build (make -C firmware); mcu: the --board's image under QEMU, on SLCAN "
                          "(make -C firmware mcu-pil TARGET=BOARD)")
@@ -103,9 +113,10 @@ def _join_start(argv: list[str]) -> list[str]:
 
 def main(argv: list[str] | None = None) -> int:
     argv = _join_start(sys.argv[1:] if argv is None else argv)
-    if argv[:1] == ["loss-sweep"]:
-        from snakeneat.hil_sim.loss_sweep import main as sweep
-        return sweep(argv[1:])
+    if argv[:1] and argv[0] in COMMANDS:
+        return importlib.import_module(COMMANDS[argv[0]][0]).main(argv[1:])
+    if argv[:1] and not argv[0].startswith("-"):
+        return no_command("snake-sil", argv[0], COMMANDS)
     args = build_parser().parse_args(argv)
     err = lambda s: print(s, file=sys.stderr, flush=True)  # noqa: E731
     signal.signal(signal.SIGTERM, _terminate)  # so that every finally (QEMU's teardown) runs

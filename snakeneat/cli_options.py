@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import textwrap
 
 from snakeneat.task import START_JITTER, preset_names
 
@@ -52,6 +53,20 @@ def parents(*, json: bool = False, seed: int | None = None, workers: bool = Fals
 def summary(doc: str | None) -> str:
     """A module docstring's first paragraph as one line of --help (reST's ``x`` as `x`)."""
     return " ".join((doc or "").split("\n\n")[0].split()).replace("``", "`")
+
+
+def with_commands(doc: str | None, commands: dict[str, tuple[str, str]], without: str) -> str:
+    """--help's description for a command that has commands of its own (``commands``: name to
+    its module and what it does): the docstring, a line for each command, then what it does
+    without one. For ``argparse.RawDescriptionHelpFormatter``, which keeps these lines."""
+    paragraphs = [textwrap.fill(summary(par), 79) for par in (doc or "").strip().split("\n\n")]
+    table = "".join(f"  {name:<12}{what}\n" for name, (_, what) in commands.items())
+    return "\n\n".join(paragraphs) + "\n\ncommands (each has its own --help):\n" + table + "\n" + textwrap.fill(without, 79)
+
+
+def no_command(prog: str, word: str, commands: dict[str, tuple[str, str]], also: str = "") -> int:
+    """One line for an argument that names no command (``also``: what else it could have been)."""
+    return fail(prog, f"no command{also} {word!r}; the commands are {', '.join(commands)} ({prog} --help)")
 
 
 def parse_jitter(text: str) -> tuple[float, float]:

@@ -1,5 +1,7 @@
-"""snake-eval and snake-bench from the command line, as a user runs them."""
+"""The snake-* commands from the command line, as a user runs them: snake-eval and snake-bench
+whole, every command's --help and its table of commands."""
 
+import importlib
 import json
 
 import pytest
@@ -49,6 +51,26 @@ def test_help(command):
     """Every command's --help prints (a help text with a bare % once broke argparse)."""
     r = run_cli(*command.split(), "--help")
     assert r.returncode == 0 and "usage" in r.stdout, r.stderr[-300:]
+
+
+@pytest.mark.parametrize("prog, module, typo, also", [
+    ("snake-train", "snakeneat.train.cli_train", "trian", ""),
+    ("snake-eval", "snakeneat.train.cli_eval", "protcol", " or controller file"),
+    ("snake-sil", "snakeneat.hil_sim.cli", "loss-swep", ""),
+])
+def test_help_lists_every_command_first_and_an_unknown_one_is_refused(prog, module, typo, also):
+    commands = importlib.import_module(module).COMMANDS
+    shown = run_cli(prog, "--help")
+    assert shown.returncode == 0
+    head = shown.stdout.split("options:")[0]  # the commands come before the options of the command itself
+    assert all(f"  {name} " in head for name in commands), head
+    for name in commands:
+        sub = run_cli(prog, name, "--help")
+        assert sub.returncode == 0 and sub.stdout.startswith(f"usage: {prog} {name}"), (name, sub.stderr[-300:])
+    bad = run_cli(prog, typo, "--json")
+    assert bad.returncode == 2
+    assert bad.stderr.splitlines() == [f"{prog}: error: no command{also} {typo!r}; the commands are "
+                                       + ", ".join(commands) + f" ({prog} --help)"], bad.stderr
 
 
 def test_list_of_layouts_reports_each_and_the_success_rate(tmp_path):

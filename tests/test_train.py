@@ -417,17 +417,3 @@ def test_clean_score_pays_for_clean_runs_and_never_for_standing_still():
     assert episode_score(env, run(False, 7, 0.5 * d0), collision_penalty=1.0) < episode_score(env, run(False, 0, d0), 1.0)
 
 
-def test_help_lists_every_command_and_an_unknown_one_is_refused():
-    from snakeneat.train.cli_train import COMMANDS
-
-    shown = run_cli("snake-train", "--help")
-    assert shown.returncode == 0
-    head = shown.stdout.split("options:")[0]  # the commands come before the NEAT run's options
-    assert all(f"  {name} " in head for name in COMMANDS), head
-    for name in COMMANDS:
-        sub = run_cli("snake-train", name, "--help")
-        assert sub.returncode == 0 and sub.stdout.startswith("usage: snake-train"), (name, sub.stderr[-300:])
-    bad = run_cli("snake-train", "trian", "--out", "x")
-    assert bad.returncode == 2
-    assert bad.stderr.strip().splitlines()[-1] == ("snake-train: error: no command 'trian'; the commands are "
-                                                   + ", ".join(COMMANDS) + " (snake-train --help)")

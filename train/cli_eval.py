@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import statistics
 import sys
 from pathlib import Path
 
 from snakeneat import genome_io
-from snakeneat.cli_options import fail, parents, parse_jitter
+from snakeneat.cli_options import fail, no_command, parents, parse_jitter, with_commands
 from snakeneat.train.controllers import load
 from snakeneat.train.sim import arena as arena_mod
 from snakeneat.train.sim import plots, results
@@ -20,13 +21,19 @@ from snakeneat.train.sim.episode import failure, outcome, representative, run_ep
 SUMMARY_KEYS = ("steps", "routing_time_10ms_s", "collisions", "fitness", "final_distance_m", "path_length_m")
 
 
+COMMANDS = {  # name: (module, what it does)
+    "protocol": ("snakeneat.train.cli_protocol", "the evaluation protocol: success with 95% intervals on held-out seeds"),
+    "compare": ("snakeneat.train.compare", "one side-by-side table of learners, from their records"),
+}
+
+
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="snake-eval", description=__doc__,
-                                 parents=parents(arena="paper", task=None, jitter=True, seed=0, json=True),
-                                 epilog="snake-eval protocol --help: the evaluation protocol (success rates with 95% "
-                                        "intervals over held-out starts, layouts, noise and frame loss); snake-eval compare --help: "
-                                        "one side-by-side table of learners from their protocol, training and MCU "
-                                        "records")
+    ap = argparse.ArgumentParser(prog="snake-eval", usage="snake-eval [COMMAND] [options] [genome]",
+                                 description=with_commands(__doc__, COMMANDS,
+                                                           "without a command: episodes of one controller, "
+                                                           "with the options below."),
+                                 formatter_class=argparse.RawDescriptionHelpFormatter,
+                                 parents=parents(arena="paper", task=None, jitter=True, seed=0, json=True))
     ap.add_argument("genome", nargs="?", help="a trained controller: best.pkl, best.json or a dense-MLP policy.npz "
                                               "(or a bare genome pickle with --config)")
     ap.add_argument("--controller", help="a baseline (straight, reactive) or twin:PATH, an exported controller_twin.py")
@@ -46,12 +53,10 @@ def _fail(msg: str) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
-    if argv[:1] == ["protocol"]:
-        from snakeneat.train.cli_protocol import main as protocol_main
-        return protocol_main(argv[1:])
-    if argv[:1] == ["compare"]:
-        from snakeneat.train.compare import main as compare_main
-        return compare_main(argv[1:])
+    if argv[:1] and argv[0] in COMMANDS:
+        return importlib.import_module(COMMANDS[argv[0]][0]).main(argv[1:])
+    if argv[:1] and not argv[0].startswith("-") and not Path(argv[0]).suffix and not Path(argv[0]).exists():
+        return no_command("snake-eval", argv[0], COMMANDS, also=" or controller file")
     args = build_parser().parse_args(argv)
     if (args.genome is None) == (args.controller is None):
         return _fail("give either a genome file or --controller straight|reactive")

@@ -6,7 +6,7 @@ import argparse
 import importlib
 import sys
 
-from snakeneat.cli_options import fail, parents
+from snakeneat.cli_options import fail, no_command, parents, with_commands
 from snakeneat.train import options
 from snakeneat.train.trainer import Interrupted, train_neat
 
@@ -19,9 +19,8 @@ COMMANDS = {  # name: (module, what it does)
     "ablate": ("snakeneat.train.ablation", "the head-angle ablation of a recipe, judged by the protocol"),
 }
 
-DESCRIPTION = (__doc__.strip() + "\n\ncommands (each has its own --help):\n"
-               + "".join(f"  {name:<8}{text}\n" for name, (_, text) in COMMANDS.items())
-               + "\nwithout a command: one NEAT run, with the options below.")
+DESCRIPTION = with_commands(__doc__, COMMANDS,
+                            "without a command: one NEAT run, with the options below.")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -39,8 +38,7 @@ def main(argv: list[str] | None = None) -> int:
     if argv[:1] and argv[0] in COMMANDS:
         return importlib.import_module(COMMANDS[argv[0]][0]).main(argv[1:])
     if argv[:1] and not argv[0].startswith("-"):
-        return fail("snake-train", f"no command {argv[0]!r}; the commands are {', '.join(COMMANDS)} "
-                                   "(snake-train --help)")
+        return no_command("snake-train", argv[0], COMMANDS)
     args = build_parser().parse_args(argv)
     try:
         if args.workers < 1:
