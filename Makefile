@@ -1,9 +1,16 @@
 # Set-up and entry points for a fresh checkout. The project's own virtualenv lives in .venv.
+# make demo           the main job on the shipped controller: export, build, measure, SIL, PIL and
+#                     the paper's table (out/results.md); MODEL=GENOME QUANTIZE=int8 BOARD=m3 runs
+#                     another controller, in int8, with another board in the loop
+# make test           the test suite (the optional extras installed first: Ray, PPO)
+# make reproduce-nav  recipes/nav.toml from nothing, then a byte comparison with models/nav-recipe
+# make clean          the virtualenv, out/ and build/ removed
+# make help           this list (make -C firmware help: the firmware's targets)
 PYTHON ?= python3
 VENV := .venv
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test reproduce-nav clean
+.PHONY: demo test reproduce-nav clean help
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -43,6 +50,9 @@ reproduce-nav: $(STAMP)
 	$(VENV)/bin/snake-train run recipes/nav.toml --out $(NAV_OUT) --workers 2 $(if $(wildcard $(NAV_OUT)/run.json),--resume)
 	cmp $(NAV_OUT)/model/best.pkl models/nav-recipe/best.pkl && cmp $(NAV_OUT)/model/best.json models/nav-recipe/best.json
 	@echo "reproduce-nav: $(NAV_OUT)/model is models/nav-recipe, byte for byte"
+
+help:
+	@sed -n '/^[^#]/q; s/^# \{0,1\}//p' $(firstword $(MAKEFILE_LIST))
 
 clean:
 	rm -rf $(VENV) out build

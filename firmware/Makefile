@@ -2,14 +2,15 @@
 #                           CTRL=DIR BUILD=DIR: another exported controller, built into another folder
 # make -C firmware asan     the same with AddressSanitizer and UBSan (build/asan/snake_ctrl)
 # make -C firmware mcu      the target's image for QEMU (build/TARGET/snake_mcu.elf; TARGET=m4f, the
-#                           default: Cortex-M4F on mps2-an386; m3, m0, rv32: the table below)
+#                           default: Cortex-M4F on mps2-an386; m3, m0, rv32, rv32f: the table below)
 # make -C firmware mcu-test the parity vectors on the target, under QEMU
-# make -C firmware mcu-pil  the processor-in-the-loop image: SLCAN on UART0 (build/TARGET/snake_pil.elf,
-#                           TARGET m4f or m3; snake-sil --target mcu --board TARGET runs it)
+# make -C firmware mcu-pil  the processor-in-the-loop image: SLCAN on the target's UART
+#                           (build/TARGET/snake_pil.elf; snake-sil --target mcu --board TARGET runs it)
 # make -C firmware check    unit tests of the application core through a fake port, and of the SLCAN
 #                           codec with a seeded random driver (ASan, UBSan)
 # make -C firmware generate re-export generated/ from the shipped model and the DBC
 # make -C firmware lint     cppcheck over the core, the ports, the tests and the generated C
+# make -C firmware help     this list, and the targets
 CC ?= gcc
 PYTHON ?= ../.venv/bin/python
 MODEL ?= ../models/nav/best.pkl
@@ -99,9 +100,15 @@ ICOUNT_SHIFT := 7
 QEMU_PIL := $(QEMU_MACHINE) -icount shift=$(ICOUNT_SHIFT) -semihosting-config enable=on,target=native,chardev=sh0
 PIL_SRC := $(CORE) $($(TARGET)_START) port/mcu/semihost.c port/mcu/main_pil.c port/mcu/libc_min.c port/mcu/slcan.c $($(TARGET)_PIL)
 
-.PHONY: all host asan check lint mcu mcu-test mcu-pil mcu-peer generate check-toolchain qemu-args qemu-pil-args mcu-cflags mcu-tool clean
+.PHONY: all help host asan check lint mcu mcu-test mcu-pil mcu-peer generate check-toolchain qemu-args qemu-pil-args mcu-cflags mcu-tool clean
 
 all: host
+
+# the comment this file begins with, then the targets' table
+help:
+	@sed -n '/^[^#]/q; s/^# \{0,1\}//p' $(firstword $(MAKEFILE_LIST))
+	@echo
+	@sed -n '/^# The targets, one row each/,/^[^#]/{/^#/s/^# \{0,1\}//p}' $(firstword $(MAKEFILE_LIST))
 
 host: $(BUILD)/host/snake_ctrl
 

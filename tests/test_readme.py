@@ -1,6 +1,9 @@
 """The README's first code block is the set-up of a fresh machine, and CI runs its test command."""
 
 import re
+import subprocess
+
+import pytest
 
 from conftest import ROOT
 
@@ -27,6 +30,16 @@ def test_makefile_targets_build_their_own_venv():
     make = (ROOT / "Makefile").read_text()
     for target in ("demo:", "test:"):
         assert re.search(rf"^{target} \$\(STAMP\)", make, re.M)
+
+
+@pytest.mark.parametrize("folder, prefix, main", [("", "make", {"demo", "test"}),
+                                                  ("firmware", "make -C firmware", {"mcu", "mcu-test", "check"})])
+def test_make_help_lists_targets_the_makefile_has(folder, prefix, main):
+    """`make help` prints the Makefile's own list; every target it names is one of the file's."""
+    shown = subprocess.run(["make", "-s", "-C", str(ROOT / folder), "help"], capture_output=True, text=True, check=True).stdout
+    listed = set(re.findall(rf"^{re.escape(prefix)} ([a-z-]+)", shown, re.M))
+    phony = set(re.search(r"^\.PHONY:(.*)$", (ROOT / folder / "Makefile").read_text(), re.M).group(1).split())
+    assert main | {"help"} <= listed <= phony, (listed, phony)
 
 
 def test_get_started_runs_as_written(tmp_path):
