@@ -9,7 +9,6 @@
 from __future__ import annotations
 
 import argparse
-import importlib
 import json
 import signal
 import sys
@@ -18,7 +17,7 @@ from pathlib import Path
 import can
 
 from snakeneat import task as task_mod
-from snakeneat.cli_options import fail, no_command, parents, with_commands
+from snakeneat.cli_options import fail, no_command, parents, run_command, with_commands
 from snakeneat.export.twin_loader import load_twin_module, twin_task
 from snakeneat.hil_sim import pil
 from snakeneat.hil_sim.harness import Faults, FirmwareLost, Harness
@@ -113,8 +112,8 @@ def _join_start(argv: list[str]) -> list[str]:
 
 def main(argv: list[str] | None = None) -> int:
     argv = _join_start(sys.argv[1:] if argv is None else argv)
-    if argv[:1] and argv[0] in COMMANDS:
-        return importlib.import_module(COMMANDS[argv[0]][0]).main(argv[1:])
+    if (code := run_command(argv, COMMANDS)) is not None:
+        return code
     if argv[:1] and not argv[0].startswith("-"):
         return no_command("snake-sil", argv[0], COMMANDS)
     args = build_parser().parse_args(argv)

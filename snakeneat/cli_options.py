@@ -9,6 +9,7 @@ with ``EXIT_BAD_INPUT`` (2, as argparse itself does) in every command.
 from __future__ import annotations
 
 import argparse
+import importlib
 import os
 import sys
 import textwrap
@@ -62,6 +63,15 @@ def with_commands(doc: str | None, commands: dict[str, tuple[str, str]], without
     paragraphs = [textwrap.fill(summary(par), 79) for par in (doc or "").strip().split("\n\n")]
     table = "".join(f"  {name:<12}{what}\n" for name, (_, what) in commands.items())
     return "\n\n".join(paragraphs) + "\n\ncommands (each has its own --help):\n" + table + "\n" + textwrap.fill(without, 79)
+
+
+def run_command(argv: list[str], commands: dict[str, tuple[str, str]]) -> int | None:
+    """The exit code of the command ``argv`` begins with, run from its module's ``main``;
+    None when its first word names none of ``commands``."""
+    if not argv or argv[0] not in commands:
+        return None
+    code: int = importlib.import_module(commands[argv[0]][0]).main(argv[1:])
+    return code
 
 
 def no_command(prog: str, word: str, commands: dict[str, tuple[str, str]], also: str = "") -> int:

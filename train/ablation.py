@@ -129,7 +129,7 @@ def main(argv: list[str]) -> int:
         total = len(angles) * args.seeds
         runs: list[tuple[float, int, Path, dict]] = []  # angle, replicate, stored model, run record
         judgements: list[tuple[dict, list[dict]]] = []  # the commit that judged each, its episodes
-        costs: list[tuple[float, float | None]] = []  # seconds of each pipeline's training, of its protocol
+        protocol_s: list[float | None] = []  # seconds each controller's protocol took, where recorded
         with SignalsAsInterrupt():
             for angle in angles:
                 for rep in range(1, args.seeds + 1):
@@ -140,15 +140,16 @@ def main(argv: list[str]) -> int:
                     runner = recipe.Runner(variant, folder / "run", args.workers, True,
                                            ["snake-train", "ablate", *argv], log)
                     model = runner.run()
-                    git, episodes, protocol_s = judged(
+                    git, episodes, seconds = judged(
                         model / "best.pkl", folder, len(runs), args,
                         lambda d, t, a=angle, r=rep: log(f"  protocol, head angle {a:g} deg, replicate {r}: {d}/{t} episodes"))
                     judgements.append((git, episodes))
-                    costs.append((runner.record["wall_s"], protocol_s))
+                    protocol_s.append(seconds)
                     runs.append((angle, rep, model, runner.record))
                     text = report(args.out, runs, judgements, total, argv)
                     if len(runs) < total:
-                        log(f"snake-train ablate: {len(runs)} of {total} pipelines judged; {time_left(costs, total - len(runs))}")
+                        log(f"snake-train ablate: {len(runs)} of {total} pipelines judged; "
+                            f"{time_left(runs, protocol_s, total - len(runs))}")
     except (ValueError, OSError, RuntimeError) as e:
         return fail("snake-train ablate", str(e))
     except (Interrupted, KeyboardInterrupt):
@@ -181,11 +182,11 @@ def variant_folder(out: Path, angle: float, replicate: int) -> Path:
     return out / f"head-{angle:g}" / f"seed-{replicate}"
 
 
-def time_left(costs: list[tuple[float, float | None]], left: int) -> str:
+def time_left(runs, protocol_s: list[float | None], left: int) -> str:
     """The time the ``left`` pipelines will take at the pace of those done: their training's
     wall time (run.json, resumed stretches included) and their protocol's where it was timed."""
-    timed = [s for _, s in costs if s is not None]
-    pace = statistics.fmean(t for t, _ in costs) + (statistics.fmean(timed) if timed else 0.0)
+    timed = [s for s in protocol_s if s is not None]
+    pace = statistics.fmean(record["wall_s"] for *_, record in runs) + (statistics.fmean(timed) if timed else 0.0)
     return (f"about {format_duration(pace * left)} left at {format_duration(pace)} a pipeline "
             f"(the training{' and protocol' if timed else ''} time of those done)")
 

@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import argparse
-import importlib
 import json
 import statistics
 import sys
 from pathlib import Path
 
 from snakeneat import genome_io
-from snakeneat.cli_options import fail, no_command, parents, parse_jitter, with_commands
+from snakeneat.cli_options import fail, no_command, parents, parse_jitter, run_command, with_commands
 from snakeneat.train.controllers import load
 from snakeneat.train.sim import arena as arena_mod
 from snakeneat.train.sim import plots, results
@@ -53,8 +52,8 @@ def _fail(msg: str) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
-    if argv[:1] and argv[0] in COMMANDS:
-        return importlib.import_module(COMMANDS[argv[0]][0]).main(argv[1:])
+    if (code := run_command(argv, COMMANDS)) is not None:
+        return code
     if argv[:1] and not argv[0].startswith("-") and not Path(argv[0]).suffix and not Path(argv[0]).exists():
         return no_command("snake-eval", argv[0], COMMANDS, also=" or controller file")
     args = build_parser().parse_args(argv)

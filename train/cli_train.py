@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import importlib
 import sys
 
-from snakeneat.cli_options import fail, no_command, parents, with_commands
+from snakeneat.cli_options import fail, no_command, parents, run_command, with_commands
 from snakeneat.train import options
 from snakeneat.train.trainer import Interrupted, train_neat
 
@@ -35,8 +34,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
-    if argv[:1] and argv[0] in COMMANDS:
-        return importlib.import_module(COMMANDS[argv[0]][0]).main(argv[1:])
+    if (code := run_command(argv, COMMANDS)) is not None:
+        return code
     if argv[:1] and not argv[0].startswith("-"):
         return no_command("snake-train", argv[0], COMMANDS)
     args = build_parser().parse_args(argv)
