@@ -177,10 +177,6 @@ class Robot:
         return math.degrees(self.joint_limit_rad)
 
     @property
-    def length_m(self) -> float:
-        return self.num_links * self.link_length_m
-
-    @property
     def link_mass_total_kg(self) -> float:
         """A body link's mass as simulated: with the friction model, its two wheels' too."""
         return self.link_mass_kg + (2 * self.wheel_mass_kg if self.wheel_model == "friction" else 0.0)
