@@ -109,6 +109,7 @@ def test_protocol_command(tmp_path):
     assert (tmp_path / "collisions.png").read_bytes()[:4] == b"\x89PNG"
     assert "| straight | " in (tmp_path / "protocol.md").read_text().split("Where the collisions")[1]
     assert len(json.loads((tmp_path / "protocol.json").read_text())["episodes"]) == 6
+    assert "snake-eval protocol: 1 controller(s), 6 episodes on 1 worker(s), select seeds" in r.stderr
 
 
 @pytest.mark.parametrize("args,message", [(["nosuch.pkl"], "no such file"), (["straight", "--starts", "0"], "at least 1"),
@@ -116,7 +117,8 @@ def test_protocol_command(tmp_path):
 def test_protocol_bad_input(args, message):
     r = run_cli("snake-eval", "protocol", *args)
     assert r.returncode == 2
-    assert message in r.stderr.strip().splitlines()[-1]
+    [line] = r.stderr.strip().splitlines()  # the error alone: nothing is announced before the input is read
+    assert line.startswith("snake-eval protocol: error: ") and message in line
 
 
 def test_main_job_runs_the_shipped_controllers_median_successful_start():

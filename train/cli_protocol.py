@@ -52,11 +52,13 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
 
     def progress(done, total):
+        if not done:  # the controllers are read and the episodes planned
+            err(f"snake-eval protocol: {len(args.controllers)} controller(s), {total:,} episodes on {args.workers} "
+                f"worker(s), {args.seeds} seeds, {args.condition_set} set")
+            return
         dt = time.perf_counter() - t0
         err(f"  {done}/{total} episodes, {dt:.0f} s, ETA {dt / done * (total - done):.0f} s")
 
-    err(f"snake-eval protocol: {len(args.controllers)} controller(s) on {args.workers} worker(s), {args.seeds} seeds, "
-        f"{args.condition_set} set")
     try:
         conditions = tuple(c.strip() for c in args.conditions.split(",")) if args.conditions else None
         results = protocol.run(args.controllers, args.starts, args.layouts, args.seeds, args.workers, progress,

@@ -167,10 +167,14 @@ def _run(ep: Episode) -> dict:
 def run(specs: list[str], starts: int, layouts: int, which: str = "report", workers: int = 1, progress=None,
         skip: int = 0, conditions: tuple[str, ...] | None = None, condition_set: str = "robust") -> list[dict]:
     """Every episode's outcome, in plan order (the same for any number of workers). A bad
-    spec or layout count raises ValueError or OSError here, before any episode runs."""
+    spec or layout count raises ValueError or OSError here, before any episode runs.
+    ``progress(done, total)``: once with 0 done when the episodes are planned and their
+    controllers read, then every 25 episodes and at the last."""
     episodes = plan(len(specs), starts, layouts, which, skip, conditions, condition_set)
     for spec in specs:
         load(spec)
+    if progress:
+        progress(0, len(episodes))
     out = []
     if workers <= 1:
         _init(specs)
