@@ -9,7 +9,7 @@ import platform
 import sys
 
 from snakeneat import SHIPPED_MODEL
-from snakeneat.cli_options import fail, parents
+from snakeneat.cli_options import error_text, fail, parents
 
 DEFAULT_MODEL = SHIPPED_MODEL
 
@@ -67,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
                 return fail("snake-bench", "--steps and --repeats must be at least 1")
             result = bench_sil.run(steps=args.steps, repeats=args.repeats, pin_cpu=args.pin_cpu, log=log)
         except (RuntimeError, ValueError, OSError) as e:
-            return fail("snake-bench", f"{e} (build the firmware: make -C firmware)")
+            return fail("snake-bench", f"{error_text(e)} (build the firmware: make -C firmware)")
     elif args.what == "pil":
         if args.steps < 1 or (args.clock_mhz is not None and args.clock_mhz <= 0):
             return fail("snake-bench", "--steps must be at least 1 and --clock-mhz positive")
@@ -76,7 +76,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             result = bench_pil.run(steps=args.steps, clock_mhz=args.clock_mhz, log=log, board=args.board)
         except (TransportError, RuntimeError, ValueError, OSError) as e:
-            return fail("snake-bench", f"{e}")
+            return fail("snake-bench", e)
     elif args.what == "fold":
         from pathlib import Path
 
@@ -84,7 +84,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             result = bench_fold.run(Path(args.model), args.arena, log=log)
         except (RuntimeError, ValueError, OSError) as e:
-            return fail("snake-bench", f"{e}")
+            return fail("snake-bench", e)
     elif args.what == "mcu":
         from pathlib import Path
 
@@ -101,7 +101,7 @@ def main(argv: list[str] | None = None) -> int:
                 from snakeneat.bench import peers as bench_peers
                 result["peers"] = bench_peers.run(bench_mcu.folded_form_model(Path(args.model)), log=log)
         except (bench_mcu.ToolMissing, RuntimeError, ValueError, OSError) as e:  # TransportError is a RuntimeError
-            return fail("snake-bench", f"{e}")
+            return fail("snake-bench", e)
     result["machine"] = {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version()}
     if args.json:
         print(json.dumps(result))

@@ -97,7 +97,7 @@ def main(argv: list[str] | None = None) -> int:
                               + ("" if task_dict else " (no task is stored with it: give --task)")
                               + ": or use --net-only")
     except (ValueError, OSError) as e:
-        return fail("snake-export", f"{e}")
+        return fail("snake-export", e)
     if args.report:
         r = report(plan, args.fold_affine)
         print(json.dumps(r) if args.json else "\n".join(f"{k:22s} {v}" for k, v in r.items()))
@@ -120,7 +120,7 @@ def main(argv: list[str] | None = None) -> int:
                          quantized=args.quantize == "int8")
         _write_all({c_path: files[c_path.name], h_path: files[h_path.name], twin_path: files[twin_path.name]})
     except (ValueError, OSError) as e:
-        return fail("snake-export", f"{e}")
+        return fail("snake-export", e)
     print(f"snake-export: wrote {c_path}, {h_path}, {twin_path} ({plan.parameters} parameters, "
           f"{'int8' if args.quantize else 'folded' if args.fold_affine else 'table'} mode)", file=sys.stderr)
     return 0

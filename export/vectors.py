@@ -59,7 +59,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         twin = load_twin_module(args.twin)
     except (OSError, ValueError) as e:
-        return fail("vectors", f"{e}")
+        return fail("vectors", e)
     write_atomic(args.out, render(twin, args.steps, args.seed))
     return 0
 

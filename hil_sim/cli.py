@@ -207,7 +207,7 @@ def run(args: argparse.Namespace, err) -> tuple[int, dict | None]:
             task = task.replace(episode={"max_steps": args.max_steps})
         link, target = _open(args, err)
     except (ValueError, OSError, TransportError) as e:
-        return fail("snake-sil", str(e)), None
+        return fail("snake-sil", e), None
     try:
         metrics, code = _episode(args, err, layout, task, link, target, start)
         if target:

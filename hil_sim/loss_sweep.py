@@ -48,7 +48,7 @@ def main(argv: list[str]) -> int:
         if args.seeds < 1:
             raise ValueError("--seeds must be at least 1")
     except ValueError as e:
-        return fail("snake-sil loss-sweep", f"{e}")
+        return fail("snake-sil loss-sweep", e)
     rows = []
     for rate in rates:
         episodes = []

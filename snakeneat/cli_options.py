@@ -90,7 +90,16 @@ def parse_jitter(text: str) -> tuple[float, float]:
     return m, deg
 
 
-def fail(prog: str, message: str) -> int:
-    """Print ``prog: error: message`` on one line to stderr; the exit code for bad input."""
-    print(f"{prog}: error: {message}", file=sys.stderr, flush=True)
+def error_text(e: BaseException) -> str:
+    """An exception as a user reads it: an OSError as ``file: reason`` (not ``[Errno 2] ...``)."""
+    if isinstance(e, OSError) and e.strerror:
+        return f"{e.filename}: {e.strerror}" if e.filename else e.strerror
+    return str(e)
+
+
+def fail(prog: str, message: str | BaseException) -> int:
+    """Print ``prog: error: message`` on one line to stderr (an exception by ``error_text``);
+    the exit code for bad input."""
+    text = message if isinstance(message, str) else error_text(message)
+    print(f"{prog}: error: {text}", file=sys.stderr, flush=True)
     return EXIT_BAD_INPUT

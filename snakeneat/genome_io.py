@@ -375,7 +375,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         store(args.controller, args.out_dir, args.task)
     except (ValueError, OSError) as e:
-        return fail(prog, str(e))
+        return fail(prog, e)
     return 0
 
 

@@ -42,6 +42,18 @@ def test_bad_input_one_line_error(args, message):
     assert len(err) == 1 and message in err[0]
 
 
+@pytest.mark.parametrize("args, missing", [
+    (["snake-eval", "compare", "nosuch.toml"], "nosuch.toml"),
+    (["snake-train", "run", "nosuch.toml"], "nosuch.toml"),
+    (["snake-train", "curve", "--ppo", "a=nosuch", "--out", "f.png"], "nosuch/curve.csv"),
+])
+def test_a_missing_file_is_named_as_a_user_reads_it(tmp_path, args, missing):
+    """'FILE: No such file or directory', not Python's '[Errno 2] ...' (cli_options.error_text)."""
+    r = run_cli(*args, cwd=tmp_path)
+    assert r.returncode == 2
+    assert r.stderr.splitlines() == [f"{' '.join(args[:2])}: error: {missing}: No such file or directory"], r.stderr
+
+
 @pytest.mark.parametrize("command", ["snake-eval", "snake-eval protocol", "snake-eval compare",
                                      "snake-bench", "snake-bench mcu", "snake-train",
                                      "snake-train run", "snake-train cma", "snake-train ppo", "snake-train pick",

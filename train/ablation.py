@@ -151,7 +151,7 @@ def main(argv: list[str]) -> int:
                         log(f"snake-train ablate: {len(runs)} of {total} pipelines judged; "
                             f"{time_left(runs, protocol_s, total - len(runs))}")
     except (ValueError, OSError, RuntimeError) as e:
-        return fail("snake-train ablate", str(e))
+        return fail("snake-train ablate", e)
     except (Interrupted, KeyboardInterrupt):
         log(f"snake-train ablate: interrupted; run it again to continue ({args.out})")
         return 130

@@ -46,7 +46,7 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
-def _fail(msg: str) -> int:
+def _fail(msg: str | BaseException) -> int:
     return fail("snake-eval", msg)
 
 
@@ -64,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         jitter = parse_jitter(args.jitter)
     except ValueError as e:
-        return _fail(str(e))
+        return _fail(e)
     try:
         layouts = arena_mod.parse_arena_list(args.arena)
         layout = layouts[0]
@@ -74,7 +74,7 @@ def main(argv: list[str] | None = None) -> int:
         name = controller.name
         size = genome_io.controller_size(controller.genome, controller.neat_config) if args.genome else None
     except (ValueError, OSError) as e:
-        return _fail(str(e))
+        return _fail(e)
 
     if len(layouts) > 1:
         return _over_layouts(layouts, task, controller, name, args, jitter)

@@ -64,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
         results = protocol.run(args.controllers, args.starts, args.layouts, args.seeds, args.workers, progress,
                                conditions=conditions, condition_set=args.condition_set)
     except (ValueError, OSError) as e:  # a bad controller or layout count, before any episode runs
-        return fail("snake-eval protocol", str(e))
+        return fail("snake-eval protocol", e)
     rows = protocol.summarise(results, args.controllers)
     command = "snake-eval protocol " + " ".join(argv)
     md = protocol.table(rows, command, args.seeds)

@@ -46,7 +46,7 @@ def main(argv: list[str] | None = None) -> int:
         state = train_neat(opts, out=args.out, workers=args.workers, resume=args.resume, command=["snake-train", *argv],
                            executor_kind=args.executor, address=args.address)
     except (ValueError, OSError, RuntimeError) as e:
-        return fail("snake-train", str(e))
+        return fail("snake-train", e)
     except Interrupted:
         return 130
     best = state.best_genome

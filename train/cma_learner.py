@@ -97,7 +97,7 @@ def main(argv: list[str]) -> int:
         opts = options.from_args(args, options.CMA)
         train_cma(opts, out=args.out, workers=args.workers, resume=args.resume, command=["snake-train", "cma", *argv])
     except (ValueError, OSError) as e:  # GenomeFileError and ExportError are ValueErrors
-        return fail("snake-train cma", str(e))
+        return fail("snake-train cma", e)
     except Interrupted:
         return 130
     print(f"snake-train cma: done; wrote {args.out}/best.pkl (the distribution mean)", file=sys.stderr)

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from snakeneat import genome_io
-from snakeneat.cli_options import fail, summary
+from snakeneat.cli_options import error_text, fail, summary
 from snakeneat.export.plan import ExportError, build_plan
 from snakeneat.train import curves
 from snakeneat.train.sim.results import PAPER_ROWS
@@ -128,7 +128,9 @@ def load(path: Path) -> list[Learner]:
     """The learners of a learners file, each with its figures read, or ValueError naming the file and entry."""
     try:
         doc = tomllib.loads(path.read_text())
-    except (OSError, tomllib.TOMLDecodeError) as e:
+    except OSError as e:
+        raise ValueError(error_text(e)) from None
+    except tomllib.TOMLDecodeError as e:
         raise ValueError(f"{path}: {e}") from None
     entries = doc.get("learner")
     if not isinstance(entries, list) or not entries:
@@ -206,7 +208,7 @@ def main(argv: list[str]) -> int:
     try:
         learners = load(args.learners)
     except ValueError as e:
-        return fail("snake-eval compare", str(e))
+        return fail("snake-eval compare", e)
     text = table(learners, command)
     genome_io.write_atomic(args.out, text)
     genome_io.write_atomic(args.out.with_suffix(".json"), json.dumps(as_json(learners, command), indent=1) + "\n")

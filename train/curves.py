@@ -154,7 +154,7 @@ def main(argv: list[str]) -> int:
             curves[label] = pipeline_curve([Path(f) for f in folders.split(",")], args.starts,
                                            args.out.parent / f"curve-{safe}.csv", log=err)
     except (ValueError, OSError, KeyError) as e:
-        return fail("snake-train curve", str(e))
+        return fail("snake-train curve", e)
     figure(curves, args.out, args.starts)
     err(f"snake-train curve: wrote {args.out}")
     return 0

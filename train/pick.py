@@ -81,7 +81,7 @@ def main(argv: list[str]) -> int:
         ranking, results = rank(args.candidates, args.starts, args.layouts, args.workers, args.skip,
                                 progress=lambda d, t: err(f"  {d}/{t} episodes"), conditions=conditions)
     except (ValueError, OSError) as e:  # a bad candidate or layout count, before any episode runs
-        return fail("snake-train pick", str(e))
+        return fail("snake-train pick", e)
     command = "snake-train pick " + " ".join(argv)
     first = seeds.SELECT_LAYOUTS.start + args.skip
     span = (f"selection seeds: episodes {seeds.SELECT_EPISODES.start:,} and up"

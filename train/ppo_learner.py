@@ -106,7 +106,7 @@ def main(argv: list[str]) -> int:
         opts = options.from_args(args, options.PPO)
         train_ppo(opts, out=args.out, resume=args.resume, command=["snake-train", "ppo", *argv])
     except (ValueError, OSError) as e:
-        return fail("snake-train ppo", str(e))
+        return fail("snake-train ppo", e)
     except Interrupted:
         return 130
     print(f"snake-train ppo: done; wrote {args.out}/best.pkl", file=sys.stderr)

@@ -460,7 +460,7 @@ def main(argv: list[str]) -> int:
         runner = Runner(recipe, out, args.workers, args.resume, ["snake-train", "run", *argv], log, args.reuse)
         model = runner.run()
     except (ValueError, OSError, RuntimeError) as e:
-        return fail("snake-train run", str(e))
+        return fail("snake-train run", e)
     except Interrupted:
         log(f"snake-train run: interrupted; continue with: snake-train run {args.recipe} --out {out} --resume")
         return 130
