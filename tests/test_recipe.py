@@ -107,6 +107,7 @@ def test_a_recipe_runs_end_to_end_and_records_itself(uninterrupted):
     stored = json.loads((out / "model" / "best.json").read_text())
     assert stored["task"]["gait"]["alpha_rad"] == 0.45  # nav-brisk, the store's task
     assert "snake-train run: done" in r.stderr
+    assert f"  judge it:  snake-eval protocol {out}/model/best.pkl" in r.stderr.splitlines()  # what to do next
 
 
 @pytest.mark.slow

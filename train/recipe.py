@@ -465,5 +465,7 @@ def main(argv: list[str]) -> int:
         log(f"snake-train run: interrupted; continue with: snake-train run {args.recipe} --out {out} --resume")
         return 130
     rec = runner.record
-    log(f"snake-train run: done: {model}/best.pkl, {rec['control_steps']:,} control steps, {rec['wall_s']:.0f} s")
+    log(f"snake-train run: done: {model}/best.pkl, {rec['control_steps']:,} control steps, {rec['wall_s']:.0f} s\n"
+        f"  judge it:  snake-eval protocol {model}/best.pkl\n"
+        f"  export it: snake-export {model}/best.pkl --fold-when-affine -o controller.c")
     return 0
