@@ -183,10 +183,13 @@ def variant_folder(out: Path, angle: float, replicate: int) -> Path:
 
 
 def time_left(runs, protocol_s: list[float | None], left: int) -> str:
-    """The time the ``left`` pipelines will take at the pace of those done: their training's
-    wall time (run.json, resumed stretches included) and their protocol's where it was timed."""
+    """The time the ``left`` pipelines will take at the pace of those done: the median of
+    their training's wall time (run.json, resumed stretches included) and of their
+    protocol's where it was timed. The median, because one pipeline that shared the
+    machine with other work (the nav ablation's first took 2 h 16 min, the rest 26-36
+    min) would move a mean by many minutes a pipeline."""
     timed = [s for s in protocol_s if s is not None]
-    pace = statistics.fmean(record["wall_s"] for *_, record in runs) + (statistics.fmean(timed) if timed else 0.0)
+    pace = statistics.median(record["wall_s"] for *_, record in runs) + (statistics.median(timed) if timed else 0.0)
     return (f"about {format_duration(pace * left)} left at {format_duration(pace)} a pipeline "
             f"(the training{' and protocol' if timed else ''} time of those done)")
 
