@@ -2,7 +2,7 @@
 # make demo           the main job on the shipped controller: export, build, measure, SIL, PIL and
 #                     the paper's table (out/results.md); MODEL=GENOME QUANTIZE=int8 BOARD=m3 runs
 #                     another controller, in int8, with another board in the loop
-# make test           the test suite (the optional extras installed first: Ray, PPO)
+# make test           the test suite, on every core (the optional extras installed first: Ray, PPO)
 # make reproduce-nav  recipes/nav.toml from nothing, then a byte comparison with models/nav-recipe
 # make clean          the virtualenv, out/ and build/ removed
 # make help           this list (make -C firmware help: the firmware's targets)
@@ -40,7 +40,7 @@ $(VENV)/.extras-installed: $(STAMP)
 	touch $@
 
 test: $(STAMP) $(VENV)/.extras-installed
-	$(VENV)/bin/python -m pytest -q tests
+	$(VENV)/bin/python -m pytest -q -n auto --dist loadgroup tests
 
 # recipes/nav.toml from nothing (three stages, a selection, the store: 4.2 million control
 # steps, about 30-45 minutes on 2 cores), then a byte comparison with what it gave when it

@@ -19,6 +19,10 @@ RISCV_TOOLS = ("riscv64-unknown-elf-gcc", "riscv64-unknown-elf-nm", "qemu-system
 needs_riscv = pytest.mark.skipif(
     any(shutil.which(t) is None for t in RISCV_TOOLS),
     reason="needs gcc-riscv64-unknown-elf, picolibc-riscv64-unknown-elf and qemu-system-misc (apt-get install them)")
+# make test runs the suite on every core (pytest-xdist, --dist loadgroup). Tests that build into
+# firmware/build (make -C firmware, snake-sil's own builds) share that folder, and two makes
+# writing one binary at once would race: this group keeps them on one worker, one at a time.
+builds_in_firmware_tree = pytest.mark.xdist_group("firmware-tree")
 
 
 def targets(*names: str) -> list:

@@ -6,7 +6,9 @@ driver of a million bytes)."""
 
 import subprocess
 
-from conftest import ROOT
+from conftest import ROOT, builds_in_firmware_tree
+
+pytestmark = builds_in_firmware_tree
 
 
 def test_core_unit_tests_pass():

@@ -13,11 +13,12 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from conftest import builds_in_firmware_tree
 from firmware_harness import build, scan_frames, tick
 from snakeneat import bus, contract
 from snakeneat.hil_sim.socketpair_bus import spawn_firmware
 
-pytestmark = pytest.mark.slow  # over a few seconds: not in the fast tier (-m 'not slow')
+pytestmark = [pytest.mark.slow, builds_in_firmware_tree]  # over a few seconds: not in the fast tier (-m 'not slow')
 
 IDS = [bus.ESTOP, bus.SIM_TICK, bus.BODY_HEADING, bus.LIDAR_SEG, bus.SERVO_CMD_A, bus.CTRL_STATUS, 0x7FF, 0x001]
 random_frame = st.builds(

@@ -5,10 +5,13 @@ import random
 import can
 import pytest
 
+from conftest import builds_in_firmware_tree
 from exporting import load_twin
 from firmware_harness import FIRMWARE, GOAL, build, frame, replies, scan_frames, tick
 from snakeneat import bus, contract
 from snakeneat.hil_sim.socketpair_bus import spawn_firmware
+
+pytestmark = builds_in_firmware_tree
 
 
 @pytest.fixture()

@@ -11,10 +11,10 @@ from pathlib import Path
 
 import pytest
 
-from conftest import ROOT, needs_arm, targets
+from conftest import ROOT, builds_in_firmware_tree, needs_arm, targets
 from snakeneat import SHIPPED_MODEL
 
-pytestmark = pytest.mark.slow  # over a few seconds: not in the fast tier (-m 'not slow')
+pytestmark = [pytest.mark.slow, builds_in_firmware_tree]  # over a few seconds: not in the fast tier (-m 'not slow')
 
 FIRMWARE = ROOT / "firmware"
 

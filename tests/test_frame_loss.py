@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from conftest import ROOT, run_cli
+from conftest import ROOT, builds_in_firmware_tree, run_cli
 from firmware_harness import build
 from snakeneat import task as config
 from snakeneat.export.twin_loader import TwinController, twin_task
@@ -14,7 +14,7 @@ from snakeneat.train.sim.env import SnakeEnv
 from snakeneat.train.sim.episode import run_episode
 from snakeneat.train.sim.frame_loss import FrameLoss, SegmentFill
 
-pytestmark = pytest.mark.slow  # over a few seconds: not in the fast tier (-m 'not slow')
+pytestmark = [pytest.mark.slow, builds_in_firmware_tree]  # over a few seconds: not in the fast tier (-m 'not slow')
 
 TWIN = ROOT / "firmware" / "generated" / "controller_twin.py"
 

@@ -7,7 +7,7 @@ import numpy as np
 import pybullet as p
 import pytest
 
-from conftest import ROOT, run_cli
+from conftest import ROOT, builds_in_firmware_tree, run_cli
 from firmware_harness import build
 from snakeneat import contract
 from snakeneat import task as task_mod
@@ -142,6 +142,7 @@ def test_stress_set_has_its_own_seeds_in_the_report_range():
 
 
 @pytest.mark.slow
+@builds_in_firmware_tree
 @pytest.mark.parametrize("name", ["latency-2", "bias-10", "dead-rays-10%", "mass-x1.5", "combined"])
 def test_sil_meets_the_same_perturbation_to_the_bit(tmp_path, name):
     """snake-sil --perturb: the firmware over the bus, in the episode the twin meets in the simulator."""

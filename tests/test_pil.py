@@ -12,14 +12,14 @@ import time
 
 import pytest
 
-from conftest import BIN, ROOT, needs_arm, run_cli, targets
+from conftest import BIN, ROOT, builds_in_firmware_tree, needs_arm, run_cli, targets
 from firmware_harness import build
 from snakeneat import task as task_mod
 from snakeneat.export.twin_loader import TwinController, load_twin_module, twin_task
 from snakeneat.train.sim.env import SnakeEnv
 from snakeneat.train.sim.episode import run_episode
 
-pytestmark = pytest.mark.slow  # over a few seconds: not in the fast tier (-m 'not slow')
+pytestmark = [pytest.mark.slow, builds_in_firmware_tree]  # over a few seconds: not in the fast tier (-m 'not slow')
 
 STEPS = 150  # a short episode: PIL runs at about 15 control steps a second here
 STARTS = ["0.05,-0.03,4", "-0.08,0.06,-7", "0.03,0.08,9", "0.06,0.02,-3", "-0.04,-0.07,-5"]  # jittered starts (m, m, deg)

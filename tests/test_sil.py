@@ -9,11 +9,11 @@ import time
 import can
 import pytest
 
-from conftest import ROOT, run_cli
+from conftest import ROOT, builds_in_firmware_tree, run_cli
 from firmware_harness import build
 from snakeneat import SHIPPED_MODEL
 
-pytestmark = pytest.mark.slow  # over a few seconds: not in the fast tier (-m 'not slow')
+pytestmark = [pytest.mark.slow, builds_in_firmware_tree]  # over a few seconds: not in the fast tier (-m 'not slow')
 
 TWIN = ROOT / "firmware" / "generated" / "controller_twin.py"
 GOAL_FRAMES = int("#define SNAKE_NEEDS_GOAL 1" in (ROOT / "firmware" / "generated" / "controller.h").read_text())
