@@ -48,6 +48,7 @@ def main(argv: list[str] | None = None) -> int:
     breed = sub.add_parser("breed", parents=common, help="breeding with neat-python's crossover against the fixed one: time and equality")
     breed.add_argument("--generations", type=int, default=3, help="generations bred by each (default: 3)")
     breed.add_argument("--seed", type=int, default=1, help="seed of both populations (default: 1)")
+    sub.metavar = "{" + ",".join(sub.choices) + "}"  # what a missing one's error names (else its dest)
     args = ap.parse_args(argv)
     log = (lambda s: print(s, file=sys.stderr, flush=True))  # noqa: E731
     if args.what == "sim":

@@ -79,6 +79,12 @@ def no_command(prog: str, word: str, commands: dict[str, tuple[str, str]], also:
     return fail(prog, f"no command{also} {word!r}; the commands are {', '.join(commands)} ({prog} --help)")
 
 
+def nothing_named(prog: str, commands: dict[str, tuple[str, str]], without: str) -> int:
+    """One line for a command run with no arguments at all: what it takes (``without``: what
+    it runs without a command)."""
+    return fail(prog, f"name a command ({', '.join(commands)}) or {without} ({prog} --help)")
+
+
 def parse_jitter(text: str) -> tuple[float, float]:
     """``M,DEG`` to (metres, degrees), both >= 0; ValueError otherwise."""
     try:

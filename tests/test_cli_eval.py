@@ -85,6 +85,25 @@ def test_help_lists_every_command_first_and_an_unknown_one_is_refused(prog, modu
                                        + ", ".join(commands) + f" ({prog} --help)"], bad.stderr
 
 
+@pytest.mark.parametrize("prog, module, without", [
+    ("snake-train", "snakeneat.train.cli_train", "--out DIR for one NEAT run"),
+    ("snake-eval", "snakeneat.train.cli_eval", "a controller file (or --controller NAME) for its episodes"),
+])
+def test_nothing_given_names_the_commands(prog, module, without):
+    """A newcomer's first try, the bare command: one line that names what it takes, not
+    argparse's word for a missing option."""
+    commands = importlib.import_module(module).COMMANDS
+    r = run_cli(prog)
+    assert r.returncode == 2
+    assert r.stderr.splitlines() == [f"{prog}: error: name a command ({', '.join(commands)}) or {without} ({prog} --help)"], r.stderr
+
+
+def test_bench_without_a_benchmark_names_them():
+    r = run_cli("snake-bench")
+    assert r.returncode == 2
+    assert r.stderr.splitlines()[-1] == "snake-bench: error: the following arguments are required: {sim,mcu,fold,sil,pil,breed}"
+
+
 def test_list_of_layouts_reports_each_and_the_success_rate(tmp_path):
     r = run_cli("snake-eval", "--controller", "reactive", "--arena", "random:4-6", "--json", "--figures", str(tmp_path))
     assert r.returncode == 0, r.stderr

@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 from snakeneat import genome_io
-from snakeneat.cli_options import fail, no_command, parents, parse_jitter, run_command, with_commands
+from snakeneat.cli_options import fail, no_command, nothing_named, parents, parse_jitter, run_command, with_commands
 from snakeneat.train.controllers import load
 from snakeneat.train.sim import arena as arena_mod
 from snakeneat.train.sim import plots, results
@@ -52,9 +52,11 @@ def _fail(msg: str | BaseException) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
+    if not argv:
+        return nothing_named("snake-eval", COMMANDS, "a controller file (or --controller NAME) for its episodes")
     if (code := run_command(argv, COMMANDS)) is not None:
         return code
-    if argv[:1] and not argv[0].startswith("-") and not Path(argv[0]).suffix and not Path(argv[0]).exists():
+    if not argv[0].startswith("-") and not Path(argv[0]).suffix and not Path(argv[0]).exists():
         return no_command("snake-eval", argv[0], COMMANDS, also=" or controller file")
     args = build_parser().parse_args(argv)
     if (args.genome is None) == (args.controller is None):

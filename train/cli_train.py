@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from snakeneat.cli_options import fail, no_command, parents, run_command, with_commands
+from snakeneat.cli_options import fail, no_command, nothing_named, parents, run_command, with_commands
 from snakeneat.train import options
 from snakeneat.train.trainer import Interrupted, train_neat
 
@@ -34,9 +34,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
+    if not argv:
+        return nothing_named("snake-train", COMMANDS, "--out DIR for one NEAT run")
     if (code := run_command(argv, COMMANDS)) is not None:
         return code
-    if argv[:1] and not argv[0].startswith("-"):
+    if not argv[0].startswith("-"):
         return no_command("snake-train", argv[0], COMMANDS)
     args = build_parser().parse_args(argv)
     try:
