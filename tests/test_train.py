@@ -4,6 +4,7 @@ import gzip
 import json
 import os
 import re
+import shutil
 import signal
 import subprocess
 import time
@@ -215,6 +216,15 @@ from = "one"
     assert judged and all("head angle 90 deg, replicate 2" in line for line in judged), again.stderr
     assert json.loads((abl / "ablation.json").read_text())["rows"] == doc["rows"]
     assert (abl / "ablation.md").read_text() == table
+    # copied to another --out inside the checkout: said at once, and nothing of the copy written
+    shutil.copytree(abl, tmp_path / "moved" / "elsewhere")
+    before = {p: p.read_bytes() for p in (tmp_path / "moved" / "elsewhere").rglob("*") if p.is_file()}
+    moved = run_cli("snake-train", *cmd[:-1], "elsewhere", cwd=tmp_path / "moved")
+    assert moved.returncode == 2
+    assert moved.stderr.splitlines()[-1] == (
+        "snake-train ablate: error: elsewhere/head-30/seed-1 was run as abl/head-30/seed-1, and its recipe names "
+        "its task files by that path: copy it to abl and give --out abl"), moved.stderr
+    assert {p: p.read_bytes() for p in (tmp_path / "moved" / "elsewhere").rglob("*") if p.is_file()} == before
     bad = run_cli("snake-train", "ablate", str(r_toml), "--head-angles", "0", "--out", str(tmp_path / "x"))
     assert bad.returncode == 2 and "--head-angles must be in (0, 180]" in bad.stderr
 

@@ -134,6 +134,7 @@ def main(argv: list[str]) -> int:
             for angle in angles:
                 for rep in range(1, args.seeds + 1):
                     folder = variant_folder(args.out, angle, rep)
+                    check_not_moved(folder)
                     variant = recipe.load(write_variant(base, angle, rep, folder))
                     log(f"snake-train ablate: head angle {angle:g} deg, replicate {rep} -> {folder} "
                         f"(pipeline {len(runs) + 1} of {total})")
@@ -180,6 +181,19 @@ def report(out: Path, runs, judgements, total: int, argv: list[str]) -> str:
 def variant_folder(out: Path, angle: float, replicate: int) -> Path:
     """OUT/head-A/seed-S: one variant's recipe, tasks, run and protocol episodes."""
     return out / f"head-{angle:g}" / f"seed-{replicate}"
+
+
+def check_not_moved(folder: Path) -> None:
+    """ValueError if ``folder`` holds a pipeline run under another path. Its recipe names its
+    task files by the path it was run as (write_variant), so a copied ablation continues
+    only under that path; said before write_variant would write the recipe again."""
+    record = folder / "run" / "run.json"
+    if not record.is_file():
+        return
+    made_as = Path(json.loads(record.read_text())["recipe"]["path"]).parent
+    if made_as != folder:
+        raise ValueError(f"{folder} was run as {made_as}, and its recipe names its task files by that path: "
+                         f"copy it to {made_as.parent.parent} and give --out {made_as.parent.parent}")
 
 
 def time_left(runs, protocol_s: list[float | None], left: int) -> str:
