@@ -32,7 +32,7 @@ def test_baseline_json_is_complete_and_reproducible(tmp_path, controller):
     (["--controller", "straight", "--arena", "nowhere"], "no such layout"),
     (["--controller", "straight", "--runs", "0"], "--runs"),
     (["missing.pkl"], "no such file"),
-    ([], "either a genome"),
+    (["--json"], "either a genome"),  # options but no controller (nothing at all: test_nothing_given_names_the_commands)
     (["--controller", "straight", "--task", "nosuch"], "unknown task"),
 ])
 def test_bad_input_one_line_error(args, message):
