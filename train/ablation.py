@@ -116,7 +116,8 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--starts", type=int, default=200, help="nominal starts of each controller's protocol (default: 200)")
     ap.add_argument("--layouts", type=int, default=50, help="layouts of each controller's protocol (default: 50)")
     ap.add_argument("--out", type=Path, default=Path("runs/ablation"),
-                    help="folder of the runs and of ablation.md, ablation.json (default: runs/ablation)")
+                    help="folder of the runs and of ablation.md, ablation.json; the same --out, from the same "
+                         "folder, continues it (default: runs/ablation)")
     args = ap.parse_args(argv)
     log = lambda s: print(s, file=sys.stderr, flush=True)  # noqa: E731
     try:
